@@ -1,0 +1,60 @@
+//! One error type for the library. The CLI maps every variant to exit code 2
+//! (bad input or a physically unusable model) or 1 (I/O, solver failure).
+
+use thiserror::Error;
+
+/// Everything that can go wrong in rubberdem.
+#[derive(Debug, Error)]
+pub enum Error {
+    /// A user-supplied field is outside its allowed range. The message names
+    /// the field, the offending value and the range, so the user can fix it.
+    #[error("invalid value for `{field}`: {value} (allowed: {allowed})")]
+    InvalidInput {
+        field: String,
+        value: String,
+        allowed: String,
+    },
+    /// The bonded lattice has a zero-energy mode that the requested test
+    /// excites, so E and ν do not exist: reported instead of numbers.
+    #[error("unstable lattice: {0}")]
+    UnstableLattice(String),
+    /// The solver did not reach the requested unbalanced-force ratio.
+    #[error("solver failed: {0}")]
+    Solver(String),
+    #[error("cannot read experiment file `{path}`: {source}")]
+    ReadFile {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("experiment file `{path}`: {message}")]
+    Parse { path: String, message: String },
+    #[error("i/o error on `{path}`: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+}
+
+impl Error {
+    /// Shorthand for [`Error::InvalidInput`].
+    pub fn invalid(field: &str, value: impl std::fmt::Display, allowed: &str) -> Self {
+        Error::InvalidInput {
+            field: field.to_string(),
+            value: value.to_string(),
+            allowed: allowed.to_string(),
+        }
+    }
+
+    /// Exit code for the CLI: 2 for input the user must change, 1 otherwise.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            Error::InvalidInput { .. }
+            | Error::UnstableLattice(_)
+            | Error::ReadFile { .. }
+            | Error::Parse { .. } => 2,
+            Error::Solver(_) | Error::Io { .. } => 1,
+        }
+    }
+}
+
+pub type Result<T> = std::result::Result<T, Error>;

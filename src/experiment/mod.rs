@@ -1,0 +1,81 @@
+//! Experiments on a bonded specimen: the gripped uniaxial test of the paper
+//! ([`uniaxial`]), the periodic cell of the infinite lattice ([`periodic`]),
+//! and the measurements they share ([`measure`]).
+
+pub mod measure;
+pub mod periodic;
+pub mod uniaxial;
+
+use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+
+/// How the end layers are held.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum GripMode {
+    /// Every degree of freedom of the end layers prescribed (PFC's
+    /// `ball fix velocity spin` on the end balls).
+    #[default]
+    Clamped,
+    /// Only the axial displacement of the end layers prescribed; they slide
+    /// freely sideways and rotate (laterally free grips).
+    Sliding,
+}
+
+/// The test section of an experiment file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TestParams {
+    /// Target axial engineering strain (L − L0)/L0 [-]: > 0 tension, < 0
+    /// compression, in (−0.5, 1.0). The paper reports E and ν at 1 %.
+    pub strain: f64,
+    /// Load steps from zero to the target strain.
+    pub steps: usize,
+    /// Unload back to zero strain in as many steps after loading.
+    pub unload: bool,
+    /// Grip mode of the end layers: "clamped" or "sliding".
+    pub grips: GripMode,
+    /// Diameter of the measurement sphere at the specimen centre [m] (paper: 6 mm).
+    pub measurement_sphere_diameter_m: f64,
+}
+
+impl Default for TestParams {
+    fn default() -> Self {
+        TestParams {
+            strain: 0.01,
+            steps: 2,
+            unload: false,
+            grips: GripMode::Clamped,
+            measurement_sphere_diameter_m: 0.006,
+        }
+    }
+}
+
+impl TestParams {
+    pub fn validate(&self) -> Result<()> {
+        if !(self.strain.is_finite()
+            && self.strain > -0.5
+            && self.strain < 1.0
+            && self.strain != 0.0)
+        {
+            return Err(Error::invalid(
+                "test.strain",
+                self.strain,
+                "(-0.5, 1.0), not 0 (a fraction: 0.01 = 1 %)",
+            ));
+        }
+        if self.steps == 0 || self.steps > 100_000 {
+            return Err(Error::invalid("test.steps", self.steps, "1 to 100000"));
+        }
+        if !(self.measurement_sphere_diameter_m.is_finite()
+            && self.measurement_sphere_diameter_m > 0.0)
+        {
+            return Err(Error::invalid(
+                "test.measurement_sphere_diameter_m",
+                self.measurement_sphere_diameter_m,
+                "a finite number > 0 [m]",
+            ));
+        }
+        Ok(())
+    }
+}

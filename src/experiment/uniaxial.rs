@@ -1,0 +1,230 @@
+//! The paper's test: uniaxial tension or compression of the gripped
+//! specimen along x in load steps, optionally unloaded, solved statically.
+
+use super::measure::{Measurement, Probes};
+use super::{GripMode, TestParams};
+use crate::error::{Error, Result};
+use crate::law::BondLaw;
+use crate::solver::statics::{SolveStats, StaticSolver};
+use crate::solver::{SolverOptions, State, System};
+use crate::specimen::Specimen;
+use nalgebra::UnitQuaternion;
+use serde::Serialize;
+
+/// One converged point of the load path.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PathPoint {
+    pub step: usize,
+    /// Whether this point is on the unloading branch.
+    pub unloading: bool,
+    #[serde(flatten)]
+    pub measurement: Measurement,
+    /// Stored bond energy [J].
+    pub energy_j: f64,
+    pub iterations: usize,
+    pub unbalanced_ratio: f64,
+}
+
+/// E and ν at the target strain, by each convention.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct UniaxialSummary {
+    /// σ_sphere / ε_grip: the paper's E [Pa].
+    pub young_modulus_pa: f64,
+    /// Eq. 2, mean of the y and z widths: the paper's ν.
+    pub poisson_ratio: f64,
+    pub poisson_ratio_y: f64,
+    pub poisson_ratio_z: f64,
+    /// (grip reaction / D0²) / ε_grip [Pa].
+    pub young_modulus_grip_pa: f64,
+    /// (grip reaction / occupied cross-section) / ε_grip [Pa].
+    pub young_modulus_grip_occupied_pa: f64,
+    /// σ_sphere / ε_xx fitted in the sphere [Pa].
+    pub young_modulus_sphere_strain_pa: f64,
+    /// −ε_yy/ε_xx and −ε_zz/ε_xx fitted in the sphere.
+    pub poisson_ratio_sphere_y: f64,
+    pub poisson_ratio_sphere_z: f64,
+}
+
+/// The outcome of a uniaxial test.
+#[derive(Debug, Clone, Serialize)]
+pub struct UniaxialResult {
+    pub summary: UniaxialSummary,
+    pub path: Vec<PathPoint>,
+    pub particles: usize,
+    pub bonds: usize,
+    pub coordination: f64,
+    pub particles_in_sphere: usize,
+    pub grip_particles: usize,
+    pub free_dofs: usize,
+    pub factor_nonzeros: usize,
+    pub factorizations: usize,
+    pub newton_iterations: usize,
+}
+
+/// Final state of the specimen after the test, for checks and exports.
+pub struct UniaxialRun<'a> {
+    pub result: UniaxialResult,
+    pub system: System<'a>,
+    pub state: State,
+    pub probes: Probes,
+}
+
+fn summary(m: &Measurement) -> UniaxialSummary {
+    let e = m.strain;
+    let [sxx, syy, szz] = m.sphere_strain;
+    UniaxialSummary {
+        young_modulus_pa: m.stress_sphere_pa / e,
+        poisson_ratio: -0.5 * (m.lateral_strain_y + m.lateral_strain_z) / e,
+        poisson_ratio_y: -m.lateral_strain_y / e,
+        poisson_ratio_z: -m.lateral_strain_z / e,
+        young_modulus_grip_pa: m.stress_grip_pa / e,
+        young_modulus_grip_occupied_pa: m.stress_grip_occupied_pa / e,
+        young_modulus_sphere_strain_pa: m.stress_sphere_pa / sxx,
+        poisson_ratio_sphere_y: -syy / sxx,
+        poisson_ratio_sphere_z: -szz / sxx,
+    }
+}
+
+/// Sliding grips leave the specimen free to translate sideways and to spin
+/// about the loading axis. Those rigid motions are fixed by statically
+/// determinate supports, whose reactions are zero by global equilibrium (no
+/// lateral force or moment about x acts on the specimen), so they change no
+/// strain: u_y, u_z of the particle nearest the centre, and u_z of the
+/// particle of the same layer farthest from it along y.
+fn fix_lateral_gauge(specimen: &Specimen, probes: &Probes, fixed: &mut [bool]) {
+    let c = probes.sphere_centre;
+    let dist = |p: usize| (specimen.positions[p] - c).norm();
+    let p0 = (0..specimen.len())
+        .min_by(|&a, &b| dist(a).total_cmp(&dist(b)))
+        .expect("non-empty specimen");
+    let x0 = specimen.positions[p0];
+    let p1 = (0..specimen.len())
+        .filter(|&p| {
+            (specimen.positions[p].x - x0.x).abs() < 1e-9 * specimen.params.radius_m
+                && (specimen.positions[p].z - x0.z).abs() < specimen.params.radius_m
+        })
+        .max_by(|&a, &b| specimen.positions[a].y.total_cmp(&specimen.positions[b].y))
+        .unwrap_or(p0);
+    fixed[6 * p0 + 1] = true;
+    fixed[6 * p0 + 2] = true;
+    fixed[6 * p1 + 2] = true;
+}
+
+/// Runs the test on `specimen` with `law`. Refuses a lattice whose infinite
+/// version has a zero-energy strain mode: its E or ν would be meaningless.
+pub fn run<'a>(
+    specimen: &'a Specimen,
+    law: &'a dyn BondLaw,
+    test: &TestParams,
+    options: &SolverOptions,
+) -> Result<UniaxialRun<'a>> {
+    test.validate()?;
+    super::periodic::check_lattice_stable(&specimen.params, law)?;
+    let mut system = System::new(specimen, law);
+    let probes = Probes::new(specimen, test.measurement_sphere_diameter_m);
+    if probes.sphere.len() < 2 {
+        return Err(Error::invalid(
+            "test.measurement_sphere_diameter_m",
+            test.measurement_sphere_diameter_m,
+            "large enough to hold at least 2 particle centres",
+        ));
+    }
+    let n = specimen.len();
+    let mut fixed = vec![false; 6 * n];
+    for &p in probes.left_grip.iter().chain(&probes.right_grip) {
+        match test.grips {
+            GripMode::Clamped => fixed[6 * p..6 * p + 6].iter_mut().for_each(|f| *f = true),
+            GripMode::Sliding => fixed[6 * p] = true,
+        }
+    }
+    if test.grips == GripMode::Sliding {
+        fix_lateral_gauge(specimen, &probes, &mut fixed);
+    }
+    let mut solver = StaticSolver::new(&system, fixed, options)?;
+    let mut state = State::reference(n);
+    let mut strains: Vec<(f64, bool)> = (1..=test.steps)
+        .map(|k| (test.strain * k as f64 / test.steps as f64, false))
+        .collect();
+    if test.unload {
+        strains.extend(
+            (0..test.steps)
+                .rev()
+                .map(|k| (test.strain * k as f64 / test.steps as f64, true)),
+        );
+    }
+    let mut path = Vec::with_capacity(strains.len());
+    let mut totals = SolveStats::default();
+    let mut peak: Option<UniaxialSummary> = None;
+    let x_mid = 0.5
+        * (specimen.positions[probes.left_grip[0]].x + specimen.positions[probes.right_grip[0]].x);
+    let mut last_strain = 0.0;
+    for (step, &(strain, unloading)) in strains.iter().enumerate() {
+        // Predictor: the previous solution scaled to the new strain (the
+        // response is nearly linear), or an affine axial field at the start,
+        // so that Newton starts near the answer instead of from a jump at
+        // the grips.
+        if last_strain == 0.0 {
+            for (u, x) in state.u.iter_mut().zip(&specimen.positions) {
+                u.x = strain * (x.x - x_mid);
+            }
+        } else {
+            let k = strain / last_strain;
+            state.u.iter_mut().for_each(|u| *u *= k);
+            for q in state.q.iter_mut() {
+                *q = UnitQuaternion::from_scaled_axis(q.scaled_axis() * k);
+            }
+        }
+        last_strain = strain;
+        let half = 0.5 * strain * probes.grip_length0;
+        for (&p, sign) in probes
+            .left_grip
+            .iter()
+            .map(|p| (p, -1.0))
+            .chain(probes.right_grip.iter().map(|p| (p, 1.0)))
+        {
+            state.u[p].x = sign * half;
+            if test.grips == GripMode::Clamped {
+                state.u[p].y = 0.0;
+                state.u[p].z = 0.0;
+                state.q[p] = UnitQuaternion::identity();
+            }
+        }
+        let stats = solver.solve(&system, &mut state)?;
+        system.commit(&state);
+        totals.iterations += stats.iterations;
+        totals.factorizations += stats.factorizations;
+        let responses = system.responses(&state, false);
+        let measurement = probes.measure(&system, &state, &responses);
+        let energy_j = responses.iter().filter_map(|r| r.energy).sum();
+        if !unloading && step + 1 == test.steps {
+            peak = Some(summary(&measurement));
+        }
+        path.push(PathPoint {
+            step: step + 1,
+            unloading,
+            measurement,
+            energy_j,
+            iterations: stats.iterations,
+            unbalanced_ratio: stats.unbalanced_ratio,
+        });
+    }
+    let result = UniaxialResult {
+        summary: peak.expect("at least one loading step"),
+        path,
+        particles: n,
+        bonds: specimen.bonds.len(),
+        coordination: specimen.coordination(),
+        particles_in_sphere: probes.sphere.len(),
+        grip_particles: probes.left_grip.len() + probes.right_grip.len(),
+        free_dofs: solver.free_dofs(),
+        factor_nonzeros: solver.factor_nnz(),
+        factorizations: totals.factorizations,
+        newton_iterations: totals.iterations,
+    };
+    Ok(UniaxialRun {
+        result,
+        system,
+        state,
+        probes,
+    })
+}

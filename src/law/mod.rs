@@ -1,0 +1,386 @@
+//! Bond laws behind one trait, split as YADE splits them:
+//! - *geometry* ([`BondKinematics`]): positions and rotations → the bond's
+//!   kinematic variables z = (r, ā), with r = x_j − x_i the branch vector
+//!   and ā = Q̄ n0 the reference bond direction n0 carried by the *mean*
+//!   rotation Q̄ of the two particles (the geodesic midpoint, i.e. the
+//!   normalised sum of their quaternions);
+//! - *physics* ([`BondPhysics`]): E*, kn/ks and the radius → kn, ks (the
+//!   deformability method, eq. 1), computed once per bond;
+//! - *law* ([`BondLaw::evaluate`]): z and the physics → energy, generalised
+//!   force ∂E/∂z and its Jacobian.
+//!
+//! Why the mean rotation: the contact-point shear of PFC's linear contact
+//! bond depends on θ_i + θ_j only, so counter-rotation of the two particles
+//! (the "gear" motion of BCC and SC sub-lattices) costs nothing at any
+//! configuration. Carrying n0 with each particle separately would give that
+//! motion a second-order energy that a prestress can make negative (a
+//! spurious instability); the midpoint rotation keeps it an exact mechanism
+//! and stays objective.
+//!
+//! The chain rule from z to the particles' six degrees of freedom lives here
+//! once ([`BondKinematics::to_particles`]), so a law never handles rotations.
+//! A new law is one new file in this folder plus one line in [`REGISTRY`].
+
+pub mod linear_contact;
+
+use crate::error::{Error, Result};
+use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+pub type Vector6 = SVector<f64, 6>;
+pub type Matrix6 = SMatrix<f64, 6, 6>;
+pub type Vector12 = SVector<f64, 12>;
+pub type Matrix12 = SMatrix<f64, 12, 12>;
+
+/// The bond-law section of an experiment file. Defaults are Table 1.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LawParams {
+    /// Registered law name (`rubberdem validate-law --list`).
+    pub name: String,
+    /// Particle effective modulus E* [Pa]; kn = π R E*/2 (eq. 1).
+    pub estar_pa: f64,
+    /// Normal-to-shear stiffness ratio kn/ks [-]; `inf` means ks = 0
+    /// (central bonds). Not YADE's `poisson`, which is ks/kn.
+    pub kn_over_ks: f64,
+    /// Inter-particle friction μ [-] (Table 1: 0.2). Echoed only: with
+    /// unbreakable bonds no contact ever slides.
+    pub friction: f64,
+    /// Extra parameters of a particular law, by name (SI units, named in the
+    /// law's documentation). Unknown names are refused by the law.
+    pub parameters: BTreeMap<String, f64>,
+}
+
+impl Default for LawParams {
+    fn default() -> Self {
+        LawParams {
+            name: linear_contact::NAME.to_string(),
+            estar_pa: 20e6,
+            kn_over_ks: 4.5,
+            friction: 0.2,
+            parameters: BTreeMap::new(),
+        }
+    }
+}
+
+impl LawParams {
+    /// Checks the fields every law shares.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.estar_pa.is_finite() && self.estar_pa > 0.0) {
+            return Err(Error::invalid(
+                "law.estar_pa",
+                self.estar_pa,
+                "a finite number > 0 [Pa]",
+            ));
+        }
+        if self.kn_over_ks.is_nan() || self.kn_over_ks <= 0.0 {
+            return Err(Error::invalid(
+                "law.kn_over_ks",
+                self.kn_over_ks,
+                "> 0, or inf for ks = 0",
+            ));
+        }
+        if !(self.friction.is_finite() && self.friction >= 0.0) {
+            return Err(Error::invalid("law.friction", self.friction, ">= 0"));
+        }
+        Ok(())
+    }
+
+    /// kn and ks of a bond between spheres of radius `radius`: the
+    /// deformability method of PFC, E* = 2 kn/(π R) (eq. 1).
+    pub fn stiffness(&self, radius: f64) -> (f64, f64) {
+        let kn = std::f64::consts::PI * radius * self.estar_pa / 2.0;
+        (kn, kn / self.kn_over_ks)
+    }
+
+    /// Refuses law-specific parameters not in `allowed`.
+    pub fn check_parameters(&self, allowed: &[&str]) -> Result<()> {
+        for k in self.parameters.keys() {
+            if !allowed.contains(&k.as_str()) {
+                return Err(Error::invalid(
+                    &format!("law.parameters.{k}"),
+                    self.parameters[k],
+                    &format!("a parameter of law `{}`: one of {allowed:?}", self.name),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Per-bond constants derived from the materials (YADE's "IPhys").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BondPhysics {
+    /// Normal stiffness [N/m].
+    pub kn: f64,
+    /// Shear stiffness [N/m].
+    pub ks: f64,
+    /// Reference centre distance δ0 [m].
+    pub length0: f64,
+}
+
+/// The bond's kinematic variables z = (r, ā) (YADE's "IGeom"), with what
+/// the chain rule needs to map derivatives back to the particles.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BondKinematics {
+    /// Branch vector x_j − x_i [m].
+    pub r: Vector3<f64>,
+    /// Reference direction n0 carried by the mean rotation of i and j.
+    pub a: Vector3<f64>,
+    /// Half relative rotation p = q_i q̄⁻¹ = (c, v) as a quaternion's scalar
+    /// and vector parts (p = identity when both particles rotate alike).
+    pub half_c: f64,
+    pub half_v: Vector3<f64>,
+}
+
+/// A law's answer for one bond, in the variables z = (r, ā).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BondResponse {
+    /// Stored energy [J]; None for a law that has none (dissipative).
+    pub energy: Option<f64>,
+    /// Generalised force ∂E/∂z (for non-elastic laws: the force law itself).
+    pub grad: Vector6,
+    /// Jacobian of `grad` with respect to z (the energy's Hessian if elastic).
+    pub hess: Matrix6,
+}
+
+/// Forces and tangent of one bond in the particles' degrees of freedom
+/// q = (x_i, ω_i, x_j, ω_j), with ω the incremental rotation vector.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParticleResponse {
+    /// ∂E/∂q: minus the forces and torques the bond exerts on i and j.
+    pub grad: Vector12,
+    /// Tangent stiffness ∂²E/∂q² in the incremental-rotation chart.
+    pub hess: Matrix12,
+    pub energy: Option<f64>,
+}
+
+impl ParticleResponse {
+    /// Force the bond exerts on particle i [N].
+    pub fn force_i(&self) -> Vector3<f64> {
+        -self.grad.fixed_rows::<3>(0).into_owned()
+    }
+    /// Torque the bond exerts on particle i [N m].
+    pub fn torque_i(&self) -> Vector3<f64> {
+        -self.grad.fixed_rows::<3>(3).into_owned()
+    }
+    /// Force the bond exerts on particle j [N].
+    pub fn force_j(&self) -> Vector3<f64> {
+        -self.grad.fixed_rows::<3>(6).into_owned()
+    }
+    /// Torque the bond exerts on particle j [N m].
+    pub fn torque_j(&self) -> Vector3<f64> {
+        -self.grad.fixed_rows::<3>(9).into_owned()
+    }
+}
+
+/// Skew matrix [a]× with [a]× v = a × v.
+pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
+}
+
+impl BondKinematics {
+    /// Geometry of a bond with reference branch vector `r0` between
+    /// particles at `x_i`, `x_j` with rotations `q_i`, `q_j` from the reference.
+    pub fn new(
+        r0: &Vector3<f64>,
+        x_i: &Vector3<f64>,
+        x_j: &Vector3<f64>,
+        q_i: &UnitQuaternion<f64>,
+        q_j: &UnitQuaternion<f64>,
+    ) -> Self {
+        Self::from_branch(r0, x_j - x_i, q_i, q_j)
+    }
+
+    /// As [`BondKinematics::new`], from the current branch vector.
+    pub fn from_branch(
+        r0: &Vector3<f64>,
+        r: Vector3<f64>,
+        q_i: &UnitQuaternion<f64>,
+        q_j: &UnitQuaternion<f64>,
+    ) -> Self {
+        let qi = q_i.quaternion();
+        // q and −q are the same rotation: take the nearer representative.
+        let qj = if qi.dot(q_j.quaternion()) < 0.0 {
+            -q_j.quaternion()
+        } else {
+            *q_j.quaternion()
+        };
+        let mean = UnitQuaternion::new_normalize(qi + qj);
+        let half = UnitQuaternion::new_unchecked(*qi) * mean.inverse();
+        BondKinematics {
+            r,
+            a: mean * r0.normalize(),
+            half_c: half.w,
+            half_v: half.imag(),
+        }
+    }
+
+    /// The undeformed state of a bond.
+    pub fn reference(r0: &Vector3<f64>) -> Self {
+        BondKinematics {
+            r: *r0,
+            a: r0.normalize(),
+            half_c: 1.0,
+            half_v: Vector3::zeros(),
+        }
+    }
+
+    /// Chain rule from z = (r, ā) to q = (x_i, ω_i, x_j, ω_j), where ω are
+    /// incremental rotation vectors (Q ← exp([ω]×) Q). The mean rotation
+    /// turns by ψ = ψ1 + ψ2 + O(ω³) with, for p = (c, v) and d = ω_i − ω_j,
+    ///   ψ1 = ½(ω_i + ω_j) + d × v/(2c),
+    ///   ψ2 = −(|ω_i|² − |ω_j|²) v/(8c) + (c(ω_i + ω_j) + d × v)(d·v)/(8c²)
+    /// (the normalised quaternion sum expanded to second order), and ā turns as
+    /// exp([ψ]×) ā = ā + ψ × ā + ½ ψ × (ψ × ā). Both second-order terms
+    /// enter the tangent, which is therefore the exact Hessian of
+    /// E(x, exp(ω)Q) at ω = 0.
+    pub fn to_particles(&self, resp: &BondResponse, with_tangent: bool) -> ParticleResponse {
+        let id: Matrix3<f64> = Matrix3::identity();
+        let (c, v) = (self.half_c, self.half_v);
+        let vx = skew(&v);
+        // dψ = A_i ω_i + A_j ω_j to first order.
+        let a_i = 0.5 * id - vx / (2.0 * c);
+        let a_j = 0.5 * id + vx / (2.0 * c);
+        let ax = skew(&self.a);
+        let g_r = resp.grad.fixed_rows::<3>(0).into_owned();
+        let g_a = resp.grad.fixed_rows::<3>(3).into_owned();
+        // ∂E/∂ψ: dā = ψ × ā = −[ā]× ψ.
+        let w = self.a.cross(&g_a);
+        let mut grad = Vector12::zeros();
+        grad.fixed_rows_mut::<3>(0).copy_from(&(-g_r));
+        grad.fixed_rows_mut::<3>(3)
+            .copy_from(&(a_i.transpose() * w));
+        grad.fixed_rows_mut::<3>(6).copy_from(&g_r);
+        grad.fixed_rows_mut::<3>(9)
+            .copy_from(&(a_j.transpose() * w));
+        if !with_tangent {
+            return ParticleResponse {
+                grad,
+                hess: Matrix12::zeros(),
+                energy: resp.energy,
+            };
+        }
+        let h_rr = resp.hess.fixed_view::<3, 3>(0, 0).into_owned();
+        let h_ra = resp.hess.fixed_view::<3, 3>(0, 3).into_owned();
+        let h_aa = resp.hess.fixed_view::<3, 3>(3, 3).into_owned();
+        let ja = [-ax * a_i, -ax * a_j];
+        let amap = [a_i, a_j];
+        // Curvature of ā(ψ) (½ ψ × (ψ × ā)), in ψ.
+        let curv =
+            0.5 * (g_a * self.a.transpose() + self.a * g_a.transpose()) - g_a.dot(&self.a) * id;
+        let mut hess = Matrix12::zeros();
+        let mut put = |r0: usize, c0: usize, m: Matrix3<f64>| {
+            hess.fixed_view_mut::<3, 3>(r0, c0).copy_from(&m);
+        };
+        put(0, 0, h_rr);
+        put(6, 6, h_rr);
+        put(0, 6, -h_rr);
+        put(6, 0, -h_rr);
+        for (k, off) in [(0usize, 3usize), (1, 9)] {
+            let x_w = h_ra * ja[k];
+            put(6, off, x_w);
+            put(off, 6, x_w.transpose());
+            put(0, off, -x_w);
+            put(off, 0, -x_w.transpose());
+        }
+        // ψ2 terms: w·ψ2 = −(w·v)(|ω_i|² − |ω_j|²)/(8c)
+        //                + (α·ω)(β·ω), β = (v, −v),
+        //   α = (c w/2 + (v × w)/2, c w/2 − (v × w)/2)/(4c²).
+        let vw = v.cross(&w);
+        let alpha = [
+            (0.5 * c * w + 0.5 * vw) / (4.0 * c * c),
+            (0.5 * c * w - 0.5 * vw) / (4.0 * c * c),
+        ];
+        let beta = [v, -v];
+        let quad = -(w.dot(&v)) / (4.0 * c);
+        for (k, ok) in [(0usize, 3usize), (1, 9)] {
+            for (l, ol) in [(0usize, 3usize), (1, 9)] {
+                let mut m = ja[k].transpose() * h_aa * ja[l] + amap[k].transpose() * curv * amap[l];
+                m += alpha[k] * beta[l].transpose() + beta[k] * alpha[l].transpose();
+                if k == l {
+                    m += if k == 0 { quad } else { -quad } * id;
+                }
+                put(ok, ol, m);
+            }
+        }
+        ParticleResponse {
+            grad,
+            hess,
+            energy: resp.energy,
+        }
+    }
+}
+
+/// A bond law: forces and tangent of one bond from its kinematics.
+///
+/// Use for: any pairwise bond between two spheres with six degrees of
+/// freedom each, transmitting force but no moment of its own (contact
+/// bonds). Technical note: laws see only z = (r, ā), so a law is objective
+/// if its energy is invariant under a common rotation of r and ā.
+pub trait BondLaw: Send + Sync + std::fmt::Debug {
+    /// Registered name.
+    fn name(&self) -> &str;
+
+    /// Per-bond constants for spheres of (grown) radius `radius` and a bond
+    /// of reference length `length0`.
+    fn physics(&self, radius: f64, length0: f64) -> BondPhysics;
+
+    /// Whether the law derives from an energy (hyperelastic, no dissipation).
+    fn is_elastic(&self) -> bool {
+        true
+    }
+
+    /// Number of history variables stored per bond (0 for elastic laws).
+    fn state_len(&self) -> usize {
+        0
+    }
+
+    /// Energy, generalised force and its Jacobian for one bond.
+    fn evaluate(&self, phys: &BondPhysics, kin: &BondKinematics, state: &[f64]) -> BondResponse;
+
+    /// Updates the history variables once a load step has converged.
+    fn commit(&self, _phys: &BondPhysics, _kin: &BondKinematics, _state: &mut [f64]) {}
+
+    /// Normal and shear stiffness of the bond at the reference state, for
+    /// the small-strain lattice theory and the patch test.
+    fn small_strain_stiffness(&self, phys: &BondPhysics) -> (f64, f64) {
+        (phys.kn, phys.ks)
+    }
+
+    /// The bond's response in particle degrees of freedom (the tangent is
+    /// left zero unless `with_tangent`).
+    fn particle_response(
+        &self,
+        phys: &BondPhysics,
+        kin: &BondKinematics,
+        state: &[f64],
+        with_tangent: bool,
+    ) -> ParticleResponse {
+        kin.to_particles(&self.evaluate(phys, kin, state), with_tangent)
+    }
+}
+
+/// One registered law: its name, a one-line summary and its constructor.
+pub struct LawEntry {
+    pub name: &'static str,
+    pub summary: &'static str,
+    pub build: fn(&LawParams) -> Result<Box<dyn BondLaw>>,
+}
+
+/// Every law the crate ships. Adding a law: one file, one line here.
+pub const REGISTRY: &[LawEntry] = &[linear_contact::ENTRY];
+
+/// Builds the law named in `params`, after checking the shared fields.
+pub fn build(params: &LawParams) -> Result<Box<dyn BondLaw>> {
+    params.validate()?;
+    let entry = REGISTRY
+        .iter()
+        .find(|e| e.name == params.name)
+        .ok_or_else(|| {
+            let names: Vec<&str> = REGISTRY.iter().map(|e| e.name).collect();
+            Error::invalid("law.name", &params.name, &format!("one of {names:?}"))
+        })?;
+    (entry.build)(params)
+}

@@ -1,0 +1,16 @@
+//! rubberdem: a bonded-particle DEM engine for rubber-like specimens built
+//! as regular sphere packings joined by contact bonds (Ren, Cheng & Xu, "A
+//! DEM method for simulating rubber tyre"), with exact lattice theory to
+//! verify it. Data flows one way through the modules:
+//! specimen → law → theory → solver → experiment → io.
+
+pub mod error;
+pub mod experiment;
+pub mod io;
+pub mod law;
+pub mod specimen;
+pub mod summary;
+pub mod theory;
+
+pub use error::{Error, Result};
+pub mod solver;

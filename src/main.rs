@@ -1,0 +1,223 @@
+//! The rubberdem command line: a thin layer over the library.
+
+use clap::{Parser, Subcommand};
+use rubberdem::experiment::periodic;
+use rubberdem::io::{self, Experiment};
+use rubberdem::law::{self, LawParams};
+use rubberdem::specimen::{Packing, SpecimenParams};
+use rubberdem::{summary, Error, Result};
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(
+    name = "rubberdem",
+    version,
+    about = "Bonded-particle DEM of rubber-like specimens (regular sphere packings with contact bonds), with exact lattice theory"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Uniaxial test of an experiment file (TOML; every field defaults to the
+    /// paper's 10 mm BCC cube, Table 1, 1 % tension). Prints E and ν of the
+    /// finite specimen beside the infinite lattice's exact values.
+    Run {
+        /// Experiment file; omitted = the embedded defaults (the paper's test).
+        file: Option<PathBuf>,
+        /// Write the JSON summary here (atomically).
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Write the load path as CSV here (atomically).
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        /// Worker threads (0 = all cores); results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Elastic constants of the infinite (periodic) lattice.
+    Periodic {
+        /// Packing: sc, bcc, fcc or hcp.
+        #[arg(long, default_value = "bcc")]
+        packing: String,
+        /// Normal-to-shear stiffness ratio kn/ks [-] (`inf`: ks = 0).
+        #[arg(long, default_value_t = 4.5)]
+        kn_over_ks: f64,
+        /// Particle effective modulus E* [Pa].
+        #[arg(long, default_value_t = 20e6)]
+        estar_pa: f64,
+        /// Particle radius before growth [m].
+        #[arg(long, default_value_t = 3e-4)]
+        radius_m: f64,
+        /// Overlap by eq. 3, as a fraction in [0, 0.3).
+        #[arg(long, default_value_t = 0.0)]
+        overlap: f64,
+        /// Conventional cells per edge of the periodic box.
+        #[arg(long, default_value_t = 2)]
+        cells: usize,
+        /// Write the JSON result here (atomically).
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
+}
+
+fn write_outputs(
+    json: Option<&PathBuf>,
+    json_text: &str,
+    csv: Option<(&PathBuf, String)>,
+) -> Result<()> {
+    // Both documents exist in memory before either file is touched.
+    if let Some(p) = json {
+        io::write_atomic(p, json_text.as_bytes())?;
+    }
+    if let Some((p, text)) = csv {
+        io::write_atomic(p, text.as_bytes())?;
+    }
+    Ok(())
+}
+
+fn mpa(pa: f64) -> String {
+    format!("{:.4} MPa", pa / 1e6)
+}
+
+fn execute(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Run {
+            file,
+            json,
+            csv,
+            threads,
+        } => {
+            let mut exp = match &file {
+                Some(f) => Experiment::load(f)?,
+                None => Experiment::default(),
+            };
+            if let Some(t) = threads {
+                exp.solver.threads = t;
+            }
+            let json = json.or(exp.output.json.clone().map(PathBuf::from));
+            let csv = csv.or(exp.output.csv.clone().map(PathBuf::from));
+            let s = summary::run(&exp)?;
+            let sp = &exp.specimen;
+            println!(
+                "specimen: {} {:.4} x {:.4} x {:.4} m, R = {:.3e} m, overlap {:.2} %: {} particles, {} bonds, coordination {:.3}",
+                sp.packing,
+                sp.length_m,
+                sp.width_m,
+                sp.width_m,
+                sp.radius_m,
+                100.0 * sp.overlap,
+                s.particles,
+                s.bonds,
+                s.coordination
+            );
+            println!(
+                "law: {}, E* = {}, kn/ks = {} -> kn = {:.4e} N/m, ks = {:.4e} N/m",
+                exp.law.name,
+                mpa(exp.law.estar_pa),
+                exp.law.kn_over_ks,
+                s.kn_n_per_m,
+                s.ks_n_per_m
+            );
+            println!(
+                "infinite lattice (periodic): E = {}, nu = {:.4} (y {:.4}, z {:.4})",
+                mpa(s.periodic.young_modulus_pa),
+                s.periodic.poisson_ratio,
+                s.periodic.poisson_ratio_y,
+                s.periodic.poisson_ratio_z
+            );
+            if let Some(c) = &s.closed_form {
+                println!(
+                    "closed form [100]:           E = {}, nu = {:.4}",
+                    mpa(c.young_modulus_pa),
+                    c.poisson_ratio
+                );
+            }
+            let m = &s.measurements;
+            println!(
+                "finite specimen, {:?} grips, strain {:+.3} %: E = {}, nu (eq. 2) = {:.4} (y {:.4}, z {:.4})",
+                exp.test.grips,
+                100.0 * exp.test.strain,
+                mpa(m.young_modulus_pa),
+                m.poisson_ratio,
+                m.poisson_ratio_y,
+                m.poisson_ratio_z
+            );
+            println!(
+                "  other conventions: E from grip force / D0^2 = {}, / occupied area = {}, E from sphere strain = {}, nu from sphere strain = {:.4}",
+                mpa(m.young_modulus_grip_pa),
+                mpa(m.young_modulus_grip_occupied_pa),
+                mpa(m.young_modulus_sphere_strain_pa),
+                0.5 * (m.poisson_ratio_sphere_y + m.poisson_ratio_sphere_z)
+            );
+            let last = s.specimen.path.last().expect("path");
+            println!(
+                "solver: {} Newton iterations, {} factorisations, final unbalanced-force ratio {:.2e}; {:.3} s",
+                s.specimen.newton_iterations, s.specimen.factorizations, last.unbalanced_ratio, s.wall_time_s
+            );
+            write_outputs(
+                json.as_ref(),
+                &io::to_json(&s),
+                csv.as_ref().map(|p| (p, io::path_csv(&s.specimen.path))),
+            )
+        }
+        Command::Periodic {
+            packing,
+            kn_over_ks,
+            estar_pa,
+            radius_m,
+            overlap,
+            cells,
+            json,
+        } => {
+            let packing = Packing::parse(&packing)
+                .ok_or_else(|| Error::invalid("--packing", &packing, "sc, bcc, fcc or hcp"))?;
+            let sp = SpecimenParams {
+                packing,
+                radius_m,
+                overlap,
+                ..SpecimenParams::default()
+            };
+            let lp = LawParams {
+                estar_pa,
+                kn_over_ks,
+                ..LawParams::default()
+            };
+            let law = law::build(&lp)?;
+            let r = periodic::run(&sp, law.as_ref(), cells)?;
+            println!(
+                "{packing} periodic cell ({} particles, {} bonds, coordination {:.3}): E = {}, nu = {:.4} (y {:.4}, z {:.4})",
+                r.particles,
+                r.bonds,
+                r.coordination,
+                mpa(r.young_modulus_pa),
+                r.poisson_ratio,
+                r.poisson_ratio_y,
+                r.poisson_ratio_z
+            );
+            #[derive(serde::Serialize)]
+            struct Out<'a> {
+                #[serde(flatten)]
+                result: &'a periodic::PeriodicResult,
+                specimen: SpecimenParams,
+                law: LawParams,
+            }
+            let text = io::to_json(&Out {
+                result: &r,
+                specimen: sp,
+                law: lp,
+            });
+            write_outputs(json.as_ref(), &text, None)
+        }
+    }
+}
+
+fn main() {
+    let cli = Cli::parse();
+    if let Err(e) = execute(cli) {
+        eprintln!("error: {e}");
+        std::process::exit(e.exit_code());
+    }
+}

@@ -1,0 +1,219 @@
+//! Solvers. [`System`] binds a specimen to a bond law and evaluates all
+//! bonds for a [`State`]; [`statics`] finds equilibrium directly by Newton's
+//! method on the energy, with the sparse factorisation of [`sparse`].
+
+pub mod sparse;
+pub mod statics;
+
+use crate::law::{BondKinematics, BondLaw, BondPhysics, ParticleResponse};
+use crate::specimen::Specimen;
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Tolerances and parallelism of the solvers, in one place.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+#[non_exhaustive]
+pub struct SolverOptions {
+    /// Target unbalanced-force ratio: mean unbalanced force over the free
+    /// particles / mean bond force (PFC's ratio; the paper used 1e-6).
+    pub tolerance: f64,
+    /// Newton iterations allowed per load step.
+    pub max_iterations: usize,
+    /// Length that scales rotations into the unknowns (ψ = ℓ θ) so that the
+    /// tangent is well conditioned in any unit system [m]; 0 = particle radius.
+    pub rotation_scale_m: f64,
+    /// Worker threads (0 = all cores). Results do not depend on it.
+    pub threads: usize,
+    /// Diagonal shift σ/max(diag K) that lets the tangent of a specimen with
+    /// floppy (zero-energy) modes be factorised; Newton removes its effect.
+    pub floppy_shift: f64,
+    /// A converged state counts as stable if its tangent plus this shift
+    /// (relative to max diag K) is positive definite: zero-energy modes that
+    /// a prestress softens by less than this, and that the load does not
+    /// excite, stay at rest as in a DEM run from rest; a real buckling mode
+    /// is far stiffer in magnitude and is reported.
+    pub stability_shift: f64,
+}
+
+impl Default for SolverOptions {
+    fn default() -> Self {
+        SolverOptions {
+            tolerance: 1e-10,
+            max_iterations: 40,
+            rotation_scale_m: 0.0,
+            threads: 0,
+            floppy_shift: 1e-8,
+            stability_shift: 1e-6,
+        }
+    }
+}
+
+impl SolverOptions {
+    pub fn validate(&self) -> crate::Result<()> {
+        if !(self.tolerance.is_finite() && self.tolerance > 0.0 && self.tolerance < 1.0) {
+            return Err(crate::Error::invalid(
+                "solver.tolerance",
+                self.tolerance,
+                "(0, 1)",
+            ));
+        }
+        if self.max_iterations == 0 || self.max_iterations > 10_000 {
+            return Err(crate::Error::invalid(
+                "solver.max_iterations",
+                self.max_iterations,
+                "1 to 10000",
+            ));
+        }
+        if !(self.rotation_scale_m.is_finite() && self.rotation_scale_m >= 0.0) {
+            return Err(crate::Error::invalid(
+                "solver.rotation_scale_m",
+                self.rotation_scale_m,
+                ">= 0 (0 = radius)",
+            ));
+        }
+        if !(self.floppy_shift.is_finite() && self.floppy_shift > 0.0 && self.floppy_shift < 1e-2) {
+            return Err(crate::Error::invalid(
+                "solver.floppy_shift",
+                self.floppy_shift,
+                "(0, 1e-2)",
+            ));
+        }
+        if !(self.stability_shift.is_finite()
+            && self.stability_shift >= self.floppy_shift
+            && self.stability_shift < 1e-2)
+        {
+            return Err(crate::Error::invalid(
+                "solver.stability_shift",
+                self.stability_shift,
+                "[floppy_shift, 1e-2)",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Positions and rotations of every particle, plus the displacement
+/// gradient of a periodic box (zero for a finite specimen).
+#[derive(Debug, Clone, PartialEq)]
+pub struct State {
+    /// Particle displacements from the reference centres [m] (for a periodic
+    /// cell, the fluctuation on top of the affine part).
+    pub u: Vec<Vector3<f64>>,
+    /// Particle rotations from the reference orientation.
+    pub q: Vec<UnitQuaternion<f64>>,
+    /// Displacement gradient H of the periodic box: r = (I + H) r0 + u_j − u_i.
+    pub box_gradient: Matrix3<f64>,
+}
+
+impl State {
+    pub fn reference(n: usize) -> Self {
+        State {
+            u: vec![Vector3::zeros(); n],
+            q: vec![UnitQuaternion::identity(); n],
+            box_gradient: Matrix3::zeros(),
+        }
+    }
+}
+
+/// A specimen bound to a bond law, with per-bond physics and history.
+pub struct System<'a> {
+    pub specimen: &'a Specimen,
+    pub law: &'a dyn BondLaw,
+    pub physics: Vec<BondPhysics>,
+    /// History variables, `law.state_len()` per bond.
+    pub history: Vec<f64>,
+}
+
+impl<'a> System<'a> {
+    pub fn new(specimen: &'a Specimen, law: &'a dyn BondLaw) -> Self {
+        let r = specimen.radius();
+        let physics = specimen
+            .bonds
+            .iter()
+            .map(|b| law.physics(r, b.length0()))
+            .collect();
+        System {
+            specimen,
+            law,
+            physics,
+            history: vec![0.0; law.state_len() * specimen.bonds.len()],
+        }
+    }
+
+    fn history_of(&self, b: usize) -> &[f64] {
+        let m = self.law.state_len();
+        &self.history[b * m..(b + 1) * m]
+    }
+
+    /// Kinematics of bond `b` in `state`.
+    pub fn kinematics(&self, state: &State, b: usize) -> BondKinematics {
+        let bond = &self.specimen.bonds[b];
+        let (i, j) = (bond.i.index(), bond.j.index());
+        let r0 = bond.r0;
+        let r = r0 + state.box_gradient * r0 + state.u[j] - state.u[i];
+        BondKinematics::from_branch(&r0, r, &state.q[i], &state.q[j])
+    }
+
+    /// Every bond's response, computed in parallel; the order of the output
+    /// is the bond order, so results are identical for any thread count.
+    pub fn responses(&self, state: &State, with_tangent: bool) -> Vec<ParticleResponse> {
+        (0..self.specimen.bonds.len())
+            .into_par_iter()
+            .with_min_len(256)
+            .map(|b| {
+                let kin = self.kinematics(state, b);
+                self.law
+                    .particle_response(&self.physics[b], &kin, self.history_of(b), with_tangent)
+            })
+            .collect()
+    }
+
+    /// Total stored energy [J] (None if the law has no energy).
+    pub fn energy(&self, state: &State) -> Option<f64> {
+        self.responses(state, false).iter().map(|r| r.energy).sum()
+    }
+
+    /// Net force and torque the bonds exert on each particle, summed in bond
+    /// order (deterministic).
+    pub fn particle_loads(
+        &self,
+        responses: &[ParticleResponse],
+    ) -> Vec<(Vector3<f64>, Vector3<f64>)> {
+        let mut out = vec![(Vector3::zeros(), Vector3::zeros()); self.specimen.len()];
+        for (bond, r) in self.specimen.bonds.iter().zip(responses) {
+            let (i, j) = (bond.i.index(), bond.j.index());
+            out[i].0 += r.force_i();
+            out[i].1 += r.torque_i();
+            out[j].0 += r.force_j();
+            out[j].1 += r.torque_j();
+        }
+        out
+    }
+
+    /// Commits the history of every bond once a load step has converged.
+    pub fn commit(&mut self, state: &State) {
+        let m = self.law.state_len();
+        if m == 0 {
+            return;
+        }
+        for b in 0..self.specimen.bonds.len() {
+            let kin = self.kinematics(state, b);
+            let phys = self.physics[b];
+            self.law
+                .commit(&phys, &kin, &mut self.history[b * m..(b + 1) * m]);
+        }
+    }
+}
+
+/// Runs `f` on a rayon pool with `threads` workers (0 = all cores).
+pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    if threads == 0 {
+        return f();
+    }
+    match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+        Ok(pool) => pool.install(f),
+        Err(_) => f(),
+    }
+}

@@ -1,0 +1,377 @@
+//! Implicit statics: equilibrium by Newton's method on the total bond
+//! energy, with prescribed degrees of freedom eliminated. The tangent is the
+//! energy's Hessian in the incremental-rotation chart (symmetric), factorised
+//! by sparse Cholesky and reused while it still converges fast (modified
+//! Newton), refreshed when it does not.
+
+use super::sparse::{Factor, Factorizer, LowerPattern};
+use super::{SolverOptions, State, System};
+use crate::error::{Error, Result};
+use crate::law::ParticleResponse;
+use nalgebra::{UnitQuaternion, Vector3};
+use rayon::prelude::*;
+use serde::Serialize;
+
+const NONE: u32 = u32::MAX;
+
+/// Convergence record of one static solve.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct SolveStats {
+    pub iterations: usize,
+    pub factorizations: usize,
+    /// Final unbalanced-force ratio (mean unbalanced / mean bond force).
+    pub unbalanced_ratio: f64,
+}
+
+/// A static solver for one system and one set of prescribed degrees of
+/// freedom (6 per particle: u_x, u_y, u_z, θ_x, θ_y, θ_z).
+pub struct StaticSolver {
+    options: SolverOptions,
+    /// Rotation scale ℓ: the unknowns are (u, ℓ θ).
+    ell: f64,
+    fixed: Vec<bool>,
+    free_index: Vec<u32>,
+    nfree: usize,
+    pattern: LowerPattern,
+    diag_slots: Vec<[u32; 36]>,
+    off_slots: Vec<[u32; 36]>,
+    factorizer: Factorizer,
+    factor: Option<Factor>,
+    values: Vec<f64>,
+}
+
+impl StaticSolver {
+    /// Sets up the sparsity pattern and its symbolic factorisation.
+    pub fn new(system: &System, fixed: Vec<bool>, options: &SolverOptions) -> Result<Self> {
+        options.validate()?;
+        let n = system.specimen.len();
+        assert_eq!(fixed.len(), 6 * n);
+        let mut free_index = vec![NONE; 6 * n];
+        let mut nfree = 0usize;
+        for (k, f) in fixed.iter().enumerate() {
+            if !f {
+                free_index[k] = nfree as u32;
+                nfree += 1;
+            }
+        }
+        let block = |p: usize, q: usize, lower_only: bool| -> Vec<(usize, (usize, usize))> {
+            let mut out = Vec::new();
+            for a in 0..6 {
+                for b in 0..6 {
+                    let (r, c) = (free_index[6 * p + a], free_index[6 * q + b]);
+                    if r != NONE && c != NONE && (!lower_only || r >= c) {
+                        out.push((a * 6 + b, (r as usize, c as usize)));
+                    }
+                }
+            }
+            out
+        };
+        let mut entries = Vec::new();
+        for p in 0..n {
+            entries.extend(block(p, p, true).into_iter().map(|e| e.1));
+        }
+        for bond in &system.specimen.bonds {
+            let (i, j) = (bond.i.index(), bond.j.index());
+            if i != j {
+                entries.extend(block(j, i, false).into_iter().map(|e| e.1));
+            }
+        }
+        let pattern = LowerPattern::from_entries(nfree, entries);
+        let slots = |p: usize, q: usize, lower_only: bool| -> [u32; 36] {
+            let mut s = [NONE; 36];
+            for (k, (r, c)) in block(p, q, lower_only) {
+                s[k] = pattern.slot(r, c) as u32;
+            }
+            s
+        };
+        let diag_slots = (0..n).map(|p| slots(p, p, true)).collect();
+        let off_slots = system
+            .specimen
+            .bonds
+            .iter()
+            .map(|b| {
+                if b.i == b.j {
+                    [NONE; 36]
+                } else {
+                    slots(b.j.index(), b.i.index(), false)
+                }
+            })
+            .collect();
+        let par = faer::Par::Seq;
+        let factorizer = Factorizer::new(&pattern, par)?;
+        let ell = if options.rotation_scale_m > 0.0 {
+            options.rotation_scale_m
+        } else {
+            system.specimen.radius()
+        };
+        let values = vec![0.0; pattern.nnz()];
+        Ok(StaticSolver {
+            options: options.clone(),
+            ell,
+            fixed,
+            free_index,
+            nfree,
+            pattern,
+            diag_slots,
+            off_slots,
+            factorizer,
+            factor: None,
+            values,
+        })
+    }
+
+    pub fn free_dofs(&self) -> usize {
+        self.nfree
+    }
+
+    /// Nonzeros of the Cholesky factor.
+    pub fn factor_nnz(&self) -> usize {
+        self.factorizer.factor_nnz()
+    }
+
+    fn scale(&self, k: usize) -> f64 {
+        if k % 6 < 3 {
+            1.0
+        } else {
+            1.0 / self.ell
+        }
+    }
+
+    /// Fills the tangent values in bond order (deterministic).
+    fn assemble(&mut self, system: &System, responses: &[ParticleResponse]) {
+        self.values.iter_mut().for_each(|v| *v = 0.0);
+        let s: [f64; 12] = std::array::from_fn(|k| self.scale(k));
+        for (b, (bond, r)) in system.specimen.bonds.iter().zip(responses).enumerate() {
+            let (i, j) = (bond.i.index(), bond.j.index());
+            let h = &r.hess;
+            let mut add = |slots: &[u32; 36], ro: usize, co: usize| {
+                for a in 0..6 {
+                    for c in 0..6 {
+                        let slot = slots[a * 6 + c];
+                        if slot != NONE {
+                            self.values[slot as usize] +=
+                                h[(ro + a, co + c)] * s[ro + a] * s[co + c];
+                        }
+                    }
+                }
+            };
+            add(&self.diag_slots[i], 0, 0);
+            add(&self.diag_slots[j], 6, 6);
+            if i == j {
+                add(&self.diag_slots[i], 0, 6);
+                add(&self.diag_slots[i], 6, 0);
+            } else {
+                add(&self.off_slots[b], 6, 0);
+            }
+        }
+    }
+
+    /// Adds a stiff spring, in the iteration matrix only, along every local
+    /// floppy mode: a null vector of a particle's own diagonal block (its
+    /// motion with all neighbours held), e.g. the twist and two hinges of a
+    /// particle with one bond, the hinge of an edge particle with two. These
+    /// modes are exact mechanisms whose direction turns as the specimen
+    /// deforms, so a reused tangent would see residual components along them;
+    /// the pin keeps the Newton update from amplifying those. The residual
+    /// is always the true energy gradient, so the converged state is an exact
+    /// equilibrium (a pinned mechanism carries no force).
+    fn pin_local_floppy_modes(&mut self) {
+        let max_diag = (0..self.nfree)
+            .map(|c| self.values[self.pattern.col_ptr[c]])
+            .fold(0.0f64, f64::max);
+        let pins: Vec<(usize, nalgebra::DMatrix<f64>)> = (0..self.diag_slots.len())
+            .into_par_iter()
+            .filter_map(|p| {
+                let slots = &self.diag_slots[p];
+                let free: Vec<usize> = (0..6).filter(|&a| slots[a * 6 + a] != NONE).collect();
+                let m = free.len();
+                if m == 0 {
+                    return None;
+                }
+                let mut block = nalgebra::DMatrix::<f64>::zeros(m, m);
+                for (x, &a) in free.iter().enumerate() {
+                    for (y, &b) in free.iter().enumerate() {
+                        let (r, c) = if a >= b { (a, b) } else { (b, a) };
+                        block[(x, y)] = self.values[slots[r * 6 + c] as usize];
+                    }
+                }
+                let eig = block.symmetric_eigen();
+                let mut add = nalgebra::DMatrix::<f64>::zeros(6, 6);
+                let mut any = false;
+                for (k, &lam) in eig.eigenvalues.iter().enumerate() {
+                    if lam < 1e-8 * max_diag {
+                        let v = eig.eigenvectors.column(k);
+                        for (x, &a) in free.iter().enumerate() {
+                            for (y, &b) in free.iter().enumerate() {
+                                add[(a, b)] += max_diag * v[x] * v[y];
+                            }
+                        }
+                        any = true;
+                    }
+                }
+                any.then_some((p, add))
+            })
+            .collect();
+        for (p, add) in pins {
+            let slots = &self.diag_slots[p];
+            for a in 0..6 {
+                for b in 0..=a {
+                    let slot = slots[a * 6 + b];
+                    if slot != NONE {
+                        self.values[slot as usize] += add[(a, b)];
+                    }
+                }
+            }
+        }
+    }
+
+    /// Gradient restricted to the free unknowns (scaled).
+    fn free_gradient(&self, system: &System, responses: &[ParticleResponse]) -> Vec<f64> {
+        let mut g = vec![0.0; self.nfree];
+        for (bond, r) in system.specimen.bonds.iter().zip(responses) {
+            for (p, off) in [(bond.i.index(), 0), (bond.j.index(), 6)] {
+                for a in 0..6 {
+                    let f = self.free_index[6 * p + a];
+                    if f != NONE {
+                        g[f as usize] += r.grad[off + a] * self.scale(a);
+                    }
+                }
+            }
+        }
+        g
+    }
+
+    /// Unbalanced-force ratio of `responses` over the free degrees of freedom.
+    pub fn unbalanced_ratio(&self, system: &System, responses: &[ParticleResponse]) -> f64 {
+        let loads = system.particle_loads(responses);
+        let (mut sum_f, mut count) = (0.0, 0usize);
+        for (p, (f, t)) in loads.iter().enumerate() {
+            let mut uf = Vector3::zeros();
+            let mut ut = Vector3::zeros();
+            let mut any = false;
+            for a in 0..3 {
+                if !self.fixed[6 * p + a] {
+                    uf[a] = f[a];
+                    any = true;
+                }
+                if !self.fixed[6 * p + 3 + a] {
+                    ut[a] = t[a] / self.ell;
+                    any = true;
+                }
+            }
+            if any {
+                sum_f += uf.norm().max(ut.norm());
+                count += 1;
+            }
+        }
+        let bond_mean = responses.iter().map(|r| r.force_j().norm()).sum::<f64>()
+            / responses.len().max(1) as f64;
+        let unbal = sum_f / count.max(1) as f64;
+        if unbal == 0.0 {
+            0.0
+        } else if bond_mean == 0.0 {
+            f64::INFINITY
+        } else {
+            unbal / bond_mean
+        }
+    }
+
+    /// Newton iterations to equilibrium from `state` (prescribed values
+    /// already set in it). Keeps the last factor for the next call.
+    pub fn solve(&mut self, system: &System, state: &mut State) -> Result<SolveStats> {
+        let mut stats = SolveStats::default();
+        let mut prev_ratio = f64::INFINITY;
+        let mut fresh = false;
+        let mut raised_shift = false;
+        loop {
+            let need_tangent = self.factor.is_none();
+            let mut responses = system.responses(state, need_tangent);
+            let ratio = self.unbalanced_ratio(system, &responses);
+            stats.unbalanced_ratio = ratio;
+            if ratio <= self.options.tolerance {
+                if raised_shift {
+                    // The iteration passed through states whose tangent was
+                    // indefinite; the equilibrium itself must be stable.
+                    self.assemble(system, &system.responses(state, true));
+                    self.pin_local_floppy_modes();
+                    self.factor = Some(self.factorizer.factor(
+                        &self.pattern,
+                        &self.values,
+                        self.options.stability_shift,
+                    )?);
+                    stats.factorizations += 1;
+                }
+                return Ok(stats);
+            }
+            if stats.iterations >= self.options.max_iterations {
+                return Err(Error::Solver(format!(
+                    "no equilibrium after {} Newton iterations: unbalanced-force ratio {ratio:.3e} > tolerance {:.1e}",
+                    stats.iterations, self.options.tolerance
+                )));
+            }
+            // A stale tangent that no longer contracts fast is refreshed.
+            if self.factor.is_some() && !fresh && ratio > 0.2 * prev_ratio {
+                self.factor = None;
+            }
+            if self.factor.is_none() {
+                if !need_tangent {
+                    responses = system.responses(state, true);
+                }
+                self.assemble(system, &responses);
+                self.pin_local_floppy_modes();
+                // Away from equilibrium the tangent may be indefinite (an
+                // unbalanced prestress softens some modes); a larger shift
+                // (Levenberg–Marquardt) keeps the iteration going, and the
+                // converged state is checked with the normal shift.
+                let mut shift = self.options.floppy_shift;
+                let factor = loop {
+                    match self.factorizer.factor(&self.pattern, &self.values, shift) {
+                        Ok(f) => break f,
+                        Err(e) if shift >= 1e-2 => return Err(e),
+                        Err(_) => {
+                            shift = (shift * 1e3).min(1e-2);
+                            raised_shift = true;
+                        }
+                    }
+                };
+                self.factor = Some(factor);
+                stats.factorizations += 1;
+                fresh = true;
+            } else {
+                fresh = false;
+            }
+            let mut delta = self.free_gradient(system, &responses);
+            delta.iter_mut().for_each(|v| *v = -*v);
+            self.factorizer
+                .solve_in_place(self.factor.as_ref().expect("factor present"), &mut delta);
+            if delta.iter().any(|v| !v.is_finite()) {
+                return Err(Error::Solver(
+                    "the linear solve produced non-finite values".into(),
+                ));
+            }
+            self.apply(state, &delta);
+            stats.iterations += 1;
+            prev_ratio = ratio;
+        }
+    }
+
+    /// x ← x + Δu; Q ← exp(Δψ/ℓ) Q.
+    fn apply(&self, state: &mut State, delta: &[f64]) {
+        for p in 0..state.u.len() {
+            let mut w = Vector3::zeros();
+            for a in 0..3 {
+                let f = self.free_index[6 * p + a];
+                if f != NONE {
+                    state.u[p][a] += delta[f as usize];
+                }
+                let f = self.free_index[6 * p + 3 + a];
+                if f != NONE {
+                    w[a] = delta[f as usize] / self.ell;
+                }
+            }
+            if w != Vector3::zeros() {
+                state.q[p] = UnitQuaternion::from_scaled_axis(w) * state.q[p];
+            }
+        }
+    }
+}

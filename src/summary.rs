@@ -1,0 +1,127 @@
+//! The `run` job: the gripped test of an experiment file, beside the
+//! periodic cell and the closed-form theory of the same lattice, as one
+//! JSON-serialisable summary with every measurement convention stated.
+
+use crate::error::Result;
+use crate::experiment::periodic::{self, PeriodicResult};
+use crate::experiment::uniaxial::{self, UniaxialResult, UniaxialSummary};
+use crate::io::Experiment;
+use crate::law;
+use crate::solver::with_threads;
+use crate::specimen::Specimen;
+use crate::theory;
+use serde::Serialize;
+use std::time::Instant;
+
+/// Closed-form [100] values of the nearest-neighbour lattice, if it has them.
+#[derive(Debug, Clone, Serialize)]
+pub struct ClosedForm {
+    pub c11_pa: f64,
+    pub c12_pa: f64,
+    pub c44_pa: f64,
+    pub young_modulus_pa: f64,
+    pub poisson_ratio: f64,
+}
+
+/// Everything `rubberdem run` reports.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunSummary {
+    /// Finite specimen: σ_sphere/ε_grip [Pa] (the paper's E).
+    pub young_modulus_pa: f64,
+    /// Finite specimen: eq. 2, mean of y and z.
+    pub poisson_ratio: f64,
+    pub poisson_ratio_y: f64,
+    pub poisson_ratio_z: f64,
+    pub particles: usize,
+    pub bonds: usize,
+    pub coordination: f64,
+    /// kn and ks of a bond [N/m] (eq. 1 with the grown radius).
+    pub kn_n_per_m: f64,
+    pub ks_n_per_m: f64,
+    /// Every measurement of the finite specimen at the target strain.
+    pub measurements: UniaxialSummary,
+    /// The infinite lattice (periodic cell, the law's own tangent).
+    pub periodic: PeriodicResult,
+    /// The closed form (SC, BCC, FCC nearest-neighbour lattices).
+    pub closed_form: Option<ClosedForm>,
+    pub specimen: UniaxialResult,
+    pub conventions: Conventions,
+    pub inputs: Experiment,
+    pub wall_time_s: f64,
+    pub version: &'static str,
+}
+
+/// The measurement conventions, stated in every summary (they move E by
+/// 5–50 % at small D0/R, so comparisons need identical definitions).
+#[derive(Debug, Clone, Serialize)]
+pub struct Conventions {
+    pub axial_strain: &'static str,
+    pub young_modulus: &'static str,
+    pub sphere_stress: &'static str,
+    pub poisson_ratio: &'static str,
+    pub grip_stress: &'static str,
+    pub sphere_strain: &'static str,
+    pub periodic: &'static str,
+}
+
+pub const CONVENTIONS: Conventions = Conventions {
+    axial_strain: "(L - L0)/L0, L = distance between the centres of the two grip layers",
+    young_modulus: "sphere stress sigma_xx / axial strain (the paper's E)",
+    sphere_stress: "(1/V) sum over particles with centre in the sphere of sum over their bonds of (contact point - centre) (x) bond force on the particle, tension positive; contact point = midpoint of the centres; V = N_in x lattice volume per site (porosity correction with the exact solid fraction); *_uncorrected uses the sphere volume",
+    poisson_ratio: "eq. 2: -((D - D0)/D0)/strain, D = centre-to-centre width of the mid-length slab (one conventional cell thick, particles with <= 2 bonds ignored), along y and z; poisson_ratio = their mean",
+    grip_stress: "mean grip reaction / nominal cross-section D0^2 (box width squared); *_occupied: / (centre width + layer spacing)^2, the area the particle layers occupy",
+    sphere_strain: "least-squares affine fit of the displacements of the particles in the sphere",
+    periodic: "infinite lattice: 6x6 stiffness with internal relaxation; E = 1/S11, nu_y = -S12/S11, nu_z = -S13/S11",
+};
+
+/// Runs the experiment: finite specimen, periodic cell and closed form.
+pub fn run(exp: &Experiment) -> Result<RunSummary> {
+    exp.validate()?;
+    let start = Instant::now();
+    let law = law::build(&exp.law)?;
+    with_threads(exp.solver.threads, || {
+        let specimen = Specimen::build(&exp.specimen)?;
+        let periodic = periodic::run(&exp.specimen, law.as_ref(), 2)?;
+        let run = uniaxial::run(&specimen, law.as_ref(), &exp.test, &exp.solver)?;
+        let r = specimen.radius();
+        let phys = law.physics(r, 2.0 * exp.specimen.radius_m);
+        let (kn, ks) = law.small_strain_stiffness(&phys);
+        let a = exp.specimen.packing.lattice_constant(exp.specimen.radius_m);
+        // The closed forms hold while only nearest neighbours are bonded.
+        let nn_only = (specimen.coordination() - exp.specimen.packing.coordination() as f64).abs()
+            < 1e-12
+            || periodic.coordination == exp.specimen.packing.coordination() as f64;
+        let closed_form = theory::cubic_closed_form(exp.specimen.packing, kn, ks, a)
+            .filter(|_| nn_only)
+            .and_then(|(c11, c12, c44)| {
+                let u = theory::cubic_matrix(c11, c12, c44).uniaxial_x().ok()?;
+                Some(ClosedForm {
+                    c11_pa: c11,
+                    c12_pa: c12,
+                    c44_pa: c44,
+                    young_modulus_pa: u.young_modulus_pa,
+                    poisson_ratio: u.poisson_ratio_1,
+                })
+            });
+        let s = run.result.summary;
+        Ok(RunSummary {
+            young_modulus_pa: s.young_modulus_pa,
+            poisson_ratio: s.poisson_ratio,
+            poisson_ratio_y: s.poisson_ratio_y,
+            poisson_ratio_z: s.poisson_ratio_z,
+            particles: specimen.len(),
+            bonds: specimen.bonds.len(),
+            coordination: specimen.coordination(),
+            kn_n_per_m: kn,
+            ks_n_per_m: ks,
+            measurements: s,
+            periodic,
+            closed_form,
+            specimen: run.result,
+            conventions: CONVENTIONS,
+            inputs: exp.clone(),
+            wall_time_s: start.elapsed().as_secs_f64(),
+            version: env!("CARGO_PKG_VERSION"),
+        })
+    })
+}
