@@ -77,7 +77,10 @@ fn zero_modes(packing: Packing, size: f64) -> (usize, Specimen) {
     let ell = s.radius();
     let mut k = DMatrix::<f64>::zeros(6 * n, 6 * n);
     for (b, r) in s.bonds.iter().zip(&resp) {
-        let idx: Vec<usize> = (0..6).map(|a| 6 * b.i.index() + a).chain((0..6).map(|a| 6 * b.j.index() + a)).collect();
+        let idx: Vec<usize> = (0..6)
+            .map(|a| 6 * b.i.index() + a)
+            .chain((0..6).map(|a| 6 * b.j.index() + a))
+            .collect();
         for x in 0..12 {
             for y in 0..12 {
                 let sx = if x % 6 < 3 { 1.0 } else { 1.0 / ell };
@@ -124,7 +127,11 @@ fn sc_zero_modes_are_rigid_plus_one_rotation_field_per_layer() {
     // particle of a box has ≥ 3 bonds, so no hinges.
     let (z, s) = zero_modes(Packing::Sc, 3.0e-3);
     let layers = |k: usize| {
-        let mut v: Vec<i64> = s.positions.iter().map(|p| (p[k] * 1e7).round() as i64).collect();
+        let mut v: Vec<i64> = s
+            .positions
+            .iter()
+            .map(|p| (p[k] * 1e7).round() as i64)
+            .collect();
         v.sort();
         v.dedup();
         v.len()

@@ -264,15 +264,16 @@ impl StaticSolver {
                 count += 1;
             }
         }
-        let bond_mean = responses.iter().map(|r| r.force_j().norm()).sum::<f64>()
-            / responses.len().max(1) as f64;
+        // The mean bond force, floored at the force of a 1e-6 bond strain so
+        // that the ratio stays meaningful at zero load (the unloaded state).
+        let nb = responses.len().max(1) as f64;
+        let floor = 1e-6 * system.physics.iter().map(|p| p.kn * p.length0).sum::<f64>() / nb;
+        let bond_mean = (responses.iter().map(|r| r.force_j().norm()).sum::<f64>() / nb).max(floor);
         let unbal = sum_f / count.max(1) as f64;
-        if unbal == 0.0 {
-            0.0
-        } else if bond_mean == 0.0 {
-            f64::INFINITY
-        } else {
+        if bond_mean > 0.0 {
             unbal / bond_mean
+        } else {
+            unbal
         }
     }
 
@@ -329,7 +330,7 @@ impl StaticSolver {
                         Ok(f) => break f,
                         Err(e) if shift >= 1e-2 => return Err(e),
                         Err(_) => {
-                            shift = (shift * 1e3).min(1e-2);
+                            shift = (shift * 10.0).min(1e-2);
                             raised_shift = true;
                         }
                     }

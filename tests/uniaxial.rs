@@ -1,0 +1,322 @@
+//! The gripped uniaxial test against independent values: energy
+//! conservation, reversibility, objectivity, finite-strain theory, the
+//! periodic limit, unit invariance and thread-count invariance.
+
+use nalgebra::{UnitQuaternion, Vector3};
+use rubberdem::experiment::{periodic, uniaxial, GripMode, TestParams};
+use rubberdem::law::{self, BondLaw, LawParams};
+use rubberdem::solver::{with_threads, SolverOptions};
+use rubberdem::specimen::{Packing, Specimen, SpecimenParams};
+use rubberdem::theory;
+
+fn cube(packing: Packing, size: f64) -> Specimen {
+    Specimen::build(&SpecimenParams {
+        packing,
+        length_m: size,
+        width_m: size,
+        ..SpecimenParams::default()
+    })
+    .unwrap()
+}
+
+fn law() -> Box<dyn BondLaw> {
+    law::build(&LawParams::default()).unwrap()
+}
+
+fn test(strain: f64, steps: usize, grips: GripMode, sphere: f64) -> TestParams {
+    TestParams {
+        strain,
+        steps,
+        grips,
+        unload: false,
+        measurement_sphere_diameter_m: sphere,
+    }
+}
+
+#[test]
+fn grip_work_equals_stored_energy_and_unloading_returns_to_start() {
+    for (packing, grips) in [
+        (Packing::Bcc, GripMode::Clamped),
+        (Packing::Fcc, GripMode::Clamped),
+        (Packing::Fcc, GripMode::Sliding),
+    ] {
+        {
+            let s = cube(packing, 3.5e-3);
+            let law = law();
+            let mut t = test(0.02, 8, grips, 2e-3);
+            t.unload = true;
+            let run = uniaxial::run(&s, law.as_ref(), &t, &SolverOptions::default())
+                .unwrap_or_else(|e| panic!("{packing} {grips:?}: {e}"));
+            let path = &run.result.path;
+            // Work of the grips ∫ F dΔ, Δ = ε L0, by Simpson's rule over the
+            // loading branch (F is smooth in Δ, and the law stores all work).
+            let l0 = run.probes.grip_length0;
+            let mut pts = vec![(0.0, 0.0)];
+            pts.extend(
+                path.iter()
+                    .filter(|p| !p.unloading)
+                    .map(|p| (p.measurement.strain * l0, p.measurement.grip_force_n)),
+            );
+            let h = pts[1].0 - pts[0].0;
+            let mut work = pts[0].1 + pts[pts.len() - 1].1;
+            for (k, p) in pts.iter().enumerate().take(pts.len() - 1).skip(1) {
+                work += if k % 2 == 1 { 4.0 } else { 2.0 } * p.1;
+            }
+            work *= h / 3.0;
+            let peak = path.iter().filter(|p| !p.unloading).last().unwrap();
+            let err = (work - peak.energy_j).abs() / peak.energy_j;
+            assert!(
+                err < 1e-8,
+                "{packing} {grips:?}: work {work:e} vs energy {:e} ({err:e})",
+                peak.energy_j
+            );
+            // Unloaded: back at the reference, no energy left.
+            let last = path.last().unwrap();
+            assert!(last.unloading && last.measurement.strain.abs() < 1e-15);
+            assert!(last.energy_j < 1e-16 * peak.energy_j.max(1.0) + 1e-12 * peak.energy_j);
+            let max_u = run.state.u.iter().map(|u| u.norm()).fold(0.0, f64::max);
+            assert!(
+                max_u < 1e-9 * s.params.radius_m,
+                "residual displacement {max_u:e}"
+            );
+        }
+    }
+}
+
+#[test]
+fn rotating_the_deformed_specimen_changes_no_bond_force() {
+    let s = cube(Packing::Bcc, 3.5e-3);
+    let law = law();
+    let run = uniaxial::run(
+        &s,
+        law.as_ref(),
+        &test(0.03, 2, GripMode::Clamped, 2e-3),
+        &SolverOptions::default(),
+    )
+    .unwrap();
+    let before = run.system.responses(&run.state, false);
+    let rot = UnitQuaternion::from_scaled_axis(
+        Vector3::new(1.0, -2.0, 0.7).normalize() * 30f64.to_radians(),
+    );
+    let mut turned = run.state.clone();
+    for (p, x0) in s.positions.iter().enumerate() {
+        let x = x0 + run.state.u[p];
+        turned.u[p] = rot * x - x0;
+        turned.q[p] = rot * run.state.q[p];
+    }
+    let after = run.system.responses(&turned, false);
+    let fmax = before
+        .iter()
+        .map(|r| r.force_j().norm())
+        .fold(0.0, f64::max);
+    for (a, b) in before.iter().zip(&after) {
+        assert!((a.force_j().norm() - b.force_j().norm()).abs() < 1e-10 * fmax);
+        assert!((rot * a.force_j() - b.force_j()).norm() < 1e-10 * fmax);
+    }
+    // A rigid rotation of the reference state carries no force at all.
+    let mut rigid = run.state.clone();
+    for (p, x0) in s.positions.iter().enumerate() {
+        rigid.u[p] = rot * x0 - x0;
+        rigid.q[p] = rot;
+    }
+    let r = run.system.responses(&rigid, false);
+    assert!(r.iter().all(|b| b.force_j().norm() < 1e-10 * fmax));
+}
+
+#[test]
+fn tension_and_compression_straddle_the_small_strain_modulus_as_finite_strain_theory_says() {
+    let sp = SpecimenParams::default();
+    let law = law();
+    let phys = law.physics(sp.radius_m, 2.0 * sp.radius_m);
+    let (kn, ks) = (phys.kn, phys.ks);
+    // Finite-strain Cauchy–Born secant moduli of the infinite lattice.
+    let secant = |e: f64| {
+        theory::uniaxial_finite(Packing::Bcc, sp.radius_m, sp.cutoff(), kn, ks, e)
+            .unwrap()
+            .kirchhoff_stress_pa
+            / e
+    };
+    let e0 = periodic::run(&sp, law.as_ref(), 2)
+        .unwrap()
+        .young_modulus_pa;
+    let (t_theory, c_theory) = (secant(0.01), secant(-0.01));
+    assert!((secant(1e-6) - e0).abs() / e0 < 1e-5);
+    // Finite specimen with sliding grips (uniaxial stress in the middle).
+    let s = cube(Packing::Bcc, 5e-3);
+    let e_of = |strain: f64| {
+        uniaxial::run(
+            &s,
+            law.as_ref(),
+            &test(strain, 2, GripMode::Sliding, 3e-3),
+            &SolverOptions::default(),
+        )
+        .unwrap()
+        .result
+        .summary
+        .young_modulus_pa
+    };
+    let (t, c) = (e_of(0.01), e_of(-0.01));
+    let small = e_of(1e-4);
+    // Both within the geometric nonlinearity of the small-strain value, and
+    // the difference with the sign and (within 30 %) size theory predicts.
+    let nonlin = (t_theory - c_theory).abs() / e0;
+    assert!(
+        nonlin > 1e-4 && nonlin < 0.2,
+        "theory nonlinearity {nonlin}"
+    );
+    assert!((t - small).abs() / small < 2.0 * nonlin && (c - small).abs() / small < 2.0 * nonlin);
+    assert_eq!(
+        (t - c).signum(),
+        (t_theory - c_theory).signum(),
+        "tension {t:e}, compression {c:e}"
+    );
+    let ratio = ((t - c) / small) / ((t_theory - c_theory) / e0);
+    assert!(
+        (ratio - 1.0).abs() < 0.3,
+        "finite specimen vs theory asymmetry ratio {ratio}"
+    );
+}
+
+#[test]
+fn finite_specimen_converges_to_the_periodic_lattice() {
+    let law = law();
+    let sp = SpecimenParams::default();
+    let per = periodic::run(&sp, law.as_ref(), 2).unwrap();
+    let mut errs = Vec::new();
+    for size in [3e-3, 5e-3, 7e-3] {
+        let s = cube(Packing::Bcc, size);
+        let r = uniaxial::run(
+            &s,
+            law.as_ref(),
+            &test(1e-3, 1, GripMode::Sliding, 0.6 * size),
+            &SolverOptions::default(),
+        )
+        .unwrap();
+        let m = r.result.summary;
+        errs.push(
+            ((m.young_modulus_pa - per.young_modulus_pa) / per.young_modulus_pa).abs()
+                + (m.poisson_ratio - per.poisson_ratio).abs(),
+        );
+    }
+    assert!(errs[0] > errs[1] && errs[1] > errs[2], "errors {errs:?}");
+    assert!(errs[2] < 0.06, "errors {errs:?}");
+}
+
+#[test]
+fn results_do_not_depend_on_the_unit_system() {
+    // The same test in SI and in mm–N–MPa: every length ×1e3, E* ×1e-6.
+    let law_si = law();
+    let law_mm = law::build(&LawParams {
+        estar_pa: 20.0,
+        ..LawParams::default()
+    })
+    .unwrap();
+    let si = SpecimenParams {
+        length_m: 3.5e-3,
+        width_m: 3.5e-3,
+        ..SpecimenParams::default()
+    };
+    let mm = SpecimenParams {
+        radius_m: 0.3,
+        length_m: 3.5,
+        width_m: 3.5,
+        ..SpecimenParams::default()
+    };
+    let (s_si, s_mm) = (Specimen::build(&si).unwrap(), Specimen::build(&mm).unwrap());
+    let t_si = test(0.01, 2, GripMode::Clamped, 2e-3);
+    let t_mm = test(0.01, 2, GripMode::Clamped, 2.0);
+    let a = uniaxial::run(&s_si, law_si.as_ref(), &t_si, &SolverOptions::default())
+        .unwrap()
+        .result
+        .summary;
+    let b = uniaxial::run(&s_mm, law_mm.as_ref(), &t_mm, &SolverOptions::default())
+        .unwrap()
+        .result
+        .summary;
+    assert!((a.young_modulus_pa / 1e6 - b.young_modulus_pa).abs() / b.young_modulus_pa < 1e-9);
+    assert!((a.poisson_ratio - b.poisson_ratio).abs() < 1e-9);
+}
+
+#[test]
+fn one_and_two_threads_give_identical_bits() {
+    let s = cube(Packing::Bcc, 4e-3);
+    let law = law();
+    let t = test(0.01, 2, GripMode::Clamped, 2e-3);
+    let run = |threads: usize| {
+        with_threads(threads, || {
+            let r = uniaxial::run(&s, law.as_ref(), &t, &SolverOptions::default()).unwrap();
+            (r.state.u.clone(), r.result.summary.young_modulus_pa)
+        })
+    };
+    let (u1, e1) = run(1);
+    let (u2, e2) = run(2);
+    assert_eq!(e1.to_bits(), e2.to_bits());
+    assert!(u1.iter().zip(&u2).all(|(a, b)| a
+        .iter()
+        .zip(b.iter())
+        .all(|(x, y)| x.to_bits() == y.to_bits())));
+}
+
+#[test]
+fn floppy_modes_stay_unexcited() {
+    // A BCC specimen's edge particles have two bonds and a hinge mode of
+    // zero energy; sliding grips leave an FCC specimen free to translate
+    // sideways. The solution must not drift along such modes: displacements
+    // and rotations stay of the order of the strain, and the same point is
+    // reached from two different load paths (1 step vs 4 steps).
+    let law = law();
+    for (packing, grips, size) in [
+        (Packing::Bcc, GripMode::Clamped, 4e-3),
+        (Packing::Fcc, GripMode::Sliding, 3.5e-3),
+    ] {
+        let s = cube(packing, size);
+        let one = uniaxial::run(
+            &s,
+            law.as_ref(),
+            &test(0.01, 1, grips, 2e-3),
+            &SolverOptions::default(),
+        )
+        .unwrap();
+        let four = uniaxial::run(
+            &s,
+            law.as_ref(),
+            &test(0.01, 4, grips, 2e-3),
+            &SolverOptions::default(),
+        )
+        .unwrap();
+        let max_rot = one.state.q.iter().map(|q| q.angle()).fold(0.0, f64::max);
+        assert!(
+            max_rot < 0.05,
+            "{packing}: max rotation {max_rot} rad at 1 % strain"
+        );
+        let max_u = one.state.u.iter().map(|u| u.norm()).fold(0.0, f64::max);
+        assert!(max_u < 0.02 * size, "{packing}: max displacement {max_u:e}");
+        let diff = one
+            .state
+            .u
+            .iter()
+            .zip(&four.state.u)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
+        assert!(diff < 1e-6 * max_u, "{packing}: path dependence {diff:e}");
+    }
+}
+
+#[test]
+fn central_bond_bcc_specimen_is_refused_as_unstable() {
+    let s = cube(Packing::Bcc, 3e-3);
+    let central = law::build(&LawParams {
+        kn_over_ks: f64::INFINITY,
+        ..LawParams::default()
+    })
+    .unwrap();
+    let err = uniaxial::run(
+        &s,
+        central.as_ref(),
+        &test(0.01, 1, GripMode::Clamped, 2e-3),
+        &SolverOptions::default(),
+    )
+    .err()
+    .expect("refused");
+    assert!(err.to_string().starts_with("unstable lattice"), "{err}");
+}
