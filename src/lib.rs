@@ -4,6 +4,7 @@
 //! verify it. Data flows one way through the modules:
 //! specimen → law → theory → solver → experiment → io.
 
+pub mod bench;
 pub mod error;
 pub mod experiment;
 pub mod io;

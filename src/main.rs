@@ -37,6 +37,17 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Time and peak memory of E and ν of BCC cubes at 1 % strain (the
+    /// paper's cube is 14 cells); each size runs in its own child process.
+    Bench {
+        /// Cells per cube edge, comma separated.
+        #[arg(long, value_delimiter = ',', default_value = "14,20,27")]
+        cells: Vec<usize>,
+        /// Run one size in this process and print its row as JSON (used by
+        /// the parent run).
+        #[arg(long, hide = true)]
+        single: bool,
+    },
     /// Elastic constants of the infinite (periodic) lattice.
     Periodic {
         /// Packing: sc, bcc, fcc or hcp.
@@ -162,6 +173,32 @@ fn execute(cli: Cli) -> Result<()> {
                 &io::to_json(&s),
                 csv.as_ref().map(|p| (p, io::path_csv(&s.specimen.path))),
             )
+        }
+        Command::Bench { cells, single } => {
+            if single {
+                for n in cells {
+                    println!("{}", serde_json::to_string(&rubberdem::bench::run_one(n)?).expect("serialisable"));
+                }
+                return Ok(());
+            }
+            let exe = std::env::current_exe().map_err(|source| Error::Io { path: "current executable".into(), source })?;
+            let mut rows = Vec::new();
+            for n in cells {
+                let out = std::process::Command::new(&exe)
+                    .args(["bench", "--single", "--cells", &n.to_string()])
+                    .output()
+                    .map_err(|source| Error::Io { path: exe.display().to_string(), source })?;
+                let text = String::from_utf8_lossy(&out.stdout);
+                match serde_json::from_str::<rubberdem::bench::BenchRow>(text.trim()) {
+                    Ok(row) => {
+                        eprintln!("{} cells: {} particles in {:.3} s", n, row.particles, row.total_s);
+                        rows.push(row)
+                    }
+                    Err(_) => eprintln!("{n} cells: failed: {}", String::from_utf8_lossy(&out.stderr).trim()),
+                }
+            }
+            print!("{}", rubberdem::bench::table(&rows));
+            Ok(())
         }
         Command::Periodic {
             packing,

@@ -1,0 +1,115 @@
+//! `rubberdem bench`: time and peak memory of E and ν of BCC cubes at 1 %
+//! strain (one load step, clamped grips), each size in a fresh child process
+//! so that its peak resident memory is its own.
+
+use crate::error::Result;
+use crate::experiment::{uniaxial, TestParams};
+use crate::law::{self, LawParams};
+use crate::solver::SolverOptions;
+use crate::specimen::{Packing, Specimen, SpecimenParams};
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// One benchmark row.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct BenchRow {
+    pub cells: usize,
+    pub particles: usize,
+    pub bonds: usize,
+    pub free_dofs: usize,
+    pub factor_nonzeros: usize,
+    pub build_s: f64,
+    pub solve_s: f64,
+    pub total_s: f64,
+    pub newton_iterations: usize,
+    pub factorizations: usize,
+    pub peak_rss_mib: f64,
+    pub young_modulus_pa: f64,
+    pub poisson_ratio: f64,
+}
+
+/// Specimen parameters of a BCC cube of `cells` cells per edge (R = 0.3 mm):
+/// 14 cells is the paper's 10 mm cube.
+pub fn bcc_cube(cells: usize) -> SpecimenParams {
+    let r = 3e-4;
+    let a = Packing::Bcc.lattice_constant(r);
+    let side = 2.0 * r + (cells as f64 - 0.25) * a;
+    SpecimenParams {
+        length_m: side,
+        width_m: side,
+        ..SpecimenParams::default()
+    }
+}
+
+/// Peak resident set size of this process [MiB] (Linux; 0 elsewhere).
+pub fn peak_rss_mib() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1).and_then(|v| v.parse::<f64>().ok()))
+        })
+        .map(|kib| kib / 1024.0)
+        .unwrap_or(0.0)
+}
+
+/// Runs one size in this process.
+pub fn run_one(cells: usize) -> Result<BenchRow> {
+    let start = Instant::now();
+    let sp = bcc_cube(cells);
+    let specimen = Specimen::build(&sp)?;
+    let law = law::build(&LawParams::default())?;
+    let build_s = start.elapsed().as_secs_f64();
+    let test = TestParams {
+        strain: 0.01,
+        steps: 1,
+        measurement_sphere_diameter_m: 0.6 * sp.width_m,
+        ..TestParams::default()
+    };
+    let t = Instant::now();
+    let run = uniaxial::run(&specimen, law.as_ref(), &test, &SolverOptions::default())?;
+    let solve_s = t.elapsed().as_secs_f64();
+    let r = run.result;
+    Ok(BenchRow {
+        cells,
+        particles: r.particles,
+        bonds: r.bonds,
+        free_dofs: r.free_dofs,
+        factor_nonzeros: r.factor_nonzeros,
+        build_s,
+        solve_s,
+        total_s: start.elapsed().as_secs_f64(),
+        newton_iterations: r.newton_iterations,
+        factorizations: r.factorizations,
+        peak_rss_mib: peak_rss_mib(),
+        young_modulus_pa: r.summary.young_modulus_pa,
+        poisson_ratio: r.summary.poisson_ratio,
+    })
+}
+
+/// Markdown table of rows.
+pub fn table(rows: &[BenchRow]) -> String {
+    let mut s = String::from(
+        "| cells | particles | bonds | free DOF | nnz(L) | build s | solve s | total s | Newton it. | factorisations | peak RSS MiB | E MPa | nu |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        s += &format!(
+            "| {} | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {} | {} | {:.0} | {:.4} | {:.4} |\n",
+            r.cells,
+            r.particles,
+            r.bonds,
+            r.free_dofs,
+            r.factor_nonzeros,
+            r.build_s,
+            r.solve_s,
+            r.total_s,
+            r.newton_iterations,
+            r.factorizations,
+            r.peak_rss_mib,
+            r.young_modulus_pa / 1e6,
+            r.poisson_ratio
+        );
+    }
+    s
+}
