@@ -177,24 +177,40 @@ fn execute(cli: Cli) -> Result<()> {
         Command::Bench { cells, single } => {
             if single {
                 for n in cells {
-                    println!("{}", serde_json::to_string(&rubberdem::bench::run_one(n)?).expect("serialisable"));
+                    println!(
+                        "{}",
+                        serde_json::to_string(&rubberdem::bench::run_one(n)?)
+                            .expect("serialisable")
+                    );
                 }
                 return Ok(());
             }
-            let exe = std::env::current_exe().map_err(|source| Error::Io { path: "current executable".into(), source })?;
+            let exe = std::env::current_exe().map_err(|source| Error::Io {
+                path: "current executable".into(),
+                source,
+            })?;
             let mut rows = Vec::new();
             for n in cells {
                 let out = std::process::Command::new(&exe)
                     .args(["bench", "--single", "--cells", &n.to_string()])
                     .output()
-                    .map_err(|source| Error::Io { path: exe.display().to_string(), source })?;
+                    .map_err(|source| Error::Io {
+                        path: exe.display().to_string(),
+                        source,
+                    })?;
                 let text = String::from_utf8_lossy(&out.stdout);
                 match serde_json::from_str::<rubberdem::bench::BenchRow>(text.trim()) {
                     Ok(row) => {
-                        eprintln!("{} cells: {} particles in {:.3} s", n, row.particles, row.total_s);
+                        eprintln!(
+                            "{} cells: {} particles in {:.3} s",
+                            n, row.particles, row.total_s
+                        );
                         rows.push(row)
                     }
-                    Err(_) => eprintln!("{n} cells: failed: {}", String::from_utf8_lossy(&out.stderr).trim()),
+                    Err(_) => eprintln!(
+                        "{n} cells: failed: {}",
+                        String::from_utf8_lossy(&out.stderr).trim()
+                    ),
                 }
             }
             print!("{}", rubberdem::bench::table(&rows));

@@ -288,7 +288,7 @@ pub fn pseudo_inverse(m: &DMatrix<f64>) -> DMatrix<f64> {
     for (k, &lam) in eig.eigenvalues.iter().enumerate() {
         if lam > 1e-12 * max {
             let v = eig.eigenvectors.column(k);
-            out += (1.0 / lam) * &v * v.transpose();
+            out += (1.0 / lam) * v * v.transpose();
         }
     }
     out

@@ -63,7 +63,7 @@ fn grip_work_equals_stored_energy_and_unloading_returns_to_start() {
                 work += if k % 2 == 1 { 4.0 } else { 2.0 } * p.1;
             }
             work *= h / 3.0;
-            let peak = path.iter().filter(|p| !p.unloading).last().unwrap();
+            let peak = path.iter().rfind(|p| !p.unloading).unwrap();
             let err = (work - peak.energy_j).abs() / peak.energy_j;
             assert!(
                 err < 1e-8,

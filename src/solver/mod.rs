@@ -2,6 +2,7 @@
 //! bonds for a [`State`]; [`statics`] finds equilibrium directly by Newton's
 //! method on the energy, with the sparse factorisation of [`sparse`].
 
+pub mod ordering;
 pub mod sparse;
 pub mod statics;
 

@@ -5,7 +5,10 @@
 use crate::error::{Error, Result};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
-use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, LltRef, SymbolicCholesky};
+use faer::perm::PermRef;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymmetricOrdering,
+};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 
@@ -66,11 +69,26 @@ pub struct Factor {
 }
 
 impl Factorizer {
-    pub fn new(pattern: &LowerPattern, par: Par) -> Result<Self> {
+    /// `order` is the elimination order (new position → row), e.g. from
+    /// nested dissection; None uses approximate minimum degree.
+    pub fn new(pattern: &LowerPattern, order: Option<&[usize]>, par: Par) -> Result<Self> {
+        let inverse: Option<Vec<usize>> = order.map(|fwd| {
+            let mut inv = vec![0usize; fwd.len()];
+            for (k, &p) in fwd.iter().enumerate() {
+                inv[p] = k;
+            }
+            inv
+        });
+        let ordering = match (order, &inverse) {
+            (Some(fwd), Some(inv)) => {
+                SymmetricOrdering::Custom(PermRef::new_checked(fwd, inv, pattern.n))
+            }
+            _ => SymmetricOrdering::Amd,
+        };
         let symbolic = factorize_symbolic_cholesky(
             pattern.symbolic(),
             Side::Lower,
-            Default::default(),
+            ordering,
             Default::default(),
         )
         .map_err(|e| Error::Solver(format!("symbolic factorisation: {e:?}")))?;

@@ -97,8 +97,20 @@ impl StaticSolver {
                 }
             })
             .collect();
-        let par = faer::Par::Seq;
-        let factorizer = Factorizer::new(&pattern, par)?;
+        // Elimination order: nested dissection of the particles, each
+        // particle's free unknowns together.
+        let mut order = Vec::with_capacity(nfree);
+        for p in
+            super::ordering::nested_dissection(&system.specimen.positions, &system.specimen.bonds)
+        {
+            order.extend(
+                (0..6)
+                    .map(|a| free_index[6 * p + a])
+                    .filter(|&f| f != NONE)
+                    .map(|f| f as usize),
+            );
+        }
+        let factorizer = Factorizer::new(&pattern, Some(&order), faer::Par::Seq)?;
         let ell = if options.rotation_scale_m > 0.0 {
             options.rotation_scale_m
         } else {

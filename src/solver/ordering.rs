@@ -1,0 +1,94 @@
+//! Geometric nested dissection of the bond graph: a fill-reducing
+//! elimination order for the sparse Cholesky factor. A lattice specimen is
+//! a regular 3-D grid, for which nested dissection keeps the factor at
+//! O(N^{4/3}) nonzeros where minimum degree grows much faster.
+
+use crate::specimen::Bond;
+use nalgebra::Vector3;
+
+/// Parts smaller than this are ordered as they come.
+const LEAF: usize = 48;
+
+/// Particle elimination order (new position → particle index): each part
+/// is split at the median plane normal to its longest extent; the particles
+/// of the upper half bonded to the lower half form the separator, which is
+/// eliminated after both halves.
+pub fn nested_dissection(positions: &[Vector3<f64>], bonds: &[Bond]) -> Vec<usize> {
+    let n = positions.len();
+    let mut start = vec![0usize; n + 1];
+    for b in bonds {
+        if b.i != b.j {
+            start[b.i.index() + 1] += 1;
+            start[b.j.index() + 1] += 1;
+        }
+    }
+    for k in 0..n {
+        start[k + 1] += start[k];
+    }
+    let mut fill = start.clone();
+    let mut adj = vec![0usize; start[n]];
+    for b in bonds {
+        let (i, j) = (b.i.index(), b.j.index());
+        if i != j {
+            adj[fill[i]] = j;
+            fill[i] += 1;
+            adj[fill[j]] = i;
+            fill[j] += 1;
+        }
+    }
+    let mut side = vec![0u8; n];
+    let mut order = Vec::with_capacity(n);
+    let mut ids: Vec<usize> = (0..n).collect();
+    dissect(&mut ids, positions, &start, &adj, &mut side, &mut order);
+    order
+}
+
+fn dissect(
+    ids: &mut [usize],
+    positions: &[Vector3<f64>],
+    start: &[usize],
+    adj: &[usize],
+    side: &mut [u8],
+    order: &mut Vec<usize>,
+) {
+    if ids.len() <= LEAF {
+        order.extend_from_slice(ids);
+        return;
+    }
+    let (mut lo, mut hi) = (
+        Vector3::repeat(f64::INFINITY),
+        Vector3::repeat(f64::NEG_INFINITY),
+    );
+    for &p in ids.iter() {
+        lo = lo.inf(&positions[p]);
+        hi = hi.sup(&positions[p]);
+    }
+    let axis = (hi - lo).imax();
+    ids.sort_by(|&a, &b| {
+        positions[a][axis]
+            .total_cmp(&positions[b][axis])
+            .then(a.cmp(&b))
+    });
+    let mid = ids.len() / 2;
+    // Mark the halves: 1 = lower, 2 = upper (0 = outside this part).
+    for (k, &p) in ids.iter().enumerate() {
+        side[p] = if k < mid { 1 } else { 2 };
+    }
+    let (lower, upper) = ids.split_at_mut(mid);
+    let mut rest = Vec::with_capacity(upper.len());
+    let mut sep = Vec::new();
+    for &p in upper.iter() {
+        if adj[start[p]..start[p + 1]].iter().any(|&q| side[q] == 1) {
+            sep.push(p);
+        } else {
+            rest.push(p);
+        }
+    }
+    for &p in lower.iter().chain(upper.iter()) {
+        side[p] = 0;
+    }
+    let mut lower = lower.to_vec();
+    dissect(&mut lower, positions, start, adj, side, order);
+    dissect(&mut rest, positions, start, adj, side, order);
+    order.extend_from_slice(&sep);
+}
