@@ -178,28 +178,67 @@ fn tension_and_compression_straddle_the_small_strain_modulus_as_finite_strain_th
 }
 
 #[test]
-fn finite_specimen_converges_to_the_periodic_lattice() {
+fn finite_specimen_approaches_the_infinite_lattice() {
     let law = law();
     let sp = SpecimenParams::default();
-    let per = periodic::run(&sp, law.as_ref(), 2).unwrap();
-    let mut errs = Vec::new();
-    for size in [3e-3, 5e-3, 7e-3] {
+    let phys = law.physics(sp.radius_m, 2.0 * sp.radius_m);
+    let strain = 1e-3;
+    let exact = theory::uniaxial_finite(
+        Packing::Bcc,
+        sp.radius_m,
+        sp.cutoff(),
+        phys.kn,
+        phys.ks,
+        strain,
+    )
+    .unwrap();
+    let (e_exact, nu_exact) = (
+        exact.kirchhoff_stress_pa / strain,
+        -exact.lateral_strain / strain,
+    );
+    let mut clamped = Vec::new();
+    for size in [3e-3, 5e-3, 7e-3, 9e-3] {
         let s = cube(Packing::Bcc, size);
+        // Laterally free grips: the affine field of uniaxial stress is an
+        // exact equilibrium of the traction-free BCC specimen (every free
+        // surface carries σ·n = 0), so any size gives the infinite lattice's
+        // finite-strain values.
         let r = uniaxial::run(
             &s,
             law.as_ref(),
-            &test(1e-3, 1, GripMode::Sliding, 0.6 * size),
+            &test(strain, 1, GripMode::Sliding, 0.6 * size),
             &SolverOptions::default(),
         )
         .unwrap();
         let m = r.result.summary;
-        errs.push(
-            ((m.young_modulus_pa - per.young_modulus_pa) / per.young_modulus_pa).abs()
-                + (m.poisson_ratio - per.poisson_ratio).abs(),
+        assert!(
+            (m.young_modulus_pa - e_exact).abs() / e_exact < 1e-6,
+            "{size}: E {} vs {e_exact}",
+            m.young_modulus_pa
         );
+        assert!(
+            (m.poisson_ratio - nu_exact).abs() < 1e-6,
+            "{size}: nu {} vs {nu_exact}",
+            m.poisson_ratio
+        );
+        // Clamped grips restrain the ends: E differs, and converges with size.
+        let c = uniaxial::run(
+            &s,
+            law.as_ref(),
+            &test(strain, 1, GripMode::Clamped, 0.6 * size),
+            &SolverOptions::default(),
+        )
+        .unwrap();
+        clamped.push(c.result.summary.young_modulus_grip_occupied_pa);
     }
-    assert!(errs[0] > errs[1] && errs[1] > errs[2], "errors {errs:?}");
-    assert!(errs[2] < 0.06, "errors {errs:?}");
+    let steps: Vec<f64> = clamped
+        .windows(2)
+        .map(|w| (w[1] - w[0]).abs() / w[1])
+        .collect();
+    assert!(
+        steps[0] > steps[1] && steps[1] > steps[2],
+        "clamped E {clamped:?}"
+    );
 }
 
 #[test]

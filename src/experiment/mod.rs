@@ -17,8 +17,12 @@ pub enum GripMode {
     /// `ball fix velocity spin` on the end balls).
     #[default]
     Clamped,
-    /// Only the axial displacement of the end layers prescribed; they slide
-    /// freely sideways and rotate (laterally free grips).
+    /// Axial displacement of the end layers prescribed, lateral
+    /// displacements free (laterally free grips); their rotations are held,
+    /// as PFC's `ball fix spin` does. With free rotations as well, the
+    /// uniform gear and radial rotation modes of BCC and SC stay free, and
+    /// the prestress of a loaded specimen makes one of them weakly unstable,
+    /// so the static equilibrium would be a saddle.
     Sliding,
 }
 

@@ -134,7 +134,12 @@ pub fn run<'a>(
     for &p in probes.left_grip.iter().chain(&probes.right_grip) {
         match test.grips {
             GripMode::Clamped => fixed[6 * p..6 * p + 6].iter_mut().for_each(|f| *f = true),
-            GripMode::Sliding => fixed[6 * p] = true,
+            GripMode::Sliding => {
+                fixed[6 * p] = true;
+                fixed[6 * p + 3..6 * p + 6]
+                    .iter_mut()
+                    .for_each(|f| *f = true);
+            }
         }
     }
     if test.grips == GripMode::Sliding {
@@ -183,10 +188,10 @@ pub fn run<'a>(
             .chain(probes.right_grip.iter().map(|p| (p, 1.0)))
         {
             state.u[p].x = sign * half;
+            state.q[p] = UnitQuaternion::identity();
             if test.grips == GripMode::Clamped {
                 state.u[p].y = 0.0;
                 state.u[p].z = 0.0;
-                state.q[p] = UnitQuaternion::identity();
             }
         }
         let stats = solver.solve(&system, &mut state)?;

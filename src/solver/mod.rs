@@ -42,7 +42,7 @@ impl Default for SolverOptions {
     fn default() -> Self {
         SolverOptions {
             tolerance: 1e-10,
-            max_iterations: 40,
+            max_iterations: 60,
             rotation_scale_m: 0.0,
             threads: 0,
             floppy_shift: 1e-8,

@@ -4,10 +4,11 @@
 
 use crate::error::{Error, Result};
 use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
 use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymmetricOrdering,
+    factorize_symbolic_cholesky, LdltRef, LltRef, SymbolicCholesky, SymmetricOrdering,
 };
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
@@ -63,9 +64,18 @@ pub struct Factorizer {
     par: Par,
 }
 
-/// Values of a numeric Cholesky factor made by one [`Factorizer`].
+/// Values of a numeric factor made by one [`Factorizer`]: LLᵀ for a
+/// positive definite matrix, LDLᵀ (no pivoting) for a mildly indefinite one.
 pub struct Factor {
     values: Vec<f64>,
+    indefinite: bool,
+}
+
+impl Factor {
+    /// Whether this is the LDLᵀ factor of a matrix LLᵀ refused.
+    pub fn is_indefinite(&self) -> bool {
+        self.indefinite
+    }
 }
 
 impl Factorizer {
@@ -133,15 +143,79 @@ impl Factorizer {
                     "the tangent stiffness is indefinite: the specimen has a mode of negative stiffness under this load (buckling or a mechanism)".into(),
                 )
             })?;
-        Ok(Factor { values: l })
+        Ok(Factor {
+            values: l,
+            indefinite: false,
+        })
+    }
+
+    /// LDLᵀ of A + σI (no pivoting), for a tangent that LLᵀ refuses
+    /// because a prestress has made some near-zero mode slightly negative:
+    /// Newton with the exact indefinite tangent still converges to the
+    /// equilibrium, whose stability is then checked separately.
+    pub fn factor_indefinite(
+        &self,
+        pattern: &LowerPattern,
+        values: &[f64],
+        shift: f64,
+    ) -> Result<Factor> {
+        let max_diag = (0..pattern.n)
+            .map(|c| values[pattern.col_ptr[c]])
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        let mut shifted = values.to_vec();
+        for c in 0..pattern.n {
+            shifted[pattern.col_ptr[c]] += shift * max_diag;
+        }
+        let mut l = vec![0.0f64; self.symbolic.len_val()];
+        let a = SparseColMatRef::new(pattern.symbolic(), &shifted);
+        let mut mem = MemBuffer::try_new(
+            self.symbolic
+                .factorize_numeric_ldlt_scratch::<f64>(self.par, Default::default()),
+        )
+        .map_err(|_| Error::Solver("out of memory for the factorisation scratch".into()))?;
+        self.symbolic
+            .factorize_numeric_ldlt(
+                &mut l,
+                a,
+                Side::Lower,
+                LdltRegularization::default(),
+                self.par,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
+            .map_err(|_| {
+                Error::UnstableLattice("the tangent stiffness is singular under this load".into())
+            })?;
+        if l.iter().any(|v| !v.is_finite()) {
+            return Err(Error::UnstableLattice(
+                "the tangent stiffness is singular under this load".into(),
+            ));
+        }
+        Ok(Factor {
+            values: l,
+            indefinite: true,
+        })
     }
 
     /// Solves A x = b in place with a factor of A made by this factorizer.
     pub fn solve_in_place(&self, factor: &Factor, b: &mut [f64]) {
         let n = b.len();
-        let llt = LltRef::new(&self.symbolic, &factor.values);
         let mut mem = MemBuffer::new(self.symbolic.solve_in_place_scratch::<f64>(1, self.par));
         let rhs = MatMut::from_column_major_slice_mut(b, n, 1);
-        llt.solve_in_place_with_conj(Conj::No, rhs, self.par, MemStack::new(&mut mem));
+        if factor.indefinite {
+            LdltRef::new(&self.symbolic, &factor.values).solve_in_place_with_conj(
+                Conj::No,
+                rhs,
+                self.par,
+                MemStack::new(&mut mem),
+            );
+        } else {
+            LltRef::new(&self.symbolic, &factor.values).solve_in_place_with_conj(
+                Conj::No,
+                rhs,
+                self.par,
+                MemStack::new(&mut mem),
+            );
+        }
     }
 }

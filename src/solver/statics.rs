@@ -290,21 +290,28 @@ impl StaticSolver {
     }
 
     /// Newton iterations to equilibrium from `state` (prescribed values
-    /// already set in it). Keeps the last factor for the next call.
+    /// already set in it): modified Newton, the tangent reused while it
+    /// contracts fast and refreshed when it does not, local floppy modes
+    /// pinned. Keeps the last factor for the next call.
     pub fn solve(&mut self, system: &System, state: &mut State) -> Result<SolveStats> {
+        self.iterate(system, state)
+    }
+
+    fn iterate(&mut self, system: &System, state: &mut State) -> Result<SolveStats> {
         let mut stats = SolveStats::default();
         let mut prev_ratio = f64::INFINITY;
+        let mut best = f64::INFINITY;
         let mut fresh = false;
-        let mut raised_shift = false;
+        let mut indefinite = false;
         loop {
             let need_tangent = self.factor.is_none();
             let mut responses = system.responses(state, need_tangent);
             let ratio = self.unbalanced_ratio(system, &responses);
             stats.unbalanced_ratio = ratio;
             if ratio <= self.options.tolerance {
-                if raised_shift {
-                    // The iteration passed through states whose tangent was
-                    // indefinite; the equilibrium itself must be stable.
+                if indefinite {
+                    // The iteration met an indefinite tangent: the
+                    // equilibrium itself must be stable up to the tolerance.
                     self.assemble(system, &system.responses(state, true));
                     self.pin_local_floppy_modes();
                     self.factor = Some(self.factorizer.factor(
@@ -316,7 +323,8 @@ impl StaticSolver {
                 }
                 return Ok(stats);
             }
-            if stats.iterations >= self.options.max_iterations {
+            best = best.min(ratio);
+            if stats.iterations >= self.options.max_iterations || ratio > 1e6 * best {
                 return Err(Error::Solver(format!(
                     "no equilibrium after {} Newton iterations: unbalanced-force ratio {ratio:.3e} > tolerance {:.1e}",
                     stats.iterations, self.options.tolerance
@@ -332,20 +340,25 @@ impl StaticSolver {
                 }
                 self.assemble(system, &responses);
                 self.pin_local_floppy_modes();
-                // Away from equilibrium the tangent may be indefinite (an
-                // unbalanced prestress softens some modes); a larger shift
-                // (Levenberg–Marquardt) keeps the iteration going, and the
-                // converged state is checked with the normal shift.
-                let mut shift = self.options.floppy_shift;
-                let factor = loop {
-                    match self.factorizer.factor(&self.pattern, &self.values, shift) {
-                        Ok(f) => break f,
-                        Err(e) if shift >= 1e-2 => return Err(e),
-                        Err(_) => {
-                            shift = (shift * 10.0).min(1e-2);
-                            raised_shift = true;
-                        }
+                // A prestress can make a near-zero mode slightly negative
+                // (then LLᵀ refuses): Newton goes on with the exact
+                // indefinite tangent (LDLᵀ), and the equilibrium it reaches
+                // is checked for stability.
+                let factor = match self.factorizer.factor(
+                    &self.pattern,
+                    &self.values,
+                    self.options.floppy_shift,
+                ) {
+                    Ok(f) => f,
+                    Err(Error::UnstableLattice(_)) => {
+                        indefinite = true;
+                        self.factorizer.factor_indefinite(
+                            &self.pattern,
+                            &self.values,
+                            self.options.floppy_shift,
+                        )?
                     }
+                    Err(e) => return Err(e),
                 };
                 self.factor = Some(factor);
                 stats.factorizations += 1;
