@@ -125,6 +125,9 @@ pub struct System<'a> {
     pub physics: Vec<BondPhysics>,
     /// History variables, `law.state_len()` per bond.
     pub history: Vec<f64>,
+    /// Bonds of each particle (bond index, particle is its `i`), CSR.
+    incident: Vec<(u32, bool)>,
+    incident_start: Vec<usize>,
 }
 
 impl<'a> System<'a> {
@@ -135,11 +138,30 @@ impl<'a> System<'a> {
             .iter()
             .map(|b| law.physics(r, b.length0()))
             .collect();
+        let n = specimen.len();
+        let mut incident_start = vec![0usize; n + 1];
+        for b in &specimen.bonds {
+            incident_start[b.i.index() + 1] += 1;
+            incident_start[b.j.index() + 1] += 1;
+        }
+        for p in 0..n {
+            incident_start[p + 1] += incident_start[p];
+        }
+        let mut fill = incident_start.clone();
+        let mut incident = vec![(0u32, false); incident_start[n]];
+        for (k, b) in specimen.bonds.iter().enumerate() {
+            for (p, is_i) in [(b.i.index(), true), (b.j.index(), false)] {
+                incident[fill[p]] = (k as u32, is_i);
+                fill[p] += 1;
+            }
+        }
         System {
             specimen,
             law,
             physics,
             history: vec![0.0; law.state_len() * specimen.bonds.len()],
+            incident,
+            incident_start,
         }
     }
 
@@ -176,21 +198,74 @@ impl<'a> System<'a> {
         self.responses(state, false).iter().map(|r| r.energy).sum()
     }
 
-    /// Net force and torque the bonds exert on each particle, summed in bond
-    /// order (deterministic).
+    /// Net force and torque the bonds exert on each particle. Each particle
+    /// gathers its own bonds in bond order, in parallel: the sums are the
+    /// same bits for any thread count.
     pub fn particle_loads(
         &self,
         responses: &[ParticleResponse],
     ) -> Vec<(Vector3<f64>, Vector3<f64>)> {
-        let mut out = vec![(Vector3::zeros(), Vector3::zeros()); self.specimen.len()];
-        for (bond, r) in self.specimen.bonds.iter().zip(responses) {
-            let (i, j) = (bond.i.index(), bond.j.index());
-            out[i].0 += r.force_i();
-            out[i].1 += r.torque_i();
-            out[j].0 += r.force_j();
-            out[j].1 += r.torque_j();
+        (0..self.specimen.len())
+            .into_par_iter()
+            .with_min_len(512)
+            .map(|p| {
+                let (mut f, mut t) = (Vector3::zeros(), Vector3::zeros());
+                for &(b, is_i) in &self.incident[self.incident_start[p]..self.incident_start[p + 1]]
+                {
+                    let r = &responses[b as usize];
+                    if is_i {
+                        f += r.force_i();
+                        t += r.torque_i();
+                    } else {
+                        f += r.force_j();
+                        t += r.torque_j();
+                    }
+                }
+                (f, t)
+            })
+            .collect()
+    }
+
+    /// PFC's unbalanced-force ratio: mean over particles with a free degree
+    /// of freedom of the unbalanced load on those degrees of freedom
+    /// (force, or torque / `ell`, whichever is larger), over the mean bond
+    /// force, floored at the force of a 1e-6 bond strain so that the ratio
+    /// stays meaningful at zero load.
+    pub fn unbalanced_ratio(
+        &self,
+        loads: &[(Vector3<f64>, Vector3<f64>)],
+        responses: &[ParticleResponse],
+        fixed: &[bool],
+        ell: f64,
+    ) -> f64 {
+        let (mut sum, mut count) = (0.0, 0usize);
+        for (p, (f, t)) in loads.iter().enumerate() {
+            let (mut uf, mut ut) = (Vector3::zeros(), Vector3::zeros());
+            let mut any = false;
+            for a in 0..3 {
+                if !fixed[6 * p + a] {
+                    uf[a] = f[a];
+                    any = true;
+                }
+                if !fixed[6 * p + 3 + a] {
+                    ut[a] = t[a] / ell;
+                    any = true;
+                }
+            }
+            if any {
+                sum += uf.norm().max(ut.norm());
+                count += 1;
+            }
         }
-        out
+        let nb = responses.len().max(1) as f64;
+        let floor = 1e-6 * self.physics.iter().map(|p| p.kn * p.length0).sum::<f64>() / nb;
+        let bond_mean = (responses.iter().map(|r| r.force_j().norm()).sum::<f64>() / nb).max(floor);
+        let unbal = sum / count.max(1) as f64;
+        if bond_mean > 0.0 {
+            unbal / bond_mean
+        } else {
+            unbal
+        }
     }
 
     /// Commits the history of every bond once a load step has converged.

@@ -255,38 +255,12 @@ impl StaticSolver {
 
     /// Unbalanced-force ratio of `responses` over the free degrees of freedom.
     pub fn unbalanced_ratio(&self, system: &System, responses: &[ParticleResponse]) -> f64 {
-        let loads = system.particle_loads(responses);
-        let (mut sum_f, mut count) = (0.0, 0usize);
-        for (p, (f, t)) in loads.iter().enumerate() {
-            let mut uf = Vector3::zeros();
-            let mut ut = Vector3::zeros();
-            let mut any = false;
-            for a in 0..3 {
-                if !self.fixed[6 * p + a] {
-                    uf[a] = f[a];
-                    any = true;
-                }
-                if !self.fixed[6 * p + 3 + a] {
-                    ut[a] = t[a] / self.ell;
-                    any = true;
-                }
-            }
-            if any {
-                sum_f += uf.norm().max(ut.norm());
-                count += 1;
-            }
-        }
-        // The mean bond force, floored at the force of a 1e-6 bond strain so
-        // that the ratio stays meaningful at zero load (the unloaded state).
-        let nb = responses.len().max(1) as f64;
-        let floor = 1e-6 * system.physics.iter().map(|p| p.kn * p.length0).sum::<f64>() / nb;
-        let bond_mean = (responses.iter().map(|r| r.force_j().norm()).sum::<f64>() / nb).max(floor);
-        let unbal = sum_f / count.max(1) as f64;
-        if bond_mean > 0.0 {
-            unbal / bond_mean
-        } else {
-            unbal
-        }
+        system.unbalanced_ratio(
+            &system.particle_loads(responses),
+            responses,
+            &self.fixed,
+            self.ell,
+        )
     }
 
     /// Newton iterations to equilibrium from `state` (prescribed values
