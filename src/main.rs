@@ -36,6 +36,9 @@ enum Command {
         /// Worker threads (0 = all cores); results do not depend on it.
         #[arg(long)]
         threads: Option<usize>,
+        /// Solver: static (Newton, default) or explicit (damped dynamics).
+        #[arg(long)]
+        solver: Option<String>,
     },
     /// Time and peak memory of E and ν of BCC cubes at 1 % strain (the
     /// paper's cube is 14 cells); each size runs in its own child process.
@@ -100,6 +103,7 @@ fn execute(cli: Cli) -> Result<()> {
             json,
             csv,
             threads,
+            solver,
         } => {
             let mut exp = match &file {
                 Some(f) => Experiment::load(f)?,
@@ -107,6 +111,13 @@ fn execute(cli: Cli) -> Result<()> {
             };
             if let Some(t) = threads {
                 exp.solver.threads = t;
+            }
+            if let Some(m) = solver {
+                exp.solver.method = match m.as_str() {
+                    "static" => rubberdem::solver::SolverMethod::Static,
+                    "explicit" => rubberdem::solver::SolverMethod::Explicit,
+                    other => return Err(Error::invalid("--solver", other, "static or explicit")),
+                };
             }
             let json = json.or(exp.output.json.clone().map(PathBuf::from));
             let csv = csv.or(exp.output.csv.clone().map(PathBuf::from));
@@ -164,10 +175,16 @@ fn execute(cli: Cli) -> Result<()> {
                 0.5 * (m.poisson_ratio_sphere_y + m.poisson_ratio_sphere_z)
             );
             let last = s.specimen.path.last().expect("path");
-            println!(
-                "solver: {} Newton iterations, {} factorisations, final unbalanced-force ratio {:.2e}; {:.3} s",
-                s.specimen.newton_iterations, s.specimen.factorizations, last.unbalanced_ratio, s.wall_time_s
-            );
+            match (s.specimen.time_step_s, s.specimen.critical_time_step_s, s.specimen.explicit_steps) {
+                (Some(dt), Some(dc), Some(n)) => println!(
+                    "solver: explicit, dt = {dt:.4e} s (critical {dc:.4e} s), {n} steps, final unbalanced-force ratio {:.2e}; {:.3} s",
+                    last.unbalanced_ratio, s.wall_time_s
+                ),
+                _ => println!(
+                    "solver: {} Newton iterations, {} factorisations, final unbalanced-force ratio {:.2e}; {:.3} s",
+                    s.specimen.newton_iterations, s.specimen.factorizations, last.unbalanced_ratio, s.wall_time_s
+                ),
+            }
             write_outputs(
                 json.as_ref(),
                 &io::to_json(&s),

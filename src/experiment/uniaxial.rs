@@ -5,8 +5,9 @@ use super::measure::{Measurement, Probes};
 use super::{GripMode, TestParams};
 use crate::error::{Error, Result};
 use crate::law::BondLaw;
+use crate::solver::dynamics::Explicit;
 use crate::solver::statics::{SolveStats, StaticSolver};
-use crate::solver::{SolverOptions, State, System};
+use crate::solver::{SolverMethod, SolverOptions, State, System};
 use crate::specimen::Specimen;
 use nalgebra::UnitQuaternion;
 use serde::Serialize;
@@ -59,6 +60,12 @@ pub struct UniaxialResult {
     pub factor_nonzeros: usize,
     pub factorizations: usize,
     pub newton_iterations: usize,
+    /// "static" or "explicit".
+    pub method: SolverMethod,
+    /// Explicit solver: time step used, critical time step, steps taken [s, s, -].
+    pub time_step_s: Option<f64>,
+    pub critical_time_step_s: Option<f64>,
+    pub explicit_steps: Option<usize>,
 }
 
 /// Final state of the specimen after the test, for checks and exports.
@@ -110,6 +117,54 @@ fn fix_lateral_gauge(specimen: &Specimen, probes: &Probes, fixed: &mut [bool]) {
     fixed[6 * p1 + 2] = true;
 }
 
+/// Explicit path of one load step: each grip moves by half of `dstrain` ×
+/// L0 at the grip velocity, pausing while the unbalanced-force ratio exceeds
+/// 100× the tolerance; then the specimen relaxes with the grips at rest
+/// until the tolerance is met. Returns the steps taken.
+fn move_grips(
+    dynamic: &mut Explicit,
+    system: &System,
+    state: &mut State,
+    probes: &Probes,
+    dstrain: f64,
+) -> Result<usize> {
+    let start = dynamic.steps;
+    let dt = dynamic.dt;
+    let speed = dynamic.options().grip_velocity_m_per_s;
+    let pause = 100.0 * dynamic.options().tolerance;
+    // Each grip moves by half the change of the grip distance.
+    let mut remaining = 0.5 * dstrain.abs() * probes.grip_length0;
+    let sign = dstrain.signum();
+    let max_steps = dynamic.options().max_steps;
+    while remaining > 0.0 {
+        let v = if dynamic.ratio > pause && dynamic.steps > start {
+            0.0
+        } else {
+            speed.min(remaining / dt)
+        };
+        remaining -= v * dt;
+        if remaining < 1e-15 * probes.grip_length0 {
+            remaining = 0.0;
+        }
+        for (&p, s) in probes
+            .left_grip
+            .iter()
+            .map(|p| (p, -1.0))
+            .chain(probes.right_grip.iter().map(|p| (p, 1.0)))
+        {
+            dynamic.prescribed_v[p].x = s * sign * v;
+        }
+        dynamic.step(system, state);
+        if dynamic.steps - start > max_steps {
+            return Err(Error::Solver(format!(
+                "explicit loading did not finish in {max_steps} steps"
+            )));
+        }
+    }
+    dynamic.relax(system, state)?;
+    Ok(dynamic.steps - start)
+}
+
 /// Runs the test on `specimen` with `law`. Refuses a lattice whose infinite
 /// version has a zero-energy strain mode: its E or ν would be meaningless.
 pub fn run<'a>(
@@ -145,7 +200,17 @@ pub fn run<'a>(
     if test.grips == GripMode::Sliding {
         fix_lateral_gauge(specimen, &probes, &mut fixed);
     }
-    let mut solver = StaticSolver::new(&system, fixed, options)?;
+    let explicit = options.method == SolverMethod::Explicit;
+    let mut dynamic = if explicit {
+        Some(Explicit::new(&system, fixed.clone(), &options.dynamics)?)
+    } else {
+        None
+    };
+    let mut solver = if explicit {
+        None
+    } else {
+        Some(StaticSolver::new(&system, fixed, options)?)
+    };
     let mut state = State::reference(n);
     let mut strains: Vec<(f64, bool)> = (1..=test.steps)
         .map(|k| (test.strain * k as f64 / test.steps as f64, false))
@@ -168,6 +233,26 @@ pub fn run<'a>(
         // response is nearly linear), or an affine axial field at the start,
         // so that Newton starts near the answer instead of from a jump at
         // the grips.
+        if let Some(dynamic) = dynamic.as_mut() {
+            let stats = move_grips(dynamic, &system, &mut state, &probes, strain - last_strain)?;
+            last_strain = strain;
+            system.commit(&state);
+            let responses = system.responses(&state, false);
+            let measurement = probes.measure(&system, &state, &responses);
+            let energy_j = responses.iter().filter_map(|r| r.energy).sum();
+            if !unloading && step + 1 == test.steps {
+                peak = Some(summary(&measurement));
+            }
+            path.push(PathPoint {
+                step: step + 1,
+                unloading,
+                measurement,
+                energy_j,
+                iterations: stats,
+                unbalanced_ratio: dynamic.ratio,
+            });
+            continue;
+        }
         if last_strain == 0.0 {
             for (u, x) in state.u.iter_mut().zip(&specimen.positions) {
                 u.x = strain * (x.x - x_mid);
@@ -194,6 +279,7 @@ pub fn run<'a>(
                 state.u[p].z = 0.0;
             }
         }
+        let solver = solver.as_mut().expect("static solver");
         let stats = solver.solve(&system, &mut state)?;
         system.commit(&state);
         totals.iterations += stats.iterations;
@@ -221,10 +307,14 @@ pub fn run<'a>(
         coordination: specimen.coordination(),
         particles_in_sphere: probes.sphere.len(),
         grip_particles: probes.left_grip.len() + probes.right_grip.len(),
-        free_dofs: solver.free_dofs(),
-        factor_nonzeros: solver.factor_nnz(),
+        free_dofs: solver.as_ref().map_or(6 * n, |s| s.free_dofs()),
+        factor_nonzeros: solver.as_ref().map_or(0, |s| s.factor_nnz()),
         factorizations: totals.factorizations,
         newton_iterations: totals.iterations,
+        method: options.method,
+        time_step_s: dynamic.as_ref().map(|d| d.dt),
+        critical_time_step_s: dynamic.as_ref().map(|d| d.dt_critical),
+        explicit_steps: dynamic.as_ref().map(|d| d.steps),
     };
     Ok(UniaxialRun {
         result,

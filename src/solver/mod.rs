@@ -2,6 +2,7 @@
 //! bonds for a [`State`]; [`statics`] finds equilibrium directly by Newton's
 //! method on the energy, with the sparse factorisation of [`sparse`].
 
+pub mod dynamics;
 pub mod ordering;
 pub mod sparse;
 pub mod statics;
@@ -12,11 +13,26 @@ use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+/// Which solver runs an experiment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum SolverMethod {
+    /// Implicit statics: Newton on the energy (exact equilibrium).
+    #[default]
+    Static,
+    /// Explicit damped dynamics, as PFC, LAMMPS and YADE run it.
+    Explicit,
+}
+
 /// Tolerances and parallelism of the solvers, in one place.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 #[non_exhaustive]
 pub struct SolverOptions {
+    /// "static" (default) or "explicit".
+    pub method: SolverMethod,
+    /// Options of the explicit solver (`[solver.dynamics]`).
+    pub dynamics: dynamics::DynamicsOptions,
     /// Target unbalanced-force ratio: mean unbalanced force over the free
     /// particles / mean bond force (PFC's ratio; the paper used 1e-6).
     pub tolerance: f64,
@@ -41,6 +57,8 @@ pub struct SolverOptions {
 impl Default for SolverOptions {
     fn default() -> Self {
         SolverOptions {
+            method: SolverMethod::Static,
+            dynamics: dynamics::DynamicsOptions::default(),
             tolerance: 1e-10,
             max_iterations: 60,
             rotation_scale_m: 0.0,
@@ -184,7 +202,7 @@ impl<'a> System<'a> {
     pub fn responses(&self, state: &State, with_tangent: bool) -> Vec<ParticleResponse> {
         (0..self.specimen.bonds.len())
             .into_par_iter()
-            .with_min_len(256)
+            .with_min_len(1024)
             .map(|b| {
                 let kin = self.kinematics(state, b);
                 self.law
@@ -207,7 +225,7 @@ impl<'a> System<'a> {
     ) -> Vec<(Vector3<f64>, Vector3<f64>)> {
         (0..self.specimen.len())
             .into_par_iter()
-            .with_min_len(512)
+            .with_min_len(2048)
             .map(|p| {
                 let (mut f, mut t) = (Vector3::zeros(), Vector3::zeros());
                 for &(b, is_i) in &self.incident[self.incident_start[p]..self.incident_start[p + 1]]

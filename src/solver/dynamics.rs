@@ -1,0 +1,324 @@
+//! Explicit dynamics: the path PFC, LAMMPS and YADE take. Velocity Verlet
+//! for translations and rotations (spheres: isotropic inertia, so the
+//! spatial angular velocity is integrated directly and the orientation
+//! updated by the exact exponential of ω dt, re-normalised), bond forces from
+//! the same `BondLaw` as the static solver, and PFC's damping.
+
+use super::{State, System};
+use crate::error::{Error, Result};
+use nalgebra::{UnitQuaternion, Vector3};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Damping of the explicit solver.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum DampingKind {
+    /// PFC's local non-viscous damping: each force and torque component is
+    /// reduced by α |F| sign(v).
+    #[default]
+    Local,
+    /// Global viscous damping F − 2 ζ ω_max m v: ζ is the fraction of
+    /// critical damping of the stiffest mode (ω_max from the time-step bound).
+    Viscous,
+    /// No damping (energy-conserving).
+    None,
+}
+
+/// Options of the explicit solver (the `[dynamics]` section).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DynamicsOptions {
+    pub damping: DampingKind,
+    /// α of local damping (PFC default 0.7) [-].
+    pub local_damping: f64,
+    /// ζ of viscous damping, as a fraction of critical for the stiffest mode [-].
+    pub viscous_damping: f64,
+    /// Time step as a fraction of the critical one [-].
+    pub safety_factor: f64,
+    /// A user time step [s]; 0 = safety_factor × critical. Refused above critical.
+    pub time_step_s: f64,
+    /// Speed at which each grip moves [m/s] (the paper: at most 1 mm/s).
+    pub grip_velocity_m_per_s: f64,
+    /// Unbalanced-force ratio to reach before a measurement (paper: 1e-6);
+    /// the grips pause while it is exceeded by more than 100×.
+    pub tolerance: f64,
+    /// Density scaling factor for quasi-static runs (masses × this) [-].
+    pub density_scaling: f64,
+    /// Steps allowed per load step before giving up.
+    pub max_steps: usize,
+}
+
+impl Default for DynamicsOptions {
+    fn default() -> Self {
+        DynamicsOptions {
+            damping: DampingKind::Local,
+            local_damping: 0.7,
+            viscous_damping: 0.1,
+            safety_factor: 0.8,
+            time_step_s: 0.0,
+            grip_velocity_m_per_s: 1e-3,
+            tolerance: 1e-6,
+            density_scaling: 1.0,
+            max_steps: 50_000_000,
+        }
+    }
+}
+
+impl DynamicsOptions {
+    pub fn validate(&self) -> Result<()> {
+        let unit = |f: &str, v: f64| {
+            if v.is_finite() && (0.0..1.0).contains(&v) {
+                Ok(())
+            } else {
+                Err(Error::invalid(f, v, "[0, 1)"))
+            }
+        };
+        unit("dynamics.local_damping", self.local_damping)?;
+        unit("dynamics.viscous_damping", self.viscous_damping)?;
+        if !(self.safety_factor > 0.0 && self.safety_factor <= 1.0) {
+            return Err(Error::invalid(
+                "dynamics.safety_factor",
+                self.safety_factor,
+                "(0, 1]",
+            ));
+        }
+        if !(self.time_step_s.is_finite() && self.time_step_s >= 0.0) {
+            return Err(Error::invalid(
+                "dynamics.time_step_s",
+                self.time_step_s,
+                ">= 0 (0 = automatic)",
+            ));
+        }
+        if !(self.grip_velocity_m_per_s.is_finite() && self.grip_velocity_m_per_s > 0.0) {
+            return Err(Error::invalid(
+                "dynamics.grip_velocity_m_per_s",
+                self.grip_velocity_m_per_s,
+                "> 0",
+            ));
+        }
+        if !(self.tolerance > 0.0 && self.tolerance < 1.0) {
+            return Err(Error::invalid(
+                "dynamics.tolerance",
+                self.tolerance,
+                "(0, 1)",
+            ));
+        }
+        if !(self.density_scaling.is_finite() && self.density_scaling >= 1.0) {
+            return Err(Error::invalid(
+                "dynamics.density_scaling",
+                self.density_scaling,
+                ">= 1",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Masses, inertias and velocities of an explicit run.
+pub struct Explicit {
+    options: DynamicsOptions,
+    pub mass: f64,
+    pub inertia: f64,
+    pub dt: f64,
+    pub dt_critical: f64,
+    fixed: Vec<bool>,
+    pub v: Vec<Vector3<f64>>,
+    pub w: Vec<Vector3<f64>>,
+    /// Prescribed velocity of fixed translational DOFs (per particle).
+    pub prescribed_v: Vec<Vector3<f64>>,
+    pub steps: usize,
+    loads: Vec<(Vector3<f64>, Vector3<f64>)>,
+    pub ratio: f64,
+    /// Largest eigenvalue bound of M⁻¹K (Gershgorin) [1/s²].
+    lambda_max: f64,
+}
+
+/// Upper bound of the largest eigenvalue of M⁻¹K over the bonds' reference
+/// tangents: Gershgorin's row sums of |M^{-1/2} K M^{-1/2}|. The leapfrog
+/// is stable for dt < 2/√λ_max, so dt_crit = 2/√(bound) is safe for the
+/// whole lattice (and ≈ 2× smaller than the sharp limit for a uniform one).
+pub fn gershgorin_bound(system: &System, mass: f64, inertia: f64) -> f64 {
+    let n = system.specimen.len();
+    let resp = system.responses(&State::reference(n), true);
+    let mut rows = vec![0.0f64; 6 * n];
+    let scale = |k: usize| {
+        if k % 6 < 3 {
+            1.0 / mass.sqrt()
+        } else {
+            1.0 / inertia.sqrt()
+        }
+    };
+    for (b, r) in system.specimen.bonds.iter().zip(&resp) {
+        let idx = |k: usize| {
+            if k < 6 {
+                6 * b.i.index() + k
+            } else {
+                6 * b.j.index() + k - 6
+            }
+        };
+        for a in 0..12 {
+            let s: f64 = (0..12)
+                .map(|c| (r.hess[(a, c)] * scale(a) * scale(c)).abs())
+                .sum();
+            rows[idx(a)] += s;
+        }
+    }
+    rows.into_iter().fold(0.0, f64::max)
+}
+
+impl Explicit {
+    /// Sets up masses and the time step; refuses a user time step above the
+    /// critical one.
+    pub fn new(system: &System, fixed: Vec<bool>, options: &DynamicsOptions) -> Result<Self> {
+        options.validate()?;
+        let n = system.specimen.len();
+        let mass = system.specimen.particle_mass() * options.density_scaling;
+        let r = system.specimen.radius();
+        let inertia = 0.4 * mass * r * r;
+        let lambda_max = gershgorin_bound(system, mass, inertia);
+        let dt_critical = 2.0 / lambda_max.sqrt();
+        let dt = if options.time_step_s > 0.0 {
+            if options.time_step_s > dt_critical {
+                return Err(Error::invalid(
+                    "dynamics.time_step_s",
+                    options.time_step_s,
+                    &format!("<= the critical time step {dt_critical:.4e} s"),
+                ));
+            }
+            options.time_step_s
+        } else {
+            options.safety_factor * dt_critical
+        };
+        Ok(Explicit {
+            options: options.clone(),
+            mass,
+            inertia,
+            dt,
+            dt_critical,
+            fixed,
+            v: vec![Vector3::zeros(); n],
+            w: vec![Vector3::zeros(); n],
+            prescribed_v: vec![Vector3::zeros(); n],
+            steps: 0,
+            loads: Vec::new(),
+            ratio: f64::INFINITY,
+            lambda_max,
+        })
+    }
+
+    /// Forces the time step (tests of the stability limit).
+    pub fn set_time_step_unchecked(&mut self, dt: f64) {
+        self.dt = dt;
+    }
+
+    fn refresh_loads(&mut self, system: &System, state: &State) {
+        let resp = system.responses(state, false);
+        self.loads = system.particle_loads(&resp);
+        let ell = system.specimen.radius();
+        self.ratio = system.unbalanced_ratio(&self.loads, &resp, &self.fixed, ell);
+    }
+
+    fn damped(&self, f: &Vector3<f64>, v: &Vector3<f64>, m: f64) -> Vector3<f64> {
+        match self.options.damping {
+            DampingKind::Local => {
+                let a = self.options.local_damping;
+                Vector3::from_fn(|k, _| {
+                    f[k] - a * f[k].abs() * v[k].signum() * (v[k] != 0.0) as i32 as f64
+                })
+            }
+            DampingKind::Viscous => {
+                f - 2.0 * self.options.viscous_damping * self.lambda_max.sqrt() * m * v
+            }
+            DampingKind::None => *f,
+        }
+    }
+
+    /// One velocity-Verlet step. Fixed degrees of freedom move at their
+    /// prescribed velocity (rotations of fixed particles stay put).
+    pub fn step(&mut self, system: &System, state: &mut State) {
+        if self.loads.len() != state.u.len() {
+            self.refresh_loads(system, state);
+        }
+        let dt = self.dt;
+        let (m, inertia) = (self.mass, self.inertia);
+        let half_kick = |this: &Self, v: &mut [Vector3<f64>], w: &mut [Vector3<f64>]| {
+            v.par_iter_mut()
+                .zip(w.par_iter_mut())
+                .enumerate()
+                .with_min_len(2048)
+                .for_each(|(p, (vp, wp))| {
+                    let (f, t) = &this.loads[p];
+                    let fd = this.damped(f, vp, m);
+                    let td = this.damped(t, wp, inertia);
+                    for a in 0..3 {
+                        if this.fixed[6 * p + a] {
+                            vp[a] = this.prescribed_v[p][a];
+                        } else {
+                            vp[a] += 0.5 * dt * fd[a] / m;
+                        }
+                        if this.fixed[6 * p + 3 + a] {
+                            wp[a] = 0.0;
+                        } else {
+                            wp[a] += 0.5 * dt * td[a] / inertia;
+                        }
+                    }
+                });
+        };
+        let (mut v, mut w) = (std::mem::take(&mut self.v), std::mem::take(&mut self.w));
+        half_kick(self, &mut v, &mut w);
+        state
+            .u
+            .par_iter_mut()
+            .zip(&v)
+            .with_min_len(4096)
+            .for_each(|(u, vp)| *u += dt * vp);
+        state
+            .q
+            .par_iter_mut()
+            .zip(&w)
+            .with_min_len(4096)
+            .for_each(|(q, wp)| {
+                if *wp != Vector3::zeros() {
+                    *q = UnitQuaternion::new_normalize(
+                        (UnitQuaternion::from_scaled_axis(wp * dt) * *q).into_inner(),
+                    );
+                }
+            });
+        self.refresh_loads(system, state);
+        half_kick(self, &mut v, &mut w);
+        self.v = v;
+        self.w = w;
+        self.steps += 1;
+    }
+
+    /// Kinetic energy [J] (full-step velocities).
+    pub fn kinetic_energy(&self) -> f64 {
+        0.5 * self.mass * self.v.iter().map(|v| v.norm_squared()).sum::<f64>()
+            + 0.5 * self.inertia * self.w.iter().map(|w| w.norm_squared()).sum::<f64>()
+    }
+
+    /// Relaxes with the grips at rest until the unbalanced-force ratio is
+    /// met; errors after `max_steps`.
+    pub fn relax(&mut self, system: &System, state: &mut State) -> Result<()> {
+        self.prescribed_v
+            .iter_mut()
+            .for_each(|v| *v = Vector3::zeros());
+        self.refresh_loads(system, state);
+        let start = self.steps;
+        while self.ratio > self.options.tolerance {
+            if self.steps - start > self.options.max_steps {
+                return Err(Error::Solver(format!(
+                    "explicit relaxation did not reach the unbalanced-force ratio {:.1e} in {} steps (at {:.3e})",
+                    self.options.tolerance, self.options.max_steps, self.ratio
+                )));
+            }
+            self.step(system, state);
+        }
+        Ok(())
+    }
+
+    pub fn options(&self) -> &DynamicsOptions {
+        &self.options
+    }
+}

@@ -1,0 +1,290 @@
+//! The explicit solver against independent values: analytic vibration
+//! periods of a bonded pair, energy conservation, the stability limit,
+//! agreement with the static solver, insensitivity to rate and damping,
+//! and thread-count invariance.
+
+use nalgebra::Vector3;
+use rubberdem::experiment::{uniaxial, GripMode, TestParams};
+use rubberdem::law::{self, BondLaw, LawParams};
+use rubberdem::solver::dynamics::{DampingKind, DynamicsOptions, Explicit};
+use rubberdem::solver::{with_threads, SolverMethod, SolverOptions, State, System};
+use rubberdem::specimen::{Bond, Packing, ParticleId, Specimen, SpecimenParams};
+
+fn pair() -> Specimen {
+    let r = 3e-4;
+    let r0 = Vector3::new(2.0 * r, 0.0, 0.0);
+    Specimen {
+        params: SpecimenParams::default(),
+        positions: vec![Vector3::zeros(), r0],
+        bonds: vec![Bond::new(ParticleId(0), ParticleId(1), r0)],
+        periodic: None,
+    }
+}
+
+fn law() -> Box<dyn BondLaw> {
+    law::build(&LawParams::default()).unwrap()
+}
+
+fn undamped() -> DynamicsOptions {
+    DynamicsOptions {
+        damping: DampingKind::None,
+        ..DynamicsOptions::default()
+    }
+}
+
+/// Period of the oscillation of `signal` from its upward zero crossings
+/// (linear interpolation), averaged over all full periods.
+fn period(signal: &[f64], dt: f64) -> f64 {
+    let crossings: Vec<f64> = signal
+        .windows(2)
+        .enumerate()
+        .filter(|(_, w)| w[0] < 0.0 && w[1] >= 0.0)
+        .map(|(k, w)| (k as f64 + w[0] / (w[0] - w[1])) * dt)
+        .collect();
+    (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64
+}
+
+#[test]
+fn bonded_pair_vibrates_at_the_analytic_periods_and_conserves_energy() {
+    let s = pair();
+    let law = law();
+    let sys = System::new(&s, law.as_ref());
+    let (kn, ks) = (sys.physics[0].kn, sys.physics[0].ks);
+    let mut ex = Explicit::new(&sys, vec![false; 12], &undamped()).unwrap();
+    let m = ex.mass;
+    // Normal mode: reduced mass m/2. Shear mode: the relative transverse
+    // displacement u (mass m/2) and the mean rotation θ (inertia 2I) share
+    // the spring ks (u − L θ)², L = 2R, I = 2/5 m R²: ω² = ks (2/m + L²/(2I)) = 7 ks/m.
+    let omega_n = (2.0 * kn / m).sqrt();
+    let omega_s = (7.0 * ks / m).sqrt();
+    let dt = 2.0 * std::f64::consts::PI / omega_n / 4000.0;
+    ex.set_time_step_unchecked(dt);
+    let mut state = State::reference(2);
+    let a = 1e-3 * 6e-4;
+    state.u[1] = Vector3::new(a, 0.0, 0.0);
+    state.u[0] = Vector3::new(-a, 0.0, 0.0);
+    let e0 = sys.energy(&state).unwrap();
+    let (mut stretch, mut max_drift) = (Vec::new(), 0.0f64);
+    for k in 0..100_000 {
+        ex.step(&sys, &mut state);
+        stretch.push(state.u[1].x - state.u[0].x);
+        if k % 100 == 0 {
+            let e = sys.energy(&state).unwrap() + ex.kinetic_energy();
+            max_drift = max_drift.max((e - e0).abs() / e0);
+        }
+    }
+    let tn = period(&stretch, dt);
+    assert!(
+        (tn * omega_n / (2.0 * std::f64::consts::PI) - 1.0).abs() < 1e-4,
+        "normal period {tn:e}"
+    );
+    assert!(max_drift < 1e-6, "energy drift {max_drift:e}");
+    // Shear mode: opposite transverse offsets (no rotation yet).
+    let mut ex = Explicit::new(&sys, vec![false; 12], &undamped()).unwrap();
+    ex.set_time_step_unchecked(dt);
+    let mut state = State::reference(2);
+    state.u[1] = Vector3::new(0.0, a, 0.0);
+    state.u[0] = Vector3::new(0.0, -a, 0.0);
+    let mut shear = Vec::new();
+    for _ in 0..100_000 {
+        ex.step(&sys, &mut state);
+        // The oscillating part: transverse stretch minus the rigid rotation.
+        let rot = state.q[0].scaled_axis().z + state.q[1].scaled_axis().z;
+        shear.push(state.u[1].y - state.u[0].y - 0.5 * rot * 6e-4);
+    }
+    let mean = shear.iter().sum::<f64>() / shear.len() as f64;
+    let centred: Vec<f64> = shear.iter().map(|v| v - mean).collect();
+    let ts = period(&centred, dt);
+    assert!(
+        (ts * omega_s / (2.0 * std::f64::consts::PI) - 1.0).abs() < 1e-4,
+        "shear period {ts:e}"
+    );
+}
+
+#[test]
+fn time_step_above_critical_is_refused_and_diverges_when_forced() {
+    let s = pair();
+    let law = law();
+    let sys = System::new(&s, law.as_ref());
+    let ex = Explicit::new(&sys, vec![false; 12], &undamped()).unwrap();
+    // For the pair the bound is sharp: dt_crit = 2/ω_n.
+    let omega_n = (2.0 * sys.physics[0].kn / ex.mass).sqrt();
+    assert!((ex.dt_critical * omega_n / 2.0 - 1.0).abs() < 1e-9);
+    let over = DynamicsOptions {
+        time_step_s: 1.01 * ex.dt_critical,
+        ..undamped()
+    };
+    let err = Explicit::new(&sys, vec![false; 12], &over)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        err.contains("dynamics.time_step_s") && err.contains("critical"),
+        "{err}"
+    );
+    let run = |factor: f64| {
+        let mut ex = Explicit::new(&sys, vec![false; 12], &undamped()).unwrap();
+        ex.set_time_step_unchecked(factor * ex.dt_critical);
+        let mut state = State::reference(2);
+        state.u[1].x = 1e-9;
+        for _ in 0..2000 {
+            ex.step(&sys, &mut state);
+        }
+        (state.u[1].x - state.u[0].x).abs()
+    };
+    let (above, below) = (run(1.02), run(0.98));
+    assert!(
+        !(above <= 1e-6),
+        "forced above critical must diverge: {above:e} (below {below:e})"
+    );
+    assert!(below < 2e-9, "below critical must stay bounded: {below:e}");
+    // A free lattice vibrates stably at the default step.
+    let lattice = Specimen::build(&SpecimenParams {
+        length_m: 3e-3,
+        width_m: 3e-3,
+        ..SpecimenParams::default()
+    })
+    .unwrap();
+    let sys = System::new(&lattice, law.as_ref());
+    let mut ex = Explicit::new(&sys, vec![false; 6 * lattice.len()], &undamped()).unwrap();
+    let mut state = State::reference(lattice.len());
+    for (k, u) in state.u.iter_mut().enumerate() {
+        u.x = 1e-8 * ((k * 7919) % 13) as f64;
+    }
+    let e0 = sys.energy(&state).unwrap();
+    for _ in 0..5000 {
+        ex.step(&sys, &mut state);
+    }
+    // Stable: bounded, with the energy oscillating by O((ω dt)²) about its
+    // start (velocity Verlet conserves a shadow energy, not E itself).
+    let e = sys.energy(&state).unwrap() + ex.kinetic_energy();
+    assert!((e - e0).abs() / e0 < 0.2, "lattice energy {e:e} vs {e0:e}");
+    assert!(state.u.iter().all(|u| u.norm() < 1e-6));
+}
+
+fn small_test(strain: f64, grips: GripMode) -> TestParams {
+    TestParams {
+        strain,
+        steps: 1,
+        unload: false,
+        grips,
+        measurement_sphere_diameter_m: 2e-3,
+    }
+}
+
+fn explicit(dynamics: DynamicsOptions) -> SolverOptions {
+    let mut o = SolverOptions::default();
+    o.method = SolverMethod::Explicit;
+    o.dynamics = dynamics;
+    o
+}
+
+fn fast() -> DynamicsOptions {
+    DynamicsOptions {
+        grip_velocity_m_per_s: 0.05,
+        ..DynamicsOptions::default()
+    }
+}
+
+#[test]
+fn explicit_and_static_agree() {
+    for packing in [Packing::Bcc, Packing::Fcc] {
+        let s = Specimen::build(&SpecimenParams {
+            packing,
+            length_m: 3e-3,
+            width_m: 3e-3,
+            ..SpecimenParams::default()
+        })
+        .unwrap();
+        for ratio in [2.0, 4.5] {
+            let law = law::build(&LawParams {
+                kn_over_ks: ratio,
+                ..LawParams::default()
+            })
+            .unwrap();
+            for strain in [0.005, -0.005] {
+                for grips in [GripMode::Clamped, GripMode::Sliding] {
+                    let t = small_test(strain, grips);
+                    let a = uniaxial::run(&s, law.as_ref(), &t, &SolverOptions::default())
+                        .unwrap()
+                        .result
+                        .summary;
+                    let b = uniaxial::run(&s, law.as_ref(), &t, &explicit(fast()))
+                        .unwrap()
+                        .result
+                        .summary;
+                    let de = (a.young_modulus_pa - b.young_modulus_pa).abs() / a.young_modulus_pa;
+                    let dn =
+                        (a.poisson_ratio - b.poisson_ratio).abs() / a.poisson_ratio.abs().max(1e-3);
+                    assert!(
+                        de < 5e-3 && dn < 5e-3,
+                        "{packing} {ratio} {strain} {grips:?}: dE {de:e}, dnu {dn:e}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn rate_and_damping_do_not_change_the_quasi_static_answer() {
+    let s = Specimen::build(&SpecimenParams {
+        length_m: 3e-3,
+        width_m: 3e-3,
+        ..SpecimenParams::default()
+    })
+    .unwrap();
+    let law = law();
+    let t = small_test(0.005, GripMode::Clamped);
+    let base = uniaxial::run(&s, law.as_ref(), &t, &explicit(fast()))
+        .unwrap()
+        .result
+        .summary;
+    let slower = DynamicsOptions {
+        grip_velocity_m_per_s: 0.025,
+        ..fast()
+    };
+    let less_damped = DynamicsOptions {
+        local_damping: 0.5,
+        ..fast()
+    };
+    let viscous = DynamicsOptions {
+        damping: DampingKind::Viscous,
+        viscous_damping: 0.05,
+        ..fast()
+    };
+    for opts in [slower, less_damped, viscous] {
+        let r = uniaxial::run(&s, law.as_ref(), &t, &explicit(opts.clone()))
+            .unwrap()
+            .result
+            .summary;
+        let de = (r.young_modulus_pa - base.young_modulus_pa).abs() / base.young_modulus_pa;
+        let dn = (r.poisson_ratio - base.poisson_ratio).abs();
+        // Tolerance: the unbalanced-force ratio 1e-6 leaves ~1e-5 in E and ν.
+        assert!(de < 1e-3 && dn < 1e-3, "{opts:?}: dE {de:e} dnu {dn:e}");
+    }
+}
+
+#[test]
+fn explicit_runs_are_bit_identical_on_one_and_two_threads() {
+    let s = Specimen::build(&SpecimenParams {
+        length_m: 3e-3,
+        width_m: 3e-3,
+        ..SpecimenParams::default()
+    })
+    .unwrap();
+    let law = law();
+    let t = small_test(0.005, GripMode::Sliding);
+    let run = |threads| {
+        with_threads(threads, || {
+            uniaxial::run(&s, law.as_ref(), &t, &explicit(fast()))
+                .unwrap()
+                .state
+                .u
+                .iter()
+                .flat_map(|u| u.iter().map(|v| v.to_bits()).collect::<Vec<_>>())
+                .collect::<Vec<u64>>()
+        })
+    };
+    assert_eq!(run(1), run(2));
+}
