@@ -134,7 +134,7 @@ fn time_step_above_critical_is_refused_and_diverges_when_forced() {
     };
     let (above, below) = (run(1.02), run(0.98));
     assert!(
-        !(above <= 1e-6),
+        above.is_nan() || above > 1e-6,
         "forced above critical must diverge: {above:e} (below {below:e})"
     );
     assert!(below < 2e-9, "below critical must stay bounded: {below:e}");
