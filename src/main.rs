@@ -39,6 +39,10 @@ enum Command {
         /// Solver: static (Newton, default) or explicit (damped dynamics).
         #[arg(long)]
         solver: Option<String>,
+        /// Write a VTK time series (one .vtp per load step and steps.pvd)
+        /// into this folder, for ParaView.
+        #[arg(long)]
+        vtk: Option<PathBuf>,
     },
     /// Time and peak memory of E and ν of BCC cubes at 1 % strain (the
     /// paper's cube is 14 cells); each size runs in its own child process.
@@ -104,6 +108,7 @@ fn execute(cli: Cli) -> Result<()> {
             csv,
             threads,
             solver,
+            vtk,
         } => {
             let mut exp = match &file {
                 Some(f) => Experiment::load(f)?,
@@ -121,7 +126,20 @@ fn execute(cli: Cli) -> Result<()> {
             }
             let json = json.or(exp.output.json.clone().map(PathBuf::from));
             let csv = csv.or(exp.output.csv.clone().map(PathBuf::from));
-            let s = summary::run(&exp)?;
+            let mut frames: Vec<(f64, String, String)> = Vec::new();
+            let s = if vtk.is_some() {
+                summary::run_observed(&exp, &mut |v| {
+                    let responses = v.system.responses(v.state, false);
+                    let name = format!("step_{:04}.vtp", v.point.step);
+                    frames.push((
+                        v.point.measurement.strain,
+                        name,
+                        rubberdem::io::vtk::polydata(v.system, v.state, &responses),
+                    ));
+                })?
+            } else {
+                summary::run(&exp)?
+            };
             let sp = &exp.specimen;
             println!(
                 "specimen: {} {:.4} x {:.4} x {:.4} m, R = {:.3e} m, overlap {:.2} %: {} particles, {} bonds, coordination {:.3}",
@@ -189,7 +207,24 @@ fn execute(cli: Cli) -> Result<()> {
                 json.as_ref(),
                 &io::to_json(&s),
                 csv.as_ref().map(|p| (p, io::path_csv(&s.specimen.path))),
-            )
+            )?;
+            if let Some(dir) = vtk {
+                std::fs::create_dir_all(&dir).map_err(|source| Error::Io {
+                    path: dir.display().to_string(),
+                    source,
+                })?;
+                for (_, name, text) in &frames {
+                    io::write_atomic(&dir.join(name), text.as_bytes())?;
+                }
+                // The "time" of each frame is its axial strain.
+                let entries: Vec<(f64, String)> =
+                    frames.iter().map(|(t, n, _)| (*t, n.clone())).collect();
+                io::write_atomic(
+                    &dir.join("steps.pvd"),
+                    io::vtk::collection(&entries).as_bytes(),
+                )?;
+            }
+            Ok(())
         }
         Command::Bench { cells, single } => {
             if single {

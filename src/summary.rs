@@ -76,13 +76,22 @@ pub const CONVENTIONS: Conventions = Conventions {
 
 /// Runs the experiment: finite specimen, periodic cell and closed form.
 pub fn run(exp: &Experiment) -> Result<RunSummary> {
+    run_observed(exp, &mut |_| {})
+}
+
+/// [`run`], calling `observer` after every converged load step.
+pub fn run_observed(
+    exp: &Experiment,
+    observer: &mut (dyn FnMut(&uniaxial::StepView) + Send),
+) -> Result<RunSummary> {
     exp.validate()?;
     let start = Instant::now();
     let law = law::build(&exp.law)?;
     with_threads(exp.solver.threads, || {
         let specimen = Specimen::build(&exp.specimen)?;
         let periodic = periodic::run(&exp.specimen, law.as_ref(), 2)?;
-        let run = uniaxial::run(&specimen, law.as_ref(), &exp.test, &exp.solver)?;
+        let run =
+            uniaxial::run_observed(&specimen, law.as_ref(), &exp.test, &exp.solver, observer)?;
         let r = specimen.radius();
         let phys = law.physics(r, 2.0 * exp.specimen.radius_m);
         let (kn, ks) = law.small_strain_stiffness(&phys);

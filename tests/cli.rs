@@ -192,3 +192,64 @@ fn run_writes_summary_and_load_path_for_a_small_specimen() {
     assert!(rows[0].starts_with("step,unloading,strain,stress_sphere_pa"));
     assert!(Path::new(&json).exists());
 }
+
+#[test]
+fn vtk_series_has_every_particle_and_bond() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("small.toml");
+    std::fs::write(&input, "[specimen]\nlength_m = 3e-3\nwidth_m = 3e-3\n[test]\nmeasurement_sphere_diameter_m = 2e-3\nunload = true\n").unwrap();
+    let vtk = dir.path().join("vtk");
+    let json = dir.path().join("s.json");
+    let out = rubberdem(&[
+        "run",
+        input.to_str().unwrap(),
+        "--vtk",
+        vtk.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let (n, b) = (
+        v["particles"].as_u64().unwrap() as usize,
+        v["bonds"].as_u64().unwrap() as usize,
+    );
+    let pvd = std::fs::read_to_string(vtk.join("steps.pvd")).unwrap();
+    assert_eq!(pvd.matches("<DataSet").count(), 4);
+    let first = std::fs::read_to_string(vtk.join("step_0001.vtp")).unwrap();
+    assert!(first.contains(&format!("NumberOfPoints=\"{n}\" NumberOfLines=\"{b}\"")));
+    let conn = first
+        .split("Name=\"connectivity\" format=\"ascii\">")
+        .nth(1)
+        .unwrap()
+        .split("</DataArray>")
+        .next()
+        .unwrap();
+    assert_eq!(conn.split_whitespace().count(), 2 * b);
+    let pos = first
+        .split("Name=\"position\" NumberOfComponents=\"3\" format=\"ascii\">")
+        .nth(1)
+        .unwrap()
+        .split("</DataArray>")
+        .next()
+        .unwrap();
+    assert_eq!(pos.split_whitespace().count(), 3 * n);
+    // The unloaded last frame has zero displacement (a conservation check of
+    // the writer's input, not of the writer).
+    let last = std::fs::read_to_string(vtk.join("step_0004.vtp")).unwrap();
+    let disp = last
+        .split("Name=\"displacement\" NumberOfComponents=\"3\" format=\"ascii\">")
+        .nth(1)
+        .unwrap()
+        .split("</DataArray>")
+        .next()
+        .unwrap();
+    assert!(disp
+        .split_whitespace()
+        .all(|t| t.parse::<f64>().unwrap().abs() < 1e-12));
+}

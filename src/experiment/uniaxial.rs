@@ -165,6 +165,13 @@ fn move_grips(
     Ok(dynamic.steps - start)
 }
 
+/// One converged load step, as seen by an observer (e.g. a VTK writer).
+pub struct StepView<'s> {
+    pub point: &'s PathPoint,
+    pub system: &'s System<'s>,
+    pub state: &'s State,
+}
+
 /// Runs the test on `specimen` with `law`. Refuses a lattice whose infinite
 /// version has a zero-energy strain mode: its E or ν would be meaningless.
 pub fn run<'a>(
@@ -172,6 +179,17 @@ pub fn run<'a>(
     law: &'a dyn BondLaw,
     test: &TestParams,
     options: &SolverOptions,
+) -> Result<UniaxialRun<'a>> {
+    run_observed(specimen, law, test, options, &mut |_| {})
+}
+
+/// [`run`], calling `observer` after every converged load step.
+pub fn run_observed<'a>(
+    specimen: &'a Specimen,
+    law: &'a dyn BondLaw,
+    test: &TestParams,
+    options: &SolverOptions,
+    observer: &mut dyn FnMut(&StepView),
 ) -> Result<UniaxialRun<'a>> {
     test.validate()?;
     super::periodic::check_lattice_stable(&specimen.params, law)?;
@@ -251,6 +269,11 @@ pub fn run<'a>(
                 iterations: stats,
                 unbalanced_ratio: dynamic.ratio,
             });
+            observer(&StepView {
+                point: path.last().expect("pushed"),
+                system: &system,
+                state: &state,
+            });
             continue;
         }
         if last_strain == 0.0 {
@@ -297,6 +320,11 @@ pub fn run<'a>(
             energy_j,
             iterations: stats.iterations,
             unbalanced_ratio: stats.unbalanced_ratio,
+        });
+        observer(&StepView {
+            point: path.last().expect("pushed"),
+            system: &system,
+            state: &state,
         });
     }
     let result = UniaxialResult {

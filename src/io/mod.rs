@@ -2,6 +2,8 @@
 //! file in the target folder and renamed into place, so a failed or
 //! interrupted run never leaves a half-written file.
 
+pub mod vtk;
+
 use crate::error::{Error, Result};
 use crate::experiment::uniaxial::PathPoint;
 use crate::experiment::TestParams;
