@@ -115,3 +115,57 @@ pub fn table(rows: &[BenchRow]) -> String {
     }
     s
 }
+
+/// Explicit-dynamics throughput on a BCC cube: wall time per step over
+/// `steps` steps with the grips moving (clamped, 1 mm/s), on the current
+/// rayon pool.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct DynamicsRow {
+    pub cells: usize,
+    pub particles: usize,
+    pub bonds: usize,
+    pub threads: usize,
+    pub steps: usize,
+    pub ms_per_step: f64,
+    pub bond_updates_per_s: f64,
+    pub time_step_s: f64,
+}
+
+pub fn run_dynamics(cells: usize, steps: usize) -> Result<DynamicsRow> {
+    use crate::experiment::measure::Probes;
+    use crate::solver::dynamics::{DynamicsOptions, Explicit};
+    use crate::solver::{State, System};
+    let sp = bcc_cube(cells);
+    let specimen = Specimen::build(&sp)?;
+    let law = law::build(&LawParams::default())?;
+    let system = System::new(&specimen, law.as_ref());
+    let probes = Probes::new(&specimen, 0.6 * sp.width_m);
+    let mut fixed = vec![false; 6 * specimen.len()];
+    for &p in probes.left_grip.iter().chain(&probes.right_grip) {
+        fixed[6 * p..6 * p + 6].iter_mut().for_each(|f| *f = true);
+    }
+    let mut ex = Explicit::new(&system, fixed, &DynamicsOptions::default())?;
+    for &p in &probes.right_grip {
+        ex.prescribed_v[p].x = 1e-3;
+    }
+    for &p in &probes.left_grip {
+        ex.prescribed_v[p].x = -1e-3;
+    }
+    let mut state = State::reference(specimen.len());
+    ex.step(&system, &mut state);
+    let t = Instant::now();
+    for _ in 0..steps {
+        ex.step(&system, &mut state);
+    }
+    let secs = t.elapsed().as_secs_f64();
+    Ok(DynamicsRow {
+        cells,
+        particles: specimen.len(),
+        bonds: specimen.bonds.len(),
+        threads: rayon::current_num_threads(),
+        steps,
+        ms_per_step: 1e3 * secs / steps as f64,
+        bond_updates_per_s: specimen.bonds.len() as f64 * steps as f64 / secs,
+        time_step_s: ex.dt,
+    })
+}

@@ -54,6 +54,10 @@ enum Command {
         /// the parent run).
         #[arg(long, hide = true)]
         single: bool,
+        /// Measure explicit-dynamics throughput instead: this many steps on
+        /// each cube, on 1 and on 2 threads.
+        #[arg(long)]
+        dynamics_steps: Option<usize>,
     },
     /// Elastic constants of the infinite (periodic) lattice.
     Periodic {
@@ -129,7 +133,7 @@ fn execute(cli: Cli) -> Result<()> {
             let mut frames: Vec<(f64, String, String)> = Vec::new();
             let s = if vtk.is_some() {
                 summary::run_observed(&exp, &mut |v| {
-                    let responses = v.system.responses(v.state, false);
+                    let responses = v.system.bond_loads(v.state);
                     let name = format!("step_{:04}.vtp", v.point.step);
                     frames.push((
                         v.point.measurement.strain,
@@ -226,7 +230,33 @@ fn execute(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-        Command::Bench { cells, single } => {
+        Command::Bench {
+            cells,
+            single,
+            dynamics_steps,
+        } => {
+            if let Some(steps) = dynamics_steps {
+                println!("| cells | particles | bonds | threads | steps | ms/step | bond updates/s | dt s |\n|---|---|---|---|---|---|---|---|");
+                for n in cells {
+                    for threads in [1, 2] {
+                        let r = rubberdem::solver::with_threads(threads, || {
+                            rubberdem::bench::run_dynamics(n, steps)
+                        })?;
+                        println!(
+                            "| {} | {} | {} | {} | {} | {:.3} | {:.3e} | {:.3e} |",
+                            r.cells,
+                            r.particles,
+                            r.bonds,
+                            r.threads,
+                            r.steps,
+                            r.ms_per_step,
+                            r.bond_updates_per_s,
+                            r.time_step_s
+                        );
+                    }
+                }
+                return Ok(());
+            }
             if single {
                 for n in cells {
                     println!(

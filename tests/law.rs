@@ -53,7 +53,7 @@ impl Case {
         let qj = UnitQuaternion::from_scaled_axis(v(9)) * self.qj;
         let kin = BondKinematics::new(&self.r0, &(self.xi + v(0)), &(self.xj + v(6)), &qi, &qj);
         let phys = law.physics(3e-4, self.r0.norm());
-        law.evaluate(&phys, &kin, &[]).energy.unwrap()
+        law.evaluate(&phys, &kin, &[], true).energy.unwrap()
     }
     fn response(&self, law: &dyn BondLaw) -> rubberdem::law::ParticleResponse {
         let kin = BondKinematics::new(&self.r0, &self.xi, &self.xj, &self.qi, &self.qj);
@@ -182,7 +182,7 @@ fn small_strain_limit_is_the_contact_point_spring_and_gears_are_free() {
         &UnitQuaternion::from_scaled_axis(ti),
         &UnitQuaternion::from_scaled_axis(tj),
     );
-    let e = law.evaluate(&phys, &kin, &[]).energy.unwrap();
+    let e = law.evaluate(&phys, &kin, &[], true).energy.unwrap();
     // Contact point at the midpoint: u_s = P(u_j − u_i) − (θ_i + θ_j) × r0/2.
     let un = n.dot(&du);
     let us = (du - un * n) - (ti + tj).cross(&(0.5 * r0));
@@ -197,5 +197,5 @@ fn small_strain_limit_is_the_contact_point_spring_and_gears_are_free() {
         &UnitQuaternion::from_scaled_axis(w),
         &UnitQuaternion::from_scaled_axis(-w),
     );
-    assert!(law.evaluate(&phys, &gear, &[]).energy.unwrap() < 1e-20);
+    assert!(law.evaluate(&phys, &gear, &[], true).energy.unwrap() < 1e-20);
 }

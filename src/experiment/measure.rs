@@ -15,7 +15,7 @@
 //! - sphere strain: least-squares affine fit of the displacements of the
 //!   particles in the sphere.
 
-use crate::law::ParticleResponse;
+use crate::law::BondForces;
 use crate::solver::{State, System};
 use crate::specimen::Specimen;
 use nalgebra::{Matrix3, Vector3};
@@ -133,11 +133,11 @@ impl Probes {
     }
 
     /// Measures `state`, given the bond responses in it.
-    pub fn measure(
+    pub fn measure<T: BondForces>(
         &self,
         system: &System,
         state: &State,
-        responses: &[ParticleResponse],
+        responses: &[T],
     ) -> Measurement {
         let specimen = system.specimen;
         let cur = |p: usize| specimen.positions[p] + state.u[p];

@@ -255,9 +255,9 @@ pub fn run_observed<'a>(
             let stats = move_grips(dynamic, &system, &mut state, &probes, strain - last_strain)?;
             last_strain = strain;
             system.commit(&state);
-            let responses = system.responses(&state, false);
+            let responses = system.bond_loads(&state);
             let measurement = probes.measure(&system, &state, &responses);
-            let energy_j = responses.iter().filter_map(|r| r.energy).sum();
+            let energy_j = responses.iter().filter_map(|r| r.energy).sum::<f64>();
             if !unloading && step + 1 == test.steps {
                 peak = Some(summary(&measurement));
             }
@@ -307,9 +307,9 @@ pub fn run_observed<'a>(
         system.commit(&state);
         totals.iterations += stats.iterations;
         totals.factorizations += stats.factorizations;
-        let responses = system.responses(&state, false);
+        let responses = system.bond_loads(&state);
         let measurement = probes.measure(&system, &state, &responses);
-        let energy_j = responses.iter().filter_map(|r| r.energy).sum();
+        let energy_j = responses.iter().filter_map(|r| r.energy).sum::<f64>();
         if !unloading && step + 1 == test.steps {
             peak = Some(summary(&measurement));
         }

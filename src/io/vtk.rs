@@ -4,12 +4,12 @@
 //! collection that makes them a time series. A small writer of our own:
 //! the format needs a few dozen lines and no dependency.
 
-use crate::law::ParticleResponse;
+use crate::law::BondForces;
 use crate::solver::{State, System};
 use std::fmt::Write;
 
 /// The .vtp document of one state.
-pub fn polydata(system: &System, state: &State, responses: &[ParticleResponse]) -> String {
+pub fn polydata<T: BondForces>(system: &System, state: &State, responses: &[T]) -> String {
     let s = system.specimen;
     let n = s.len();
     let mut out = String::new();

@@ -59,7 +59,13 @@ impl BondLaw for LinearContact {
         BondPhysics { kn, ks, length0 }
     }
 
-    fn evaluate(&self, phys: &BondPhysics, kin: &BondKinematics, _state: &[f64]) -> BondResponse {
+    fn evaluate(
+        &self,
+        phys: &BondPhysics,
+        kin: &BondKinematics,
+        _state: &[f64],
+        with_tangent: bool,
+    ) -> BondResponse {
         let (kn, l0) = (phys.kn, phys.length0);
         let c = 0.5 * phys.ks * l0 * l0;
         let r = kin.r;
@@ -75,6 +81,16 @@ impl BondLaw for LinearContact {
         let energy = 0.5 * kn * dl * dl + c * t.norm_squared();
         let g_r = kn * dl * n - 2.0 * c * beta / l * t;
         let g_a = 2.0 * c * t;
+        let mut grad = Vector6::zeros();
+        grad.fixed_rows_mut::<3>(0).copy_from(&g_r);
+        grad.fixed_rows_mut::<3>(3).copy_from(&g_a);
+        if !with_tangent {
+            return BondResponse {
+                energy: Some(energy),
+                grad,
+                hess: Matrix6::zeros(),
+            };
+        }
         // Hessian of |P_n a|² = |a|² − (r·a)²/(r·r) in r, in r and a, in a.
         let h_rr = kn * n * n.transpose() + (kn * dl / l) * p
             - (2.0 * c / (l * l))
@@ -85,9 +101,6 @@ impl BondLaw for LinearContact {
         let h_ra = -(2.0 * c / l) * (t * n.transpose() + beta * p);
         let h_aa = 2.0 * c * p;
 
-        let mut grad = Vector6::zeros();
-        grad.fixed_rows_mut::<3>(0).copy_from(&g_r);
-        grad.fixed_rows_mut::<3>(3).copy_from(&g_a);
         let mut hess = Matrix6::zeros();
         hess.fixed_view_mut::<3, 3>(0, 0).copy_from(&h_rr);
         hess.fixed_view_mut::<3, 3>(0, 3).copy_from(&h_ra);

@@ -156,6 +156,62 @@ pub struct ParticleResponse {
     pub energy: Option<f64>,
 }
 
+/// The forces and torques of one bond on its two particles, and its energy:
+/// what explicit dynamics and measurements need (no tangent, 13 numbers).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BondLoad {
+    pub force_i: Vector3<f64>,
+    pub torque_i: Vector3<f64>,
+    pub force_j: Vector3<f64>,
+    pub torque_j: Vector3<f64>,
+    pub energy: Option<f64>,
+}
+
+/// Access to a bond's forces, shared by [`BondLoad`] and [`ParticleResponse`].
+pub trait BondForces: Sync {
+    fn force_i(&self) -> Vector3<f64>;
+    fn torque_i(&self) -> Vector3<f64>;
+    fn force_j(&self) -> Vector3<f64>;
+    fn torque_j(&self) -> Vector3<f64>;
+    fn energy(&self) -> Option<f64>;
+}
+
+impl BondForces for BondLoad {
+    fn force_i(&self) -> Vector3<f64> {
+        self.force_i
+    }
+    fn torque_i(&self) -> Vector3<f64> {
+        self.torque_i
+    }
+    fn force_j(&self) -> Vector3<f64> {
+        self.force_j
+    }
+    fn torque_j(&self) -> Vector3<f64> {
+        self.torque_j
+    }
+    fn energy(&self) -> Option<f64> {
+        self.energy
+    }
+}
+
+impl BondForces for ParticleResponse {
+    fn force_i(&self) -> Vector3<f64> {
+        ParticleResponse::force_i(self)
+    }
+    fn torque_i(&self) -> Vector3<f64> {
+        ParticleResponse::torque_i(self)
+    }
+    fn force_j(&self) -> Vector3<f64> {
+        ParticleResponse::force_j(self)
+    }
+    fn torque_j(&self) -> Vector3<f64> {
+        ParticleResponse::torque_j(self)
+    }
+    fn energy(&self) -> Option<f64> {
+        self.energy
+    }
+}
+
 impl ParticleResponse {
     /// Force the bond exerts on particle i [N].
     pub fn force_i(&self) -> Vector3<f64> {
@@ -190,12 +246,13 @@ impl BondKinematics {
         q_i: &UnitQuaternion<f64>,
         q_j: &UnitQuaternion<f64>,
     ) -> Self {
-        Self::from_branch(r0, x_j - x_i, q_i, q_j)
+        Self::from_branch(&r0.normalize(), x_j - x_i, q_i, q_j)
     }
 
     /// As [`BondKinematics::new`], from the current branch vector.
+    /// `n0` is the unit reference direction r0/|r0|.
     pub fn from_branch(
-        r0: &Vector3<f64>,
+        n0: &Vector3<f64>,
         r: Vector3<f64>,
         q_i: &UnitQuaternion<f64>,
         q_j: &UnitQuaternion<f64>,
@@ -211,7 +268,7 @@ impl BondKinematics {
         let half = UnitQuaternion::new_unchecked(*qi) * mean.inverse();
         BondKinematics {
             r,
-            a: mean * r0.normalize(),
+            a: mean * n0,
             half_c: half.w,
             half_v: half.imag(),
         }
@@ -224,6 +281,23 @@ impl BondKinematics {
             a: r0.normalize(),
             half_c: 1.0,
             half_v: Vector3::zeros(),
+        }
+    }
+
+    /// Forces and torques on the two particles from a law's response (the
+    /// first-order part of [`BondKinematics::to_particles`]).
+    pub fn loads(&self, resp: &BondResponse) -> BondLoad {
+        let (c, v) = (self.half_c, self.half_v);
+        let g_r = resp.grad.fixed_rows::<3>(0).into_owned();
+        let w = self.a.cross(&resp.grad.fixed_rows::<3>(3).into_owned());
+        // A_iᵀ w = ½w + (v × w)/(2c)... with [v]×ᵀ = −[v]×: A_iᵀ w = ½ w + v × w/(2c).
+        let vw = v.cross(&w) / (2.0 * c);
+        BondLoad {
+            force_i: g_r,
+            torque_i: -(0.5 * w + vw),
+            force_j: -g_r,
+            torque_j: -(0.5 * w - vw),
+            energy: resp.energy,
         }
     }
 
@@ -337,8 +411,15 @@ pub trait BondLaw: Send + Sync + std::fmt::Debug {
         0
     }
 
-    /// Energy, generalised force and its Jacobian for one bond.
-    fn evaluate(&self, phys: &BondPhysics, kin: &BondKinematics, state: &[f64]) -> BondResponse;
+    /// Energy, generalised force and (if `with_tangent`; else it may be
+    /// left zero) its Jacobian for one bond.
+    fn evaluate(
+        &self,
+        phys: &BondPhysics,
+        kin: &BondKinematics,
+        state: &[f64],
+        with_tangent: bool,
+    ) -> BondResponse;
 
     /// Updates the history variables once a load step has converged.
     fn commit(&self, _phys: &BondPhysics, _kin: &BondKinematics, _state: &mut [f64]) {}
@@ -358,7 +439,7 @@ pub trait BondLaw: Send + Sync + std::fmt::Debug {
         state: &[f64],
         with_tangent: bool,
     ) -> ParticleResponse {
-        kin.to_particles(&self.evaluate(phys, kin, state), with_tangent)
+        kin.to_particles(&self.evaluate(phys, kin, state, with_tangent), with_tangent)
     }
 }
 

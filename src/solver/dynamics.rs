@@ -213,7 +213,7 @@ impl Explicit {
     }
 
     fn refresh_loads(&mut self, system: &System, state: &State) {
-        let resp = system.responses(state, false);
+        let resp = system.bond_loads(state);
         self.loads = system.particle_loads(&resp);
         let ell = system.specimen.radius();
         self.ratio = system.unbalanced_ratio(&self.loads, &resp, &self.fixed, ell);

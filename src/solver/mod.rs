@@ -7,7 +7,7 @@ pub mod ordering;
 pub mod sparse;
 pub mod statics;
 
-use crate::law::{BondKinematics, BondLaw, BondPhysics, ParticleResponse};
+use crate::law::{BondForces, BondKinematics, BondLaw, BondLoad, BondPhysics, ParticleResponse};
 use crate::specimen::Specimen;
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use rayon::prelude::*;
@@ -143,6 +143,8 @@ pub struct System<'a> {
     pub physics: Vec<BondPhysics>,
     /// History variables, `law.state_len()` per bond.
     pub history: Vec<f64>,
+    /// Unit reference direction of each bond.
+    directions: Vec<Vector3<f64>>,
     /// Bonds of each particle (bond index, particle is its `i`), CSR.
     incident: Vec<(u32, bool)>,
     incident_start: Vec<usize>,
@@ -178,6 +180,7 @@ impl<'a> System<'a> {
             law,
             physics,
             history: vec![0.0; law.state_len() * specimen.bonds.len()],
+            directions: specimen.bonds.iter().map(|b| b.r0.normalize()).collect(),
             incident,
             incident_start,
         }
@@ -194,7 +197,7 @@ impl<'a> System<'a> {
         let (i, j) = (bond.i.index(), bond.j.index());
         let r0 = bond.r0;
         let r = r0 + state.box_gradient * r0 + state.u[j] - state.u[i];
-        BondKinematics::from_branch(&r0, r, &state.q[i], &state.q[j])
+        BondKinematics::from_branch(&self.directions[b], r, &state.q[i], &state.q[j])
     }
 
     /// Every bond's response, computed in parallel; the order of the output
@@ -211,17 +214,33 @@ impl<'a> System<'a> {
             .collect()
     }
 
+    /// Every bond's forces and torques (no tangent), in parallel, in bond order.
+    pub fn bond_loads(&self, state: &State) -> Vec<BondLoad> {
+        (0..self.specimen.bonds.len())
+            .into_par_iter()
+            .with_min_len(1024)
+            .map(|b| {
+                let kin = self.kinematics(state, b);
+                kin.loads(
+                    &self
+                        .law
+                        .evaluate(&self.physics[b], &kin, self.history_of(b), false),
+                )
+            })
+            .collect()
+    }
+
     /// Total stored energy [J] (None if the law has no energy).
     pub fn energy(&self, state: &State) -> Option<f64> {
-        self.responses(state, false).iter().map(|r| r.energy).sum()
+        self.bond_loads(state).iter().map(|r| r.energy).sum()
     }
 
     /// Net force and torque the bonds exert on each particle. Each particle
     /// gathers its own bonds in bond order, in parallel: the sums are the
     /// same bits for any thread count.
-    pub fn particle_loads(
+    pub fn particle_loads<T: BondForces>(
         &self,
-        responses: &[ParticleResponse],
+        responses: &[T],
     ) -> Vec<(Vector3<f64>, Vector3<f64>)> {
         (0..self.specimen.len())
             .into_par_iter()
@@ -249,10 +268,10 @@ impl<'a> System<'a> {
     /// (force, or torque / `ell`, whichever is larger), over the mean bond
     /// force, floored at the force of a 1e-6 bond strain so that the ratio
     /// stays meaningful at zero load.
-    pub fn unbalanced_ratio(
+    pub fn unbalanced_ratio<T: BondForces>(
         &self,
         loads: &[(Vector3<f64>, Vector3<f64>)],
-        responses: &[ParticleResponse],
+        responses: &[T],
         fixed: &[bool],
         ell: f64,
     ) -> f64 {
