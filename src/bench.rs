@@ -169,3 +169,139 @@ pub fn run_dynamics(cells: usize, steps: usize) -> Result<DynamicsRow> {
         time_step_s: ex.dt,
     })
 }
+
+/// One row of the peer comparison: CPU time per explicit step on the same
+/// specimen, and the bonds each code found.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PeerRow {
+    pub code: String,
+    pub threads: usize,
+    pub bonds: usize,
+    pub ms_per_step: f64,
+    /// rubberdem's per-core speed over this code's (> 1: rubberdem faster).
+    pub rubberdem_speedup: f64,
+    pub note: String,
+}
+
+/// Times `steps` explicit steps of the BCC cube of `cells` cells in
+/// rubberdem (1 and 2 threads), LAMMPS bpm/rotational and YADE CohFrictMat
+/// (one core each), in this one run, from inputs generated for the same
+/// specimen. A missing or failing peer is a row that says so.
+pub fn run_peers(cells: usize, steps: usize) -> Result<Vec<PeerRow>> {
+    use crate::peers;
+    let sp = bcc_cube(cells);
+    let specimen = Specimen::build(&sp)?;
+    let law = law::build(&LawParams::default())?;
+    let ours1 = crate::solver::with_threads(1, || run_dynamics(cells, steps))?;
+    let ours2 = crate::solver::with_threads(2, || run_dynamics(cells, steps))?;
+    let dt = ours1.time_step_s;
+    let base = ours1.ms_per_step;
+    let mut rows = vec![
+        PeerRow {
+            code: "rubberdem".into(),
+            threads: 1,
+            bonds: ours1.bonds,
+            ms_per_step: base,
+            rubberdem_speedup: 1.0,
+            note: String::new(),
+        },
+        PeerRow {
+            code: "rubberdem".into(),
+            threads: 2,
+            bonds: ours2.bonds,
+            ms_per_step: ours2.ms_per_step,
+            rubberdem_speedup: 1.0,
+            note: "wall time".into(),
+        },
+    ];
+    let dir = tempfile::tempdir().map_err(|source| crate::Error::Io {
+        path: "temporary folder".into(),
+        source,
+    })?;
+    let timeout = std::time::Duration::from_secs(900);
+    let missing = |code: &str, note: String| PeerRow {
+        code: code.into(),
+        threads: 1,
+        bonds: 0,
+        ms_per_step: f64::NAN,
+        rubberdem_speedup: f64::NAN,
+        note,
+    };
+    match peers::lammps_bpm() {
+        None => rows.push(missing(
+            "LAMMPS bpm/rotational",
+            "not installed (pip install lammps==2025.7.22.4.0 mpich in a venv; see .ci/run)".into(),
+        )),
+        Some(peer) => {
+            let input = dir.path().join("in.bench");
+            std::fs::write(
+                &input,
+                peers::lammps::bpm_timing_input(&specimen, law.as_ref(), steps, dt),
+            )
+            .map_err(|source| crate::Error::Io {
+                path: input.display().to_string(),
+                source,
+            })?;
+            match peers::run(
+                &peer,
+                &["-in", "in.bench", "-log", "none"],
+                dir.path(),
+                timeout,
+            ) {
+                Ok(out) => match (
+                    peers::lammps::loop_time_per_step(&out),
+                    peers::lammps::bonds_added(&out),
+                ) {
+                    (Some(t), Some(b)) => rows.push(PeerRow {
+                        code: "LAMMPS bpm/rotational".into(),
+                        threads: 1,
+                        bonds: b,
+                        ms_per_step: 1e3 * t,
+                        rubberdem_speedup: 1e3 * t / base,
+                        note: format!("{}", peer.program.display()),
+                    }),
+                    _ => rows.push(missing(
+                        "LAMMPS bpm/rotational",
+                        "could not parse its log".into(),
+                    )),
+                },
+                Err(e) => rows.push(missing("LAMMPS bpm/rotational", e.to_string())),
+            }
+        }
+    }
+    match peers::yade() {
+        None => rows.push(missing(
+            "YADE CohFrictMat",
+            "not installed (apt-get install yade)".into(),
+        )),
+        Some(peer) => {
+            let script = dir.path().join("bench.py");
+            std::fs::write(
+                &script,
+                peers::yade::timing_script(&specimen, law.as_ref(), steps, dt),
+            )
+            .map_err(|source| crate::Error::Io {
+                path: script.display().to_string(),
+                source,
+            })?;
+            match peers::run(&peer, &["-n", "-x", "-j1", "bench.py"], dir.path(), timeout) {
+                Ok(out) => match peers::yade::parse_timing(&out) {
+                    Some((b, _, _, t)) => rows.push(PeerRow {
+                        code: "YADE CohFrictMat".into(),
+                        threads: 1,
+                        bonds: b,
+                        ms_per_step: 1e3 * t,
+                        rubberdem_speedup: 1e3 * t / base,
+                        note: "CPU time".into(),
+                    }),
+                    None => rows.push(missing(
+                        "YADE CohFrictMat",
+                        "could not parse its output".into(),
+                    )),
+                },
+                Err(e) => rows.push(missing("YADE CohFrictMat", e.to_string())),
+            }
+        }
+    }
+    Ok(rows)
+}

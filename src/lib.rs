@@ -9,6 +9,7 @@ pub mod error;
 pub mod experiment;
 pub mod io;
 pub mod law;
+pub mod peers;
 pub mod specimen;
 pub mod summary;
 pub mod theory;

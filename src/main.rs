@@ -58,6 +58,10 @@ enum Command {
         /// each cube, on 1 and on 2 threads.
         #[arg(long)]
         dynamics_steps: Option<usize>,
+        /// With --dynamics-steps: also time LAMMPS (bpm/rotational) and YADE
+        /// (CohFrictMat) on the same specimen, from generated inputs.
+        #[arg(long)]
+        peers: bool,
     },
     /// Elastic constants of the infinite (periodic) lattice.
     Periodic {
@@ -234,7 +238,20 @@ fn execute(cli: Cli) -> Result<()> {
             cells,
             single,
             dynamics_steps,
+            peers,
         } => {
+            if let (Some(steps), true) = (dynamics_steps, peers) {
+                println!("| code | threads | bonds | ms/step | rubberdem (1 thread) speed-up | note |\n|---|---|---|---|---|---|");
+                for n in cells {
+                    for r in rubberdem::bench::run_peers(n, steps)? {
+                        println!(
+                            "| {} | {} | {} | {:.3} | {:.2} | {} |",
+                            r.code, r.threads, r.bonds, r.ms_per_step, r.rubberdem_speedup, r.note
+                        );
+                    }
+                }
+                return Ok(());
+            }
             if let Some(steps) = dynamics_steps {
                 println!("| cells | particles | bonds | threads | steps | ms/step | bond updates/s | dt s |\n|---|---|---|---|---|---|---|---|");
                 for n in cells {

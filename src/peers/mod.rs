@@ -1,0 +1,119 @@
+//! The established codes rubberdem is checked against: finding their
+//! binaries, writing their inputs from a rubberdem specimen, running them
+//! with a time limit. (The full crosscheck of E and ν is the crosscheck
+//! issue; this module starts with what the benchmark needs.)
+
+pub mod lammps;
+pub mod yade;
+
+use crate::error::{Error, Result};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// A peer binary and the environment it needs.
+#[derive(Debug, Clone)]
+pub struct Peer {
+    pub name: &'static str,
+    pub program: PathBuf,
+    pub env: Vec<(String, String)>,
+}
+
+fn which(name: &str) -> Option<PathBuf> {
+    std::env::var_os("PATH")?
+        .to_str()?
+        .split(':')
+        .map(|d| Path::new(d).join(name))
+        .find(|p| p.is_file())
+}
+
+/// LAMMPS with the BPM package: `RUBBERDEM_LMP_BPM`, else the `lmp` of the
+/// virtual environment `.ci/run` makes (`RUBBERDEM_VENV` or
+/// ~/.cache/rubberdem-venv), which needs `LD_LIBRARY_PATH=<venv>/lib`.
+pub fn lammps_bpm() -> Option<Peer> {
+    if let Some(p) = std::env::var_os("RUBBERDEM_LMP_BPM") {
+        return Some(Peer {
+            name: "LAMMPS (BPM)",
+            program: PathBuf::from(p),
+            env: Vec::new(),
+        });
+    }
+    let venv = std::env::var_os("RUBBERDEM_VENV")
+        .map(PathBuf::from)
+        .or_else(|| {
+            std::env::var_os("HOME").map(|h| Path::new(&h).join(".cache/rubberdem-venv"))
+        })?;
+    let lmp = venv.join("bin/lmp");
+    lmp.is_file().then(|| Peer {
+        name: "LAMMPS (BPM)",
+        program: lmp,
+        env: vec![(
+            "LD_LIBRARY_PATH".into(),
+            venv.join("lib").display().to_string(),
+        )],
+    })
+}
+
+/// YADE: `RUBBERDEM_YADE`, else `yade` on PATH.
+pub fn yade() -> Option<Peer> {
+    std::env::var_os("RUBBERDEM_YADE")
+        .map(PathBuf::from)
+        .or_else(|| which("yade"))
+        .map(|program| Peer {
+            name: "YADE",
+            program,
+            env: Vec::new(),
+        })
+}
+
+/// Runs `peer` with `args` in `dir`, killing it after `timeout`. Returns its
+/// standard output; a failure carries the tail of its output.
+pub fn run(peer: &Peer, args: &[&str], dir: &Path, timeout: Duration) -> Result<String> {
+    let mut cmd = Command::new(&peer.program);
+    cmd.args(args).current_dir(dir).stdin(Stdio::null());
+    for (k, v) in &peer.env {
+        cmd.env(k, v);
+    }
+    let out_path = dir.join("peer.stdout");
+    let err_path = dir.join("peer.stderr");
+    let io = |path: &Path, source| Error::Io {
+        path: path.display().to_string(),
+        source,
+    };
+    cmd.stdout(std::fs::File::create(&out_path).map_err(|e| io(&out_path, e))?);
+    cmd.stderr(std::fs::File::create(&err_path).map_err(|e| io(&err_path, e))?);
+    let mut child = cmd.spawn().map_err(|e| io(&peer.program, e))?;
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().map_err(|e| io(&peer.program, e))? {
+            break s;
+        }
+        if start.elapsed() > timeout {
+            let _ = child.kill();
+            let _ = child.wait();
+            return Err(Error::Solver(format!(
+                "{} timed out after {:?}",
+                peer.name, timeout
+            )));
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let stdout = std::fs::read_to_string(&out_path).unwrap_or_default();
+    if !status.success() {
+        let stderr = std::fs::read_to_string(&err_path).unwrap_or_default();
+        let tail: String = format!("{stdout}{stderr}")
+            .lines()
+            .rev()
+            .take(15)
+            .collect::<Vec<_>>()
+            .into_iter()
+            .rev()
+            .collect::<Vec<_>>()
+            .join("\n");
+        return Err(Error::Solver(format!(
+            "{} failed ({status}):\n{tail}",
+            peer.name
+        )));
+    }
+    Ok(stdout)
+}
