@@ -102,6 +102,59 @@ fn bonded_pair_vibrates_at_the_analytic_periods_and_conserves_energy() {
 }
 
 #[test]
+fn bond_dashpots_only_dissipate_and_spare_rigid_motion() {
+    let s = pair();
+    let law = law();
+    let sys = System::new(&s, law.as_ref());
+    let opts = DynamicsOptions {
+        damping: DampingKind::Bond,
+        bond_damping: 0.2,
+        ..DynamicsOptions::default()
+    };
+    let mut ex = Explicit::new(&sys, vec![false; 12], &opts).unwrap();
+    ex.set_time_step_unchecked(0.05 * ex.dt_critical);
+    let mut state = State::reference(2);
+    state.u[1] = Vector3::new(1e-7, 3e-8, -2e-8);
+    let mut last = sys.energy(&state).unwrap();
+    for _ in 0..40_000 {
+        ex.step(&sys, &mut state);
+        let e = sys.energy(&state).unwrap() + ex.kinetic_energy();
+        // Passive: the total energy never grows (beyond the integrator's
+        // O((ω dt)²) oscillation, bounded here by 1 %).
+        assert!(e <= last * 1.01 + 1e-30, "energy grew: {e:e} > {last:e}");
+        last = last.min(e);
+    }
+    assert!(
+        last < 0.05
+            * sys
+                .energy(&{
+                    let mut s0 = State::reference(2);
+                    s0.u[1] = Vector3::new(1e-7, 3e-8, -2e-8);
+                    s0
+                })
+                .unwrap()
+    );
+    // A rigid translation plus rotation of the pair is not damped.
+    let mut ex = Explicit::new(&sys, vec![false; 12], &opts).unwrap();
+    let w = Vector3::new(0.0, 0.0, 50.0);
+    let c = 0.5 * s.positions[1];
+    for p in 0..2 {
+        ex.v[p] = Vector3::new(0.01, 0.0, 0.0) + w.cross(&(s.positions[p] - c));
+        ex.w[p] = w;
+    }
+    let mut state = State::reference(2);
+    let k0 = ex.kinetic_energy();
+    for _ in 0..20 {
+        ex.step(&sys, &mut state);
+    }
+    assert!(
+        (ex.kinetic_energy() - k0).abs() / k0 < 1e-4,
+        "{} vs {k0}",
+        ex.kinetic_energy()
+    );
+}
+
+#[test]
 fn time_step_above_critical_is_refused_and_diverges_when_forced() {
     let s = pair();
     let law = law();
@@ -253,7 +306,12 @@ fn rate_and_damping_do_not_change_the_quasi_static_answer() {
         viscous_damping: 0.05,
         ..fast()
     };
-    for opts in [slower, less_damped, viscous] {
+    let dashpots = DynamicsOptions {
+        damping: DampingKind::Bond,
+        bond_damping: 0.5,
+        ..fast()
+    };
+    for opts in [slower, less_damped, viscous, dashpots] {
         let r = uniaxial::run(&s, law.as_ref(), &t, &explicit(opts.clone()))
             .unwrap()
             .result

@@ -155,6 +155,7 @@ fn move_grips(
             dynamic.prescribed_v[p].x = s * sign * v;
         }
         dynamic.step(system, state);
+        dynamic.report_progress("loading");
         if dynamic.steps - start > max_steps {
             return Err(Error::Solver(format!(
                 "explicit loading did not finish in {max_steps} steps"

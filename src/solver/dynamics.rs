@@ -21,6 +21,10 @@ pub enum DampingKind {
     /// Global viscous damping F − 2 ζ ω_max m v: ζ is the fraction of
     /// critical damping of the stiffest mode (ω_max from the time-step bound).
     Viscous,
+    /// Per-bond dashpots on the relative velocity at the contact point,
+    /// normal and tangential, each with c = 2 ζ √(m/2 · k) (k = kn or ks):
+    /// ζ is the fraction of critical damping of the bonded pair.
+    Bond,
     /// No damping (energy-conserving).
     None,
 }
@@ -34,6 +38,8 @@ pub struct DynamicsOptions {
     pub local_damping: f64,
     /// ζ of viscous damping, as a fraction of critical for the stiffest mode [-].
     pub viscous_damping: f64,
+    /// ζ of the bond dashpots, as a fraction of critical for a bonded pair [-].
+    pub bond_damping: f64,
     /// Time step as a fraction of the critical one [-].
     pub safety_factor: f64,
     /// A user time step [s]; 0 = safety_factor × critical. Refused above critical.
@@ -55,6 +61,7 @@ impl Default for DynamicsOptions {
             damping: DampingKind::Local,
             local_damping: 0.7,
             viscous_damping: 0.1,
+            bond_damping: 0.3,
             safety_factor: 0.8,
             time_step_s: 0.0,
             grip_velocity_m_per_s: 1e-3,
@@ -76,6 +83,7 @@ impl DynamicsOptions {
         };
         unit("dynamics.local_damping", self.local_damping)?;
         unit("dynamics.viscous_damping", self.viscous_damping)?;
+        unit("dynamics.bond_damping", self.bond_damping)?;
         if !(self.safety_factor > 0.0 && self.safety_factor <= 1.0) {
             return Err(Error::invalid(
                 "dynamics.safety_factor",
@@ -115,6 +123,53 @@ impl DynamicsOptions {
     }
 }
 
+/// A spinner on standard error for runs longer than a second (indicatif
+/// draws nothing when standard error is not a terminal).
+struct Progress {
+    bar: indicatif::ProgressBar,
+    start: std::time::Instant,
+    shown: bool,
+}
+
+impl Progress {
+    fn new() -> Self {
+        Progress {
+            bar: indicatif::ProgressBar::with_draw_target(
+                None,
+                indicatif::ProgressDrawTarget::hidden(),
+            ),
+            start: std::time::Instant::now(),
+            shown: false,
+        }
+    }
+
+    fn tick(&mut self, steps: usize, ratio: f64, phase: &str) {
+        if steps % 512 != 0 {
+            return;
+        }
+        if !self.shown && self.start.elapsed().as_secs_f64() > 1.0 {
+            self.bar
+                .set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            self.bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{spinner} explicit: {pos} steps, {elapsed} {msg}",
+                )
+                .expect("valid template"),
+            );
+            self.shown = true;
+        }
+        self.bar.set_position(steps as u64);
+        self.bar
+            .set_message(format!("{phase}, unbalanced-force ratio {ratio:.2e}"));
+    }
+}
+
+impl Drop for Progress {
+    fn drop(&mut self) {
+        self.bar.finish_and_clear();
+    }
+}
+
 /// Masses, inertias and velocities of an explicit run.
 pub struct Explicit {
     options: DynamicsOptions,
@@ -132,6 +187,7 @@ pub struct Explicit {
     pub ratio: f64,
     /// Largest eigenvalue bound of M⁻¹K (Gershgorin) [1/s²].
     lambda_max: f64,
+    progress: Progress,
 }
 
 /// Upper bound of the largest eigenvalue of M⁻¹K over the bonds' reference
@@ -177,7 +233,14 @@ impl Explicit {
         let r = system.specimen.radius();
         let inertia = 0.4 * mass * r * r;
         let lambda_max = gershgorin_bound(system, mass, inertia);
-        let dt_critical = 2.0 / lambda_max.sqrt();
+        // A dashpot of damping ratio ζ on the stiffest mode lowers the
+        // stability limit of the explicit scheme to (2/ω)(√(1 + ζ²) − ζ).
+        let zeta = match options.damping {
+            DampingKind::Viscous => options.viscous_damping,
+            DampingKind::Bond => options.bond_damping,
+            _ => 0.0,
+        };
+        let dt_critical = 2.0 / lambda_max.sqrt() * ((1.0 + zeta * zeta).sqrt() - zeta);
         let dt = if options.time_step_s > 0.0 {
             if options.time_step_s > dt_critical {
                 return Err(Error::invalid(
@@ -204,6 +267,7 @@ impl Explicit {
             loads: Vec::new(),
             ratio: f64::INFINITY,
             lambda_max,
+            progress: Progress::new(),
         })
     }
 
@@ -213,10 +277,42 @@ impl Explicit {
     }
 
     fn refresh_loads(&mut self, system: &System, state: &State) {
-        let resp = system.bond_loads(state);
+        let mut resp = system.bond_loads(state);
+        if self.options.damping == DampingKind::Bond {
+            self.add_dashpots(system, state, &mut resp);
+        }
         self.loads = system.particle_loads(&resp);
         let ell = system.specimen.radius();
         self.ratio = system.unbalanced_ratio(&self.loads, &resp, &self.fixed, ell);
+    }
+
+    /// Bond dashpots: forces on i and j from the relative velocity at the
+    /// contact point, v_c = (v_j − ω_j × r/2) − (v_i + ω_i × r/2).
+    fn add_dashpots(&self, system: &System, state: &State, loads: &mut [crate::law::BondLoad]) {
+        let zeta = self.options.bond_damping;
+        let m_red = 0.5 * self.mass;
+        loads
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(b, load)| {
+                let bond = &system.specimen.bonds[b];
+                let (i, j) = (bond.i.index(), bond.j.index());
+                let r = system.kinematics(state, b).r;
+                let n = r.normalize();
+                let half = 0.5 * r;
+                let vc =
+                    (self.v[j] - self.w[j].cross(&half)) - (self.v[i] + self.w[i].cross(&half));
+                let vn = n.dot(&vc) * n;
+                let phys = &system.physics[b];
+                let f_i = 2.0
+                    * zeta
+                    * ((m_red * phys.kn).sqrt() * vn + (m_red * phys.ks).sqrt() * (vc - vn));
+                load.force_i += f_i;
+                load.force_j -= f_i;
+                load.torque_i += half.cross(&f_i);
+                load.torque_j += half.cross(&f_i);
+            });
     }
 
     fn damped(&self, f: &Vector3<f64>, v: &Vector3<f64>, m: f64) -> Vector3<f64> {
@@ -230,7 +326,7 @@ impl Explicit {
             DampingKind::Viscous => {
                 f - 2.0 * self.options.viscous_damping * self.lambda_max.sqrt() * m * v
             }
-            DampingKind::None => *f,
+            DampingKind::Bond | DampingKind::None => *f,
         }
     }
 
@@ -285,7 +381,11 @@ impl Explicit {
                     );
                 }
             });
+        // The dashpots read the velocities: put them back before the forces.
+        self.v = v;
+        self.w = w;
         self.refresh_loads(system, state);
+        let (mut v, mut w) = (std::mem::take(&mut self.v), std::mem::take(&mut self.w));
         half_kick(self, &mut v, &mut w);
         self.v = v;
         self.w = w;
@@ -314,8 +414,14 @@ impl Explicit {
                 )));
             }
             self.step(system, state);
+            self.progress.tick(self.steps, self.ratio, "relaxing");
         }
         Ok(())
+    }
+
+    /// Updates the progress display (loading phase).
+    pub fn report_progress(&mut self, phase: &str) {
+        self.progress.tick(self.steps, self.ratio, phase);
     }
 
     pub fn options(&self) -> &DynamicsOptions {
