@@ -144,7 +144,7 @@ impl Progress {
     }
 
     fn tick(&mut self, steps: usize, ratio: f64, phase: &str) {
-        if steps % 512 != 0 {
+        if !steps.is_multiple_of(512) {
             return;
         }
         if !self.shown && self.start.elapsed().as_secs_f64() > 1.0 {
