@@ -23,6 +23,7 @@ pub struct BenchRow {
     pub total_s: f64,
     pub newton_iterations: usize,
     pub factorizations: usize,
+    pub cg_iterations: usize,
     pub peak_rss_mib: f64,
     pub young_modulus_pa: f64,
     pub poisson_ratio: f64,
@@ -84,6 +85,7 @@ pub fn run_one(cells: usize) -> Result<BenchRow> {
         total_s: start.elapsed().as_secs_f64(),
         newton_iterations: r.newton_iterations,
         factorizations: r.factorizations,
+        cg_iterations: r.cg_iterations,
         peak_rss_mib: peak_rss_mib(),
         young_modulus_pa: r.summary.young_modulus_pa,
         poisson_ratio: r.summary.poisson_ratio,
@@ -93,11 +95,11 @@ pub fn run_one(cells: usize) -> Result<BenchRow> {
 /// Markdown table of rows.
 pub fn table(rows: &[BenchRow]) -> String {
     let mut s = String::from(
-        "| cells | particles | bonds | free DOF | nnz(L) | build s | solve s | total s | Newton it. | factorisations | peak RSS MiB | E MPa | nu |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| cells | particles | bonds | free DOF | nnz(L) | build s | solve s | total s | Newton it. | factorisations | CG it. | peak RSS MiB | E MPa | nu |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         s += &format!(
-            "| {} | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {} | {} | {:.0} | {:.4} | {:.4} |\n",
+            "| {} | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {} | {} | {} | {:.0} | {:.4} | {:.4} |\n",
             r.cells,
             r.particles,
             r.bonds,
@@ -108,6 +110,7 @@ pub fn table(rows: &[BenchRow]) -> String {
             r.total_s,
             r.newton_iterations,
             r.factorizations,
+            r.cg_iterations,
             r.peak_rss_mib,
             r.young_modulus_pa / 1e6,
             r.poisson_ratio

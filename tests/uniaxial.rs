@@ -359,3 +359,29 @@ fn central_bond_bcc_specimen_is_refused_as_unstable() {
     .expect("refused");
     assert!(err.to_string().starts_with("unstable lattice"), "{err}");
 }
+
+#[test]
+fn iterative_and_direct_linear_solvers_reach_the_same_equilibrium() {
+    let law = law();
+    for (packing, grips) in [
+        (Packing::Bcc, GripMode::Clamped),
+        (Packing::Fcc, GripMode::Sliding),
+    ] {
+        let s = cube(packing, 3.5e-3);
+        let t = test(0.01, 2, grips, 2e-3);
+        let direct = uniaxial::run(&s, law.as_ref(), &t, &SolverOptions::default()).unwrap();
+        let mut o = SolverOptions::default();
+        o.linear = rubberdem::solver::LinearSolver::Cg;
+        let cg = uniaxial::run(&s, law.as_ref(), &t, &o).unwrap();
+        assert!(cg.result.cg_iterations > 0 && cg.result.factor_nonzeros == 0);
+        let (a, b) = (direct.result.summary, cg.result.summary);
+        assert!(
+            (a.young_modulus_pa - b.young_modulus_pa).abs() / a.young_modulus_pa < 1e-8,
+            "{packing}"
+        );
+        assert!(
+            (a.poisson_ratio - b.poisson_ratio).abs() < 1e-8,
+            "{packing}"
+        );
+    }
+}

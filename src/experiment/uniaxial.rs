@@ -58,8 +58,11 @@ pub struct UniaxialResult {
     pub grip_particles: usize,
     pub free_dofs: usize,
     pub factor_nonzeros: usize,
+    /// Tangent factorisations (direct) or conjugate-gradient solves (iterative).
     pub factorizations: usize,
     pub newton_iterations: usize,
+    /// Conjugate-gradient iterations in all (iterative linear solver).
+    pub cg_iterations: usize,
     /// "static" or "explicit".
     pub method: SolverMethod,
     /// Explicit solver: time step used, critical time step, steps taken [s, s, -].
@@ -340,6 +343,7 @@ pub fn run_observed<'a>(
         factor_nonzeros: solver.as_ref().map_or(0, |s| s.factor_nnz()),
         factorizations: totals.factorizations,
         newton_iterations: totals.iterations,
+        cg_iterations: solver.as_ref().map_or(0, |s| s.cg_iterations),
         method: options.method,
         time_step_s: dynamic.as_ref().map(|d| d.dt),
         critical_time_step_s: dynamic.as_ref().map(|d| d.dt_critical),

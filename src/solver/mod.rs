@@ -24,6 +24,19 @@ pub enum SolverMethod {
     Explicit,
 }
 
+/// How the static solver solves its linear systems.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum LinearSolver {
+    /// Direct for up to `direct_limit_dofs` free unknowns, else iterative.
+    #[default]
+    Auto,
+    /// Sparse Cholesky (nested dissection): exact, fast up to ~50k spheres.
+    Direct,
+    /// Block-Jacobi preconditioned conjugate gradients: O(nnz) memory.
+    Cg,
+}
+
 /// Tolerances and parallelism of the solvers, in one place.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -31,6 +44,10 @@ pub enum SolverMethod {
 pub struct SolverOptions {
     /// "static" (default) or "explicit".
     pub method: SolverMethod,
+    /// Linear solver of the static path: "auto", "direct" or "cg".
+    pub linear: LinearSolver,
+    /// With `linear = "auto"`: free unknowns above which CG is used.
+    pub direct_limit_dofs: usize,
     /// Options of the explicit solver (`[solver.dynamics]`).
     pub dynamics: dynamics::DynamicsOptions,
     /// Target unbalanced-force ratio: mean unbalanced force over the free
@@ -58,6 +75,8 @@ impl Default for SolverOptions {
     fn default() -> Self {
         SolverOptions {
             method: SolverMethod::Static,
+            linear: LinearSolver::Auto,
+            direct_limit_dofs: 300_000,
             dynamics: dynamics::DynamicsOptions::default(),
             tolerance: 1e-10,
             max_iterations: 60,

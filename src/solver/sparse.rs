@@ -219,3 +219,87 @@ impl Factorizer {
         }
     }
 }
+
+impl LowerPattern {
+    /// y = (A + σI) x for the symmetric matrix whose lower triangle is
+    /// `values` (sequential: the same bits for any thread count).
+    pub fn sym_matvec(&self, values: &[f64], sigma: f64, x: &[f64], y: &mut [f64]) {
+        y.iter_mut().zip(x).for_each(|(yi, xi)| *yi = sigma * xi);
+        for c in 0..self.n {
+            let xc = x[c];
+            let mut acc = 0.0;
+            let range = self.col_ptr[c]..self.col_ptr[c + 1];
+            for (&r, &v) in self.row_idx[range.clone()].iter().zip(&values[range]) {
+                y[r] += v * xc;
+                if r != c {
+                    acc += v * x[r];
+                }
+            }
+            y[c] += acc;
+        }
+    }
+}
+
+/// Preconditioned conjugate gradients on (A + σI) x = b with a block
+/// preconditioner `precond` (applied in place). The matrix-free path for
+/// specimens whose factor would not fit: memory stays O(nnz(A)). Stops at
+/// ‖r‖ ≤ `rel_tol` ‖b‖; returns the iterations used.
+/// A symmetric matrix A + σI given by the lower triangle of A.
+pub struct Shifted<'a> {
+    pub pattern: &'a LowerPattern,
+    pub values: &'a [f64],
+    pub sigma: f64,
+}
+
+pub fn pcg(
+    matrix: &Shifted,
+    b: &[f64],
+    x: &mut [f64],
+    rel_tol: f64,
+    max_iterations: usize,
+    precond: &dyn Fn(&mut [f64]),
+) -> Result<usize> {
+    let n = b.len();
+    let dot = |a: &[f64], c: &[f64]| a.iter().zip(c).map(|(p, q)| p * q).sum::<f64>();
+    x.iter_mut().for_each(|v| *v = 0.0);
+    let mut r = b.to_vec();
+    let bnorm = dot(b, b).sqrt();
+    if bnorm == 0.0 {
+        return Ok(0);
+    }
+    let mut z = r.clone();
+    precond(&mut z);
+    let mut p = z.clone();
+    let mut rz = dot(&r, &z);
+    let mut ap = vec![0.0; n];
+    for it in 1..=max_iterations {
+        matrix
+            .pattern
+            .sym_matvec(matrix.values, matrix.sigma, &p, &mut ap);
+        let pap = dot(&p, &ap);
+        if pap <= 0.0 {
+            return Err(Error::UnstableLattice(
+                "the tangent stiffness is indefinite: the specimen has a mode of negative stiffness under this load (buckling or a mechanism)".into(),
+            ));
+        }
+        let alpha = rz / pap;
+        for k in 0..n {
+            x[k] += alpha * p[k];
+            r[k] -= alpha * ap[k];
+        }
+        if dot(&r, &r).sqrt() <= rel_tol * bnorm {
+            return Ok(it);
+        }
+        z.copy_from_slice(&r);
+        precond(&mut z);
+        let rz_new = dot(&r, &z);
+        let beta = rz_new / rz;
+        rz = rz_new;
+        for k in 0..n {
+            p[k] = z[k] + beta * p[k];
+        }
+    }
+    Err(Error::Solver(format!(
+        "conjugate gradients did not converge in {max_iterations} iterations"
+    )))
+}

@@ -5,7 +5,7 @@
 //! Newton), refreshed when it does not.
 
 use super::sparse::{Factor, Factorizer, LowerPattern};
-use super::{SolverOptions, State, System};
+use super::{LinearSolver, SolverOptions, State, System};
 use crate::error::{Error, Result};
 use crate::law::ParticleResponse;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -35,9 +35,12 @@ pub struct StaticSolver {
     pattern: LowerPattern,
     diag_slots: Vec<[u32; 36]>,
     off_slots: Vec<[u32; 36]>,
-    factorizer: Factorizer,
+    /// None when the iterative path is used.
+    factorizer: Option<Factorizer>,
     factor: Option<Factor>,
     values: Vec<f64>,
+    /// Conjugate-gradient iterations so far (iterative path).
+    pub cg_iterations: usize,
 }
 
 impl StaticSolver {
@@ -110,7 +113,16 @@ impl StaticSolver {
                     .map(|f| f as usize),
             );
         }
-        let factorizer = Factorizer::new(&pattern, Some(&order), faer::Par::Seq)?;
+        let direct = match options.linear {
+            LinearSolver::Direct => true,
+            LinearSolver::Cg => false,
+            LinearSolver::Auto => nfree <= options.direct_limit_dofs,
+        };
+        let factorizer = if direct {
+            Some(Factorizer::new(&pattern, Some(&order), faer::Par::Seq)?)
+        } else {
+            None
+        };
         let ell = if options.rotation_scale_m > 0.0 {
             options.rotation_scale_m
         } else {
@@ -129,6 +141,7 @@ impl StaticSolver {
             factorizer,
             factor: None,
             values,
+            cg_iterations: 0,
         })
     }
 
@@ -136,9 +149,82 @@ impl StaticSolver {
         self.nfree
     }
 
-    /// Nonzeros of the Cholesky factor.
+    /// Nonzeros of the Cholesky factor (0 on the iterative path).
     pub fn factor_nnz(&self) -> usize {
-        self.factorizer.factor_nnz()
+        self.factorizer.as_ref().map_or(0, |f| f.factor_nnz())
+    }
+
+    /// One Newton correction by preconditioned CG on the fresh tangent
+    /// (pinned and shifted as for the factorisation), to a relative residual
+    /// of 1e-3: an inexact Newton step, so the outer iteration converges
+    /// linearly at about that rate while every residual stays exact.
+    fn cg_step(
+        &mut self,
+        system: &System,
+        responses: &[ParticleResponse],
+        rhs: &[f64],
+    ) -> Result<Vec<f64>> {
+        self.assemble(system, responses);
+        self.pin_local_floppy_modes();
+        let max_diag = (0..self.nfree)
+            .map(|c| self.values[self.pattern.col_ptr[c]])
+            .fold(0.0f64, f64::max);
+        let sigma = self.options.floppy_shift * max_diag;
+        // Block-Jacobi: each particle's free diagonal block, inverted.
+        let blocks: Vec<(Vec<usize>, nalgebra::DMatrix<f64>)> = self
+            .diag_slots
+            .iter()
+            .map(|slots| {
+                let free: Vec<usize> = (0..6).filter(|&a| slots[a * 6 + a] != NONE).collect();
+                let m = free.len();
+                let mut blk = nalgebra::DMatrix::<f64>::zeros(m, m);
+                for (x, &a) in free.iter().enumerate() {
+                    for (y, &b) in free.iter().enumerate() {
+                        let (r, c) = if a >= b { (a, b) } else { (b, a) };
+                        blk[(x, y)] = self.values[slots[r * 6 + c] as usize]
+                            + if x == y { sigma } else { 0.0 };
+                    }
+                }
+                let inv = blk
+                    .clone()
+                    .cholesky()
+                    .map(|c| c.inverse())
+                    .unwrap_or_else(|| {
+                        blk.try_inverse()
+                            .unwrap_or_else(|| nalgebra::DMatrix::identity(m, m))
+                    });
+                let rows: Vec<usize> = free
+                    .iter()
+                    .map(|&a| slots[a * 6 + a] as usize)
+                    .map(|slot| self.pattern.row_idx[slot])
+                    .collect();
+                (rows, inv)
+            })
+            .collect();
+        let precond = |z: &mut [f64]| {
+            for (rows, inv) in &blocks {
+                let v = nalgebra::DVector::from_iterator(rows.len(), rows.iter().map(|&r| z[r]));
+                let w = inv * v;
+                for (k, &r) in rows.iter().enumerate() {
+                    z[r] = w[k];
+                }
+            }
+        };
+        let mut x = vec![0.0; rhs.len()];
+        let its = super::sparse::pcg(
+            &super::sparse::Shifted {
+                pattern: &self.pattern,
+                values: &self.values,
+                sigma,
+            },
+            rhs,
+            &mut x,
+            1e-3,
+            20 * rhs.len().max(100),
+            &precond,
+        )?;
+        self.cg_iterations += its;
+        Ok(x)
     }
 
     fn scale(&self, k: usize) -> f64 {
@@ -288,7 +374,7 @@ impl StaticSolver {
                     // equilibrium itself must be stable up to the tolerance.
                     self.assemble(system, &system.responses(state, true));
                     self.pin_local_floppy_modes();
-                    self.factor = Some(self.factorizer.factor(
+                    self.factor = Some(self.factorizer.as_ref().expect("direct path").factor(
                         &self.pattern,
                         &self.values,
                         self.options.stability_shift,
@@ -304,6 +390,16 @@ impl StaticSolver {
                     stats.iterations, self.options.tolerance
                 )));
             }
+            if self.factorizer.is_none() {
+                let responses = system.responses(state, true);
+                let mut rhs = self.free_gradient(system, &responses);
+                rhs.iter_mut().for_each(|v| *v = -*v);
+                let delta = self.cg_step(system, &responses, &rhs)?;
+                stats.factorizations += 1;
+                self.apply(state, &delta);
+                stats.iterations += 1;
+                continue;
+            }
             // A stale tangent that no longer contracts fast is refreshed.
             if self.factor.is_some() && !fresh && ratio > 0.2 * prev_ratio {
                 self.factor = None;
@@ -318,7 +414,7 @@ impl StaticSolver {
                 // (then LLᵀ refuses): Newton goes on with the exact
                 // indefinite tangent (LDLᵀ), and the equilibrium it reaches
                 // is checked for stability.
-                let factor = match self.factorizer.factor(
+                let factor = match self.factorizer.as_ref().expect("direct path").factor(
                     &self.pattern,
                     &self.values,
                     self.options.floppy_shift,
@@ -326,11 +422,14 @@ impl StaticSolver {
                     Ok(f) => f,
                     Err(Error::UnstableLattice(_)) => {
                         indefinite = true;
-                        self.factorizer.factor_indefinite(
-                            &self.pattern,
-                            &self.values,
-                            self.options.floppy_shift,
-                        )?
+                        self.factorizer
+                            .as_ref()
+                            .expect("direct path")
+                            .factor_indefinite(
+                                &self.pattern,
+                                &self.values,
+                                self.options.floppy_shift,
+                            )?
                     }
                     Err(e) => return Err(e),
                 };
@@ -343,6 +442,8 @@ impl StaticSolver {
             let mut delta = self.free_gradient(system, &responses);
             delta.iter_mut().for_each(|v| *v = -*v);
             self.factorizer
+                .as_ref()
+                .expect("direct path")
                 .solve_in_place(self.factor.as_ref().expect("factor present"), &mut delta);
             if delta.iter().any(|v| !v.is_finite()) {
                 return Err(Error::Solver(
