@@ -13,6 +13,7 @@ pub mod peers;
 pub mod specimen;
 pub mod summary;
 pub mod theory;
+pub mod validate;
 
 pub use error::{Error, Result};
 pub mod solver;

@@ -63,6 +63,23 @@ enum Command {
         #[arg(long)]
         peers: bool,
     },
+    /// Run the validation suite on a registered bond law (balance,
+    /// objectivity, energy, tangent, patch test, two-particle dynamics,
+    /// static vs explicit, peers). Exits 1 if any check fails.
+    ValidateLaw {
+        /// Registered law name (see --list).
+        name: Option<String>,
+        /// List the registered laws.
+        #[arg(long)]
+        list: bool,
+        /// Write the report as JSON here (atomically).
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Take the law's parameters from this experiment file's [law]
+        /// section (its name must match NAME).
+        #[arg(long)]
+        experiment: Option<PathBuf>,
+    },
     /// Elastic constants of the infinite (periodic) lattice.
     Periodic {
         /// Packing: sc, bcc, fcc or hcp.
@@ -313,6 +330,68 @@ fn execute(cli: Cli) -> Result<()> {
                 }
             }
             print!("{}", rubberdem::bench::table(&rows));
+            Ok(())
+        }
+        Command::ValidateLaw {
+            name,
+            list,
+            json,
+            experiment,
+        } => {
+            if list {
+                for e in law::REGISTRY {
+                    println!("{}\t{}", e.name, e.summary);
+                }
+                return Ok(());
+            }
+            let name = name.ok_or_else(|| {
+                Error::invalid(
+                    "NAME",
+                    "(none)",
+                    "a registered law name (validate-law --list)",
+                )
+            })?;
+            let lp = match &experiment {
+                Some(f) => {
+                    let exp = Experiment::load(f)?;
+                    if exp.law.name != name {
+                        return Err(Error::invalid(
+                            "law.name",
+                            &exp.law.name,
+                            &format!("{name} (the NAME given)"),
+                        ));
+                    }
+                    exp.law
+                }
+                None => LawParams {
+                    name: name.clone(),
+                    ..LawParams::default()
+                },
+            };
+            let law = law::build(&lp)?;
+            let report = rubberdem::validate::validate_law(
+                law.as_ref(),
+                &rubberdem::validate::ValidateOptions::default(),
+            );
+            for c in &report.checks {
+                println!(
+                    "{:<28} {:<6} value {:>10.3e}  tolerance {:>8.1e}  {}",
+                    c.name,
+                    if c.passed { "pass" } else { "FAIL" },
+                    c.value,
+                    c.tolerance,
+                    c.note
+                );
+            }
+            println!(
+                "law {}: {}",
+                report.law,
+                if report.passed { "passed" } else { "FAILED" }
+            );
+            write_outputs(json.as_ref(), &io::to_json(&report), None)?;
+            if !report.passed {
+                std::process::exit(1);
+            }
             Ok(())
         }
         Command::Periodic {

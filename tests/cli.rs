@@ -253,3 +253,48 @@ fn vtk_series_has_every_particle_and_bond() {
         .split_whitespace()
         .all(|t| t.parse::<f64>().unwrap().abs() < 1e-12));
 }
+
+#[test]
+fn validate_law_lists_runs_and_reports_json() {
+    let out = rubberdem(&["validate-law", "--list"]);
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("linear_contact"));
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("v.json");
+    let out = rubberdem(&[
+        "validate-law",
+        "linear_contact",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["law"], "linear_contact");
+    assert_eq!(v["passed"], true);
+    let checks = v["checks"].as_array().unwrap();
+    for name in [
+        "balance",
+        "objectivity",
+        "energy_loop",
+        "energy_gradient",
+        "tangent",
+        "patch",
+        "dynamics_periods",
+        "dynamics_energy",
+        "solver_agreement",
+    ] {
+        let c = checks
+            .iter()
+            .find(|c| c["name"] == name)
+            .unwrap_or_else(|| panic!("missing {name}"));
+        assert!(c["value"].is_number() && c["tolerance"].is_number() && c["passed"] == true);
+    }
+    let out = rubberdem(&["validate-law", "no_such_law"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("law.name"));
+}

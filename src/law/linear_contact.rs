@@ -54,6 +54,10 @@ impl BondLaw for LinearContact {
         NAME
     }
 
+    fn peer_equivalents(&self) -> Vec<&'static str> {
+        vec!["lammps_bpm_rotational", "yade_cohfrictmat"]
+    }
+
     fn physics(&self, radius: f64, length0: f64) -> BondPhysics {
         let (kn, ks) = self.params.stiffness(radius);
         BondPhysics { kn, ks, length0 }

@@ -21,6 +21,7 @@
 //! once ([`BondKinematics::to_particles`]), so a law never handles rotations.
 //! A new law is one new file in this folder plus one line in [`REGISTRY`].
 
+pub mod cubic_normal;
 pub mod linear_contact;
 
 use crate::error::{Error, Result};
@@ -430,6 +431,13 @@ pub trait BondLaw: Send + Sync + std::fmt::Debug {
         (phys.kn, phys.ks)
     }
 
+    /// Equivalent bond models in established codes that the validation
+    /// suite and the crosscheck can run: "lammps_bpm_rotational",
+    /// "yade_cohfrictmat" (none by default).
+    fn peer_equivalents(&self) -> Vec<&'static str> {
+        Vec::new()
+    }
+
     /// The bond's response in particle degrees of freedom (the tangent is
     /// left zero unless `with_tangent`).
     fn particle_response(
@@ -451,7 +459,7 @@ pub struct LawEntry {
 }
 
 /// Every law the crate ships. Adding a law: one file, one line here.
-pub const REGISTRY: &[LawEntry] = &[linear_contact::ENTRY];
+pub const REGISTRY: &[LawEntry] = &[linear_contact::ENTRY, cubic_normal::ENTRY];
 
 /// Builds the law named in `params`, after checking the shared fields.
 pub fn build(params: &LawParams) -> Result<Box<dyn BondLaw>> {

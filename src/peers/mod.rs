@@ -117,3 +117,77 @@ pub fn run(peer: &Peer, args: &[&str], dir: &Path, timeout: Duration) -> Result<
     }
     Ok(stdout)
 }
+
+/// Runs the equivalent `name` of `law` on `specimen` for a few steps and
+/// compares what the peer built with ours: the bond count (LAMMPS, YADE)
+/// and the realised kn, ks of a bond (YADE). None if the peer is not
+/// installed; Ok((largest relative difference, note)) otherwise.
+pub fn check_equivalent(
+    name: &str,
+    specimen: &crate::specimen::Specimen,
+    law: &dyn crate::law::BondLaw,
+) -> Option<Result<(f64, String)>> {
+    let dir = match tempfile::tempdir() {
+        Ok(d) => d,
+        Err(e) => {
+            return Some(Err(Error::Io {
+                path: "temporary folder".into(),
+                source: e,
+            }))
+        }
+    };
+    let timeout = Duration::from_secs(300);
+    let phys = law.physics(specimen.radius(), 2.0 * specimen.params.radius_m);
+    let (kn, ks) = law.small_strain_stiffness(&phys);
+    let bonds = specimen.bonds.len() as f64;
+    match name {
+        "lammps_bpm_rotational" => {
+            let peer = lammps_bpm()?;
+            let input = dir.path().join("in.check");
+            if let Err(e) =
+                std::fs::write(&input, lammps::bpm_timing_input(specimen, law, 10, 1e-7))
+            {
+                return Some(Err(Error::Io {
+                    path: input.display().to_string(),
+                    source: e,
+                }));
+            }
+            Some(
+                run(
+                    &peer,
+                    &["-in", "in.check", "-log", "none"],
+                    dir.path(),
+                    timeout,
+                )
+                .and_then(|out| {
+                    let b = lammps::bonds_added(&out)
+                        .ok_or_else(|| Error::Solver("LAMMPS log has no bond count".into()))?
+                        as f64;
+                    Ok((
+                        (b - bonds).abs() / bonds,
+                        format!("LAMMPS bpm/rotational built {b} bonds, rubberdem {bonds}"),
+                    ))
+                }),
+            )
+        }
+        "yade_cohfrictmat" => {
+            let peer = yade()?;
+            let script = dir.path().join("check.py");
+            if let Err(e) = std::fs::write(&script, yade::timing_script(specimen, law, 10, 1e-7)) {
+                return Some(Err(Error::Io {
+                    path: script.display().to_string(),
+                    source: e,
+                }));
+            }
+            Some(run(&peer, &["-n", "-x", "-j1", "check.py"], dir.path(), timeout).and_then(|out| {
+                let (b, ykn, yks, _) = yade::parse_timing(&out).ok_or_else(|| Error::Solver("YADE output has no bond line".into()))?;
+                let b = b as f64;
+                let d = ((b - bonds).abs() / bonds).max((ykn - kn).abs() / kn).max((yks - ks).abs() / ks);
+                Ok((d, format!("YADE CohFrictMat built {b} bonds (rubberdem {bonds}), kn {ykn:.12e} (ours {kn:.12e}), ks {yks:.12e} (ours {ks:.12e})")))
+            }))
+        }
+        other => Some(Err(Error::Solver(format!(
+            "unknown peer equivalent `{other}`"
+        )))),
+    }
+}

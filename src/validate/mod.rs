@@ -1,0 +1,588 @@
+//! The suite any bond law must pass before a simulation with it is trusted:
+//! balance, objectivity, energy, tangent consistency, the small-strain patch
+//! test on the periodic lattices, two-particle dynamics, agreement of the
+//! static and explicit solvers, and (where the law names an equivalent in
+//! an established code) the peers. Every check compares with an independent
+//! value: a conservation law, a symmetry, a finite difference, a closed form.
+
+use crate::experiment::{periodic, uniaxial, GripMode, TestParams};
+use crate::law::{BondKinematics, BondLaw, ParticleResponse, Vector12};
+use crate::solver::dynamics::{DampingKind, DynamicsOptions, Explicit};
+use crate::solver::{SolverMethod, SolverOptions, State, System};
+use crate::specimen::{Bond, Packing, ParticleId, Specimen, SpecimenParams};
+use crate::theory;
+use nalgebra::{UnitQuaternion, Vector3};
+use serde::Serialize;
+
+/// One check: its measured value against its tolerance.
+#[derive(Debug, Clone, Serialize)]
+pub struct Check {
+    pub name: String,
+    pub passed: bool,
+    pub value: f64,
+    pub tolerance: f64,
+    /// What was measured, or why the check was skipped.
+    pub note: String,
+}
+
+/// The outcome of the suite for one law.
+#[derive(Debug, Clone, Serialize)]
+pub struct ValidationReport {
+    pub law: String,
+    pub passed: bool,
+    pub checks: Vec<Check>,
+}
+
+impl ValidationReport {
+    pub fn passed(&self) -> bool {
+        self.passed
+    }
+    /// The check named `name`, if it ran.
+    pub fn check(&self, name: &str) -> Option<&Check> {
+        self.checks.iter().find(|c| c.name == name)
+    }
+}
+
+/// What to run (the slow checks can be left out).
+#[derive(Debug, Clone)]
+#[non_exhaustive]
+pub struct ValidateOptions {
+    /// Random cases per pointwise check.
+    pub cases: usize,
+    /// Run the static-versus-explicit specimen check (seconds).
+    pub solver_agreement: bool,
+    /// Run the peers the law declares, where installed.
+    pub peers: bool,
+    pub seed: u64,
+}
+
+impl Default for ValidateOptions {
+    fn default() -> Self {
+        ValidateOptions {
+            cases: 20,
+            solver_agreement: true,
+            peers: true,
+            seed: 12345,
+        }
+    }
+}
+
+/// Deterministic pseudo-random numbers in [−1, 1).
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+    fn vec(&mut self, s: f64) -> Vector3<f64> {
+        Vector3::new(self.next(), self.next(), self.next()) * s
+    }
+}
+
+const R: f64 = 3e-4;
+
+/// A bond between spheres of radius R in a deformed, rotated state.
+#[derive(Clone)]
+struct Case {
+    r0: Vector3<f64>,
+    xi: Vector3<f64>,
+    xj: Vector3<f64>,
+    qi: UnitQuaternion<f64>,
+    qj: UnitQuaternion<f64>,
+}
+
+impl Case {
+    fn random(g: &mut Lcg, strain: f64, rot: f64) -> Case {
+        let l0 = 2.0 * R;
+        let r0 = g.vec(1.0).normalize() * l0;
+        let xi = g.vec(1e-3);
+        Case {
+            r0,
+            xi,
+            xj: xi + r0 + g.vec(strain * l0),
+            qi: UnitQuaternion::from_scaled_axis(g.vec(rot)),
+            qj: UnitQuaternion::from_scaled_axis(g.vec(rot)),
+        }
+    }
+    fn moved(&self, q: &Vector12) -> Case {
+        let v = |k: usize| Vector3::new(q[k], q[k + 1], q[k + 2]);
+        Case {
+            r0: self.r0,
+            xi: self.xi + v(0),
+            xj: self.xj + v(6),
+            qi: UnitQuaternion::from_scaled_axis(v(3)) * self.qi,
+            qj: UnitQuaternion::from_scaled_axis(v(9)) * self.qj,
+        }
+    }
+    fn response(&self, law: &dyn BondLaw, with_tangent: bool) -> ParticleResponse {
+        let kin = BondKinematics::new(&self.r0, &self.xi, &self.xj, &self.qi, &self.qj);
+        law.particle_response(
+            &law.physics(R, self.r0.norm()),
+            &kin,
+            &vec![0.0; law.state_len()],
+            with_tangent,
+        )
+    }
+    fn energy(&self, law: &dyn BondLaw) -> Option<f64> {
+        self.response(law, false).energy
+    }
+}
+
+fn check(name: &str, value: f64, tolerance: f64, note: impl Into<String>) -> Check {
+    Check {
+        name: name.into(),
+        passed: value.is_finite() && value <= tolerance,
+        value,
+        tolerance,
+        note: note.into(),
+    }
+}
+
+fn skipped(name: &str, note: impl Into<String>) -> Check {
+    Check {
+        name: name.into(),
+        passed: true,
+        value: 0.0,
+        tolerance: 0.0,
+        note: format!("skipped: {}", note.into()),
+    }
+}
+
+/// Unknowns scaled so that translations (in units of R) and rotations (rad)
+/// are comparable in finite differences.
+fn scale(k: usize) -> f64 {
+    if k % 6 < 3 {
+        R
+    } else {
+        1.0
+    }
+}
+
+fn balance(law: &dyn BondLaw, g: &mut Lcg, cases: usize) -> Check {
+    let mut worst = 0.0f64;
+    for _ in 0..cases {
+        let c = Case::random(g, 0.05, 1.0);
+        let r = c.response(law, false);
+        let f = r.force_i().norm().max(r.force_j().norm()).max(1e-300);
+        let m = c.xi.cross(&r.force_i()) + c.xj.cross(&r.force_j()) + r.torque_i() + r.torque_j();
+        worst = worst
+            .max((r.force_i() + r.force_j()).norm() / f)
+            .max(m.norm() / (f * c.r0.norm()));
+    }
+    check(
+        "balance",
+        worst,
+        1e-10,
+        "max |f_i + f_j|/|f| and |moment about the origin|/(|f| L0) over random states",
+    )
+}
+
+fn objectivity(law: &dyn BondLaw, g: &mut Lcg, cases: usize) -> Check {
+    let mut worst = 0.0f64;
+    for _ in 0..cases {
+        let c = Case::random(g, 0.05, 0.5);
+        let rot = UnitQuaternion::from_scaled_axis(
+            g.vec(1.0).normalize() * std::f64::consts::FRAC_PI_2 * g.next().abs(),
+        );
+        let shift = g.vec(1e-2);
+        let moved = Case {
+            r0: c.r0,
+            xi: rot * c.xi + shift,
+            xj: rot * c.xj + shift,
+            qi: rot * c.qi,
+            qj: rot * c.qj,
+        };
+        let (a, b) = (c.response(law, false), moved.response(law, false));
+        let f = a.force_i().norm().max(1e-300);
+        worst = worst
+            .max((rot * a.force_i() - b.force_i()).norm() / f)
+            .max((rot * a.torque_i() - b.torque_i()).norm() / (f * c.r0.norm()))
+            .max((a.force_i().norm() - b.force_i().norm()).abs() / f);
+        // A rigid motion of the reference state carries no force.
+        let rigid = Case {
+            r0: c.r0,
+            xi: shift,
+            xj: shift + rot * c.r0,
+            qi: rot,
+            qj: rot,
+        };
+        let r = rigid.response(law, false);
+        let kn = law.physics(R, c.r0.norm()).kn;
+        worst = worst.max(r.force_i().norm() / (1e-2 * kn * c.r0.norm()));
+    }
+    check("objectivity", worst, 1e-9, "rotations up to 90° about random axes: rotated forces and torques, unchanged magnitudes; rigid motion from the reference gives no force")
+}
+
+/// Work of the bond forces around a closed loop: each translation a closed
+/// curve, each particle rotating back and forth about its own fixed axis.
+/// The midpoint rule on a smooth periodic integrand is spectrally accurate.
+fn loop_work(law: &dyn BondLaw, c: &Case, g: &mut Lcg) -> (f64, f64) {
+    let (ai, bi, aj, bj) = (
+        g.vec(0.03 * R),
+        g.vec(0.03 * R),
+        g.vec(0.03 * R),
+        g.vec(0.03 * R),
+    );
+    let (ui, uj) = (g.vec(1.0).normalize(), g.vec(1.0).normalize());
+    let (thi, thj) = (0.05 * g.next(), 0.05 * g.next());
+    let n = 2000;
+    let at = |s: f64| {
+        let t = 2.0 * std::f64::consts::PI * s;
+        Case {
+            r0: c.r0,
+            xi: c.xi + ai * t.sin() + bi * (1.0 - t.cos()),
+            xj: c.xj + aj * (2.0 * t).sin() + bj * (1.0 - t.cos()),
+            qi: UnitQuaternion::from_scaled_axis(ui * thi * t.sin()) * c.qi,
+            qj: UnitQuaternion::from_scaled_axis(uj * thj * (t.sin() + 0.5 * (2.0 * t).sin()))
+                * c.qj,
+        }
+    };
+    // Midpoint rule with the exact velocity of the path: for a smooth
+    // periodic integrand it converges faster than any power of 1/n.
+    let tau = 2.0 * std::f64::consts::PI;
+    let mut work = 0.0;
+    let mut scale_w = 0.0;
+    for k in 0..n {
+        let s = (k as f64 + 0.5) / n as f64;
+        let t = tau * s;
+        let m = at(s);
+        let r = m.response(law, false);
+        let vi = (ai * t.cos() + bi * t.sin()) * tau;
+        let vj = (aj * 2.0 * (2.0 * t).cos() + bj * t.sin()) * tau;
+        let wi = ui * thi * t.cos() * tau;
+        let wj = uj * thj * (t.cos() + (2.0 * t).cos()) * tau;
+        let dw = (r.force_i().dot(&vi)
+            + r.torque_i().dot(&wi)
+            + r.force_j().dot(&vj)
+            + r.torque_j().dot(&wj))
+            / n as f64;
+        work += dw;
+        scale_w += dw.abs();
+    }
+    (work, scale_w)
+}
+
+fn energy(law: &dyn BondLaw, g: &mut Lcg, cases: usize) -> Vec<Check> {
+    let mut out = Vec::new();
+    if law.is_elastic() {
+        let (mut loop_err, mut grad_err) = (0.0f64, 0.0f64);
+        for _ in 0..cases.min(8) {
+            let c = Case::random(g, 0.05, 0.5);
+            let (w, s) = loop_work(law, &c, g);
+            loop_err = loop_err.max(w.abs() / s.max(1e-300));
+            let r = c.response(law, false);
+            let gmax = (0..12)
+                .map(|k| (r.grad[k] * scale(k)).abs())
+                .fold(0.0, f64::max);
+            let h = 1e-5;
+            for a in 0..12 {
+                let mut e = Vector12::zeros();
+                e[a] = h * scale(a);
+                let (ep, em) = (c.moved(&e).energy(law), c.moved(&(-e)).energy(law));
+                let fd = match (ep, em) {
+                    (Some(p), Some(m)) => (p - m) / (2.0 * h),
+                    _ => f64::NAN,
+                };
+                grad_err = grad_err.max((fd - r.grad[a] * scale(a)).abs() / gmax.max(1e-300));
+            }
+        }
+        out.push(check(
+            "energy_loop",
+            loop_err,
+            1e-10,
+            "|work of the bond forces around random closed loops| / Σ|increments|",
+        ));
+        out.push(check(
+            "energy_gradient",
+            grad_err,
+            1e-7,
+            "forces and torques vs central differences of the energy",
+        ));
+    } else {
+        let mut worst = 0.0f64;
+        for _ in 0..cases.min(8) {
+            let c = Case::random(g, 0.05, 0.5);
+            let (w, s) = loop_work(law, &c, g);
+            // The work done *on* the bond (−work of its forces) must be ≥ 0.
+            worst = worst.max(w / s.max(1e-300));
+        }
+        out.push(check("passivity", worst, 1e-10, "work of the bond forces around random closed loops must be <= 0 (energy dissipated >= 0)"));
+    }
+    out
+}
+
+fn tangent(law: &dyn BondLaw, g: &mut Lcg, cases: usize) -> Check {
+    let mut worst = 0.0f64;
+    let elastic = law.is_elastic();
+    for _ in 0..cases.min(10) {
+        let c = Case::random(g, 0.05, 0.6);
+        let r = c.response(law, true);
+        let hmax = (0..144)
+            .map(|k| (r.hess[k] * scale(k % 12) * scale(k / 12)).abs())
+            .fold(0.0, f64::max);
+        let h = 1e-4;
+        for a in 0..12 {
+            let mut e = Vector12::zeros();
+            e[a] = h * scale(a);
+            for b in 0..12 {
+                // Elastic laws: second differences of the energy (exact in the
+                // chart). Others: differences of the force along translations.
+                let fd = if elastic {
+                    let mut f = Vector12::zeros();
+                    f[b] = h * scale(b);
+                    let en = |x: Vector12| c.moved(&x).energy(law).unwrap_or(f64::NAN);
+                    (en(e + f) - en(e - f) - en(f - e) + en(-e - f)) / (4.0 * h * h)
+                } else if b % 6 < 3 {
+                    let mut f = Vector12::zeros();
+                    f[b] = h * scale(b);
+                    (c.moved(&f).response(law, false).grad[a]
+                        - c.moved(&(-f)).response(law, false).grad[a])
+                        * scale(a)
+                        / (2.0 * h)
+                } else {
+                    continue;
+                };
+                let an = r.hess[(a, b)] * scale(a) * scale(b);
+                worst = worst.max((fd - an).abs() / hmax.max(1e-300));
+            }
+        }
+    }
+    check(
+        "tangent",
+        worst,
+        1e-6,
+        "tangent vs finite differences (of the energy for elastic laws)",
+    )
+}
+
+fn patch(law: &dyn BondLaw) -> Check {
+    let mut worst = 0.0f64;
+    let mut note = String::new();
+    for packing in [Packing::Sc, Packing::Bcc, Packing::Fcc] {
+        let sp = SpecimenParams {
+            packing,
+            ..SpecimenParams::default()
+        };
+        let phys = law.physics(sp.grown_radius(), 2.0 * sp.radius_m);
+        let (kn, ks) = law.small_strain_stiffness(&phys);
+        let (c11, c12, c44) =
+            theory::cubic_closed_form(packing, kn, ks, packing.lattice_constant(sp.radius_m))
+                .expect("cubic");
+        match periodic::run(&sp, law, 2) {
+            Ok(r) => {
+                let c = r.stiffness.voigt;
+                worst = worst
+                    .max((c[(0, 0)] - c11).abs() / c11)
+                    .max((c[(0, 1)] - c12).abs() / c11)
+                    .max((c[(3, 3)] - c44).abs() / c11);
+            }
+            Err(e) => {
+                worst = f64::INFINITY;
+                note = format!("{packing}: {e}; ");
+            }
+        }
+    }
+    check("patch", worst, 1e-8, format!("{note}periodic SC, BCC, FCC stiffness vs the Cauchy–Born closed form from the law's small-strain kn, ks"))
+}
+
+fn pair() -> Specimen {
+    let r0 = Vector3::new(2.0 * R, 0.0, 0.0);
+    Specimen {
+        params: SpecimenParams::default(),
+        positions: vec![Vector3::zeros(), r0],
+        bonds: vec![Bond::new(ParticleId(0), ParticleId(1), r0)],
+        periodic: None,
+    }
+}
+
+fn period(signal: &[f64], dt: f64) -> f64 {
+    let mean = signal.iter().sum::<f64>() / signal.len() as f64;
+    let cr: Vec<f64> = signal
+        .windows(2)
+        .enumerate()
+        .filter(|(_, w)| w[0] < mean && w[1] >= mean)
+        .map(|(k, w)| (k as f64 + (mean - w[0]) / (w[1] - w[0])) * dt)
+        .collect();
+    if cr.len() < 2 {
+        return f64::NAN;
+    }
+    (cr[cr.len() - 1] - cr[0]) / (cr.len() - 1) as f64
+}
+
+fn dynamics(law: &dyn BondLaw) -> Vec<Check> {
+    let s = pair();
+    let sys = System::new(&s, law);
+    let (kn, ks) = law.small_strain_stiffness(&sys.physics[0]);
+    let opts = DynamicsOptions {
+        damping: DampingKind::None,
+        ..DynamicsOptions::default()
+    };
+    let mut ex = match Explicit::new(&sys, vec![false; 12], &opts) {
+        Ok(e) => e,
+        Err(e) => {
+            return vec![check(
+                "dynamics_periods",
+                f64::INFINITY,
+                1e-4,
+                e.to_string(),
+            )]
+        }
+    };
+    let m = ex.mass;
+    let (wn, ws) = ((2.0 * kn / m).sqrt(), (7.0 * ks / m).sqrt());
+    let dt = 2.0 * std::f64::consts::PI / wn.max(ws) / 4000.0;
+    // Small amplitude: the check is of the small-strain stiffness.
+    let a = 1e-6 * 2.0 * R;
+    let mut run = |u0: Vector3<f64>, axis: usize| -> (f64, f64) {
+        ex = Explicit::new(&sys, vec![false; 12], &opts).expect("built above");
+        ex.set_time_step_unchecked(dt);
+        let mut state = State::reference(2);
+        state.u[1] = u0;
+        state.u[0] = -u0;
+        let e0 = sys.energy(&state).unwrap_or(f64::NAN);
+        let (mut sig, mut gain) = (Vec::new(), 0.0f64);
+        for k in 0..100_000 {
+            ex.step(&sys, &mut state);
+            let rot = state.q[0].scaled_axis().z + state.q[1].scaled_axis().z;
+            sig.push(if axis == 0 {
+                state.u[1].x - state.u[0].x
+            } else {
+                state.u[1].y - state.u[0].y - 0.5 * rot * 2.0 * R
+            });
+            if k % 1000 == 999 {
+                let e = sys.energy(&state).unwrap_or(f64::NAN) + ex.kinetic_energy();
+                gain = gain.max((e - e0) / e0);
+            }
+        }
+        (period(&sig, dt), gain)
+    };
+    let (tn, gn) = run(Vector3::new(a, 0.0, 0.0), 0);
+    let (ts, gs) = run(Vector3::new(0.0, a, 0.0), 1);
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let err = (tn * wn / two_pi - 1.0)
+        .abs()
+        .max((ts * ws / two_pi - 1.0).abs());
+    vec![
+        check(
+            "dynamics_periods",
+            err,
+            1e-4,
+            "normal and shear periods of a bonded pair vs 2π/√(2kn/m) and 2π/√(7ks/m)",
+        ),
+        check(
+            "dynamics_energy",
+            gn.max(gs),
+            1e-6,
+            "largest energy gain over 1e5 undamped steps, relative",
+        ),
+    ]
+}
+
+fn solver_agreement(law: &dyn BondLaw) -> Check {
+    let s = match Specimen::build(&SpecimenParams {
+        length_m: 3e-3,
+        width_m: 3e-3,
+        ..SpecimenParams::default()
+    }) {
+        Ok(s) => s,
+        Err(e) => return check("solver_agreement", f64::INFINITY, 5e-3, e.to_string()),
+    };
+    let t = TestParams {
+        strain: 0.005,
+        steps: 1,
+        unload: false,
+        grips: GripMode::Clamped,
+        measurement_sphere_diameter_m: 2e-3,
+    };
+    let ex = SolverOptions {
+        method: SolverMethod::Explicit,
+        dynamics: DynamicsOptions {
+            grip_velocity_m_per_s: 0.05,
+            ..DynamicsOptions::default()
+        },
+        ..SolverOptions::default()
+    };
+    match (
+        uniaxial::run(&s, law, &t, &SolverOptions::default()),
+        uniaxial::run(&s, law, &t, &ex),
+    ) {
+        (Ok(a), Ok(b)) => {
+            let (a, b) = (a.result.summary, b.result.summary);
+            let v = ((a.young_modulus_pa - b.young_modulus_pa) / a.young_modulus_pa)
+                .abs()
+                .max(((a.poisson_ratio - b.poisson_ratio) / a.poisson_ratio).abs());
+            check(
+                "solver_agreement",
+                v,
+                5e-3,
+                format!(
+                    "BCC 3 mm cube at 0.5 %: static E {:.5e} ν {:.5}, explicit E {:.5e} ν {:.5}",
+                    a.young_modulus_pa, a.poisson_ratio, b.young_modulus_pa, b.poisson_ratio
+                ),
+            )
+        }
+        (Err(e), _) | (_, Err(e)) => check("solver_agreement", f64::INFINITY, 5e-3, e.to_string()),
+    }
+}
+
+/// Builds the law's declared equivalents in the installed peers. (The E
+/// and ν crosscheck of a whole specimen is the crosscheck harness's job.)
+fn peers(law: &dyn BondLaw) -> Vec<Check> {
+    let eq = law.peer_equivalents();
+    if eq.is_empty() {
+        return vec![skipped(
+            "peers",
+            "the law declares no LAMMPS or YADE equivalent",
+        )];
+    }
+    let spec = match Specimen::build(&SpecimenParams {
+        length_m: 3e-3,
+        width_m: 3e-3,
+        ..SpecimenParams::default()
+    }) {
+        Ok(s) => s,
+        Err(e) => return vec![check("peers", f64::INFINITY, 0.0, e.to_string())],
+    };
+    let mut out = Vec::new();
+    for name in eq {
+        let cname = format!("peer_{name}");
+        out.push(match crate::peers::check_equivalent(name, &spec, law) {
+            None => skipped(&cname, "peer not installed (see .ci/run)"),
+            Some(Ok((v, note))) => check(&cname, v, 1e-12, note),
+            Some(Err(e)) => check(&cname, f64::INFINITY, 1e-12, e.to_string()),
+        });
+    }
+    out
+}
+
+/// Runs the suite on `law`.
+pub fn validate_law(law: &dyn BondLaw, options: &ValidateOptions) -> ValidationReport {
+    let mut g = Lcg(options.seed);
+    let mut checks = vec![
+        balance(law, &mut g, options.cases),
+        objectivity(law, &mut g, options.cases),
+    ];
+    checks.extend(energy(law, &mut g, options.cases));
+    checks.push(tangent(law, &mut g, options.cases));
+    checks.push(patch(law));
+    checks.extend(dynamics(law));
+    checks.push(if options.solver_agreement {
+        solver_agreement(law)
+    } else {
+        skipped("solver_agreement", "left out by the options")
+    });
+    if options.peers {
+        checks.extend(peers(law));
+    } else {
+        checks.push(skipped("peers", "left out by the options"));
+    }
+    let passed = checks.iter().all(|c| c.passed);
+    ValidationReport {
+        law: law.name().to_string(),
+        passed,
+        checks,
+    }
+}
