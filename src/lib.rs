@@ -5,6 +5,7 @@
 //! specimen → law → theory → solver → experiment → io.
 
 pub mod bench;
+pub mod crosscheck;
 pub mod error;
 pub mod experiment;
 pub mod io;

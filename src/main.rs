@@ -80,6 +80,22 @@ enum Command {
         #[arg(long)]
         experiment: Option<PathBuf>,
     },
+    /// Run the experiment's gripped test (clamped) in rubberdem, LAMMPS
+    /// (bpm/rotational) and YADE (CohFrictMat), measure all three with
+    /// rubberdem's definitions and print the table. Exits 1 on disagreement.
+    Crosscheck {
+        /// Experiment file; omitted = the embedded defaults.
+        file: Option<PathBuf>,
+        /// Relative tolerance on E and ν.
+        #[arg(long, default_value_t = 0.01)]
+        tolerance: f64,
+        /// Time limit for each peer run [s].
+        #[arg(long, default_value_t = 1800)]
+        timeout_s: u64,
+        /// Write the table as JSON here (atomically).
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
     /// Elastic constants of the infinite (periodic) lattice.
     Periodic {
         /// Packing: sc, bcc, fcc or hcp.
@@ -330,6 +346,55 @@ fn execute(cli: Cli) -> Result<()> {
                 }
             }
             print!("{}", rubberdem::bench::table(&rows));
+            Ok(())
+        }
+        Command::Crosscheck {
+            file,
+            tolerance,
+            timeout_s,
+            json,
+        } => {
+            let exp = match &file {
+                Some(f) => Experiment::load(f)?,
+                None => Experiment::default(),
+            };
+            if !(tolerance.is_finite() && tolerance > 0.0) {
+                return Err(Error::invalid("--tolerance", tolerance, "> 0"));
+            }
+            let table = rubberdem::crosscheck::run(
+                &exp,
+                tolerance,
+                std::time::Duration::from_secs(timeout_s),
+            )?;
+            println!("| code | version | E MPa | nu | rel. diff E | rel. diff nu | result |\n|---|---|---|---|---|---|---|");
+            let f = |v: Option<f64>, k: f64, d: usize| {
+                v.map_or("-".to_string(), |x| format!("{:.*}", d, x * k))
+            };
+            for r in &table.rows {
+                println!(
+                    "| {} | {} | {} | {} | {} | {} | {} |",
+                    r.code,
+                    r.version,
+                    f(r.young_modulus_pa, 1e-6, 4),
+                    f(r.poisson_ratio, 1.0, 4),
+                    f(r.rel_diff_e, 100.0, 3) + " %",
+                    f(r.rel_diff_nu, 100.0, 3) + " %",
+                    if r.status == "ok" {
+                        if r.passed {
+                            "pass".to_string()
+                        } else {
+                            "FAIL".to_string()
+                        }
+                    } else {
+                        r.status.clone()
+                    }
+                );
+            }
+            println!("case: {}", table.rows[0].case);
+            write_outputs(json.as_ref(), &io::to_json(&table), None)?;
+            if !table.passed {
+                std::process::exit(1);
+            }
             Ok(())
         }
         Command::ValidateLaw {

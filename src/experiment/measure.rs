@@ -132,6 +132,24 @@ impl Probes {
         }
     }
 
+    /// (D − D0)/D0 along y and z of the mid-length slab for current
+    /// particle positions `current` (also used on a peer code's final state).
+    pub fn lateral_strains(&self, current: &dyn Fn(usize) -> Vector3<f64>) -> [f64; 2] {
+        let width = |k: usize| {
+            let (lo, hi) = self
+                .slab
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &p| {
+                    (lo.min(current(p)[k]), hi.max(current(p)[k]))
+                });
+            hi - lo
+        };
+        [
+            width(1) / self.width0[0] - 1.0,
+            width(2) / self.width0[1] - 1.0,
+        ]
+    }
+
     /// Measures `state`, given the bond responses in it.
     pub fn measure<T: BondForces>(
         &self,
@@ -167,15 +185,7 @@ impl Probes {
         let left: f64 = self.left_grip.iter().map(|&p| loads[p].0.x).sum::<f64>();
         let force = 0.5 * (right + left);
 
-        let width = |k: usize| {
-            let (lo, hi) = self
-                .slab
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &p| {
-                    (lo.min(cur(p)[k]), hi.max(cur(p)[k]))
-                });
-            hi - lo
-        };
+        let [lateral_y, lateral_z] = self.lateral_strains(&cur);
         // Affine fit u ≈ G (X − X̄) + c over the sphere.
         let m = self.sphere.len().max(1) as f64;
         let xbar = self
@@ -208,8 +218,8 @@ impl Probes {
             stress_grip_pa: force / self.nominal_area,
             stress_grip_occupied_pa: force / self.occupied_area,
             grip_force_n: force,
-            lateral_strain_y: width(1) / self.width0[0] - 1.0,
-            lateral_strain_z: width(2) / self.width0[1] - 1.0,
+            lateral_strain_y: lateral_y,
+            lateral_strain_z: lateral_z,
             sphere_strain: [g[(0, 0)], g[(1, 1)], g[(2, 2)]],
         }
     }

@@ -93,3 +93,99 @@ pub fn bonds_added(log: &str) -> Option<usize> {
             .and_then(|n| n.parse().ok())
     })
 }
+
+/// The gripped uniaxial test in LAMMPS bpm/rotational: the bonds take their
+/// reference state in a `run 0`, the whole specimen is then stretched
+/// affinely to `strain` (`displace_atoms ramp`), the end layers are held
+/// (not integrated: clamped, no rotation) and the rest relaxes under
+/// viscous damping. Prints the reaction of each grip per thermo line and
+/// dumps the final positions sorted by id.
+pub fn bpm_gripped_input(
+    specimen: &Specimen,
+    law: &dyn BondLaw,
+    left: &[usize],
+    right: &[usize],
+    strain: f64,
+    steps: usize,
+) -> String {
+    let mut s = bpm_timing_input(specimen, law, 0, 1.0);
+    // Drop the timing run.
+    if let Some(k) = s.find("fix 1 all nve/bpm/sphere") {
+        s.truncate(k);
+    }
+    let ids = |v: &[usize]| {
+        v.iter()
+            .map(|p| (p + 1).to_string())
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let xl = specimen.positions[left[0]].x;
+    let xr = specimen.positions[right[0]].x;
+    let d = 0.5 * strain * (xr - xl);
+    let m = specimen.particle_mass();
+    let kn = law
+        .physics(specimen.radius(), 2.0 * specimen.params.radius_m)
+        .kn;
+    // Damping time of a few bond periods, time step well below critical.
+    let dt = 0.2 * (m / kn).sqrt();
+    let gamma = 0.5 * (m * kn).sqrt() / (specimen.len() as f64).cbrt();
+    let _ = writeln!(s, "group left id {}\ngroup right id {}\ngroup grips union left right\ngroup mobile subtract all grips", ids(left), ids(right));
+    let _ = writeln!(s, "timestep {dt:e}\nrun 0");
+    let _ = writeln!(
+        s,
+        "displace_atoms all ramp x {:e} {:e} x {:e} {:e} units box",
+        -d, d, xl, xr
+    );
+    let _ = writeln!(
+        s,
+        "fix 1 mobile nve/bpm/sphere\nfix 2 mobile viscous {gamma:e}"
+    );
+    let _ = writeln!(
+        s,
+        "compute fl left reduce sum fx\ncompute fr right reduce sum fx"
+    );
+    let _ = writeln!(
+        s,
+        "thermo_style custom step ke c_fl c_fr\nthermo_modify format float %.15e\nthermo {}",
+        (steps / 20).max(1)
+    );
+    let _ = writeln!(s, "run {steps}");
+    let _ = writeln!(
+        s,
+        "write_dump all custom final.dump id x y z modify sort id format float %.15e"
+    );
+    s
+}
+
+/// The last thermo line's grip reactions (left, right) [N].
+pub fn last_grip_forces(log: &str) -> Option<(f64, f64)> {
+    log.lines()
+        .filter_map(|l| {
+            let w: Vec<f64> = l
+                .split_whitespace()
+                .map(|t| t.parse::<f64>())
+                .collect::<std::result::Result<_, _>>()
+                .ok()?;
+            (w.len() == 4).then(|| (w[2], w[3]))
+        })
+        .last()
+}
+
+/// Positions from a `write_dump ... custom id x y z` file.
+pub fn read_dump_positions(text: &str, n: usize) -> Option<Vec<nalgebra::Vector3<f64>>> {
+    let start = text.lines().position(|l| l.starts_with("ITEM: ATOMS"))? + 1;
+    let mut out = vec![nalgebra::Vector3::zeros(); n];
+    let mut seen = 0;
+    for l in text.lines().skip(start) {
+        let w: Vec<f64> = l
+            .split_whitespace()
+            .filter_map(|t| t.parse().ok())
+            .collect();
+        if w.len() == 4 {
+            let id = w[0] as usize;
+            *out.get_mut(id.checked_sub(1)?)? = nalgebra::Vector3::new(w[1], w[2], w[3]);
+            seen += 1;
+        }
+    }
+    (seen == n).then_some(out)
+}

@@ -67,3 +67,82 @@ pub fn parse_timing(out: &str) -> Option<(usize, f64, f64, f64)> {
         t.split_whitespace().nth(1)?.parse().ok()?,
     ))
 }
+
+/// The gripped uniaxial test in YADE: bond on the first step, hold the end
+/// layers (all six degrees of freedom blocked: clamped) and move them apart
+/// at constant speed over `steps` steps, then relax with local damping 0.7
+/// for `steps` more. (YADE's shear is incremental, from velocities, so the
+/// specimen must be strained by motion, not by moving positions.) Prints
+/// the grip reactions and the final positions.
+pub fn gripped_script(
+    specimen: &Specimen,
+    law: &dyn BondLaw,
+    left: &[usize],
+    right: &[usize],
+    strain: f64,
+    steps: usize,
+) -> String {
+    let mut s = timing_script(specimen, law, 1, 1.0);
+    if let Some(k) = s.find("O.dt=") {
+        s.truncate(k);
+    }
+    s = s.replace(
+        "NewtonIntegrator(damping=0.0)",
+        "NewtonIntegrator(damping=0.7)",
+    );
+    let list = |v: &[usize]| {
+        v.iter()
+            .map(|p| p.to_string())
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    let xl = specimen.positions[left[0]].x;
+    let xr = specimen.positions[right[0]].x;
+    let _ = writeln!(s, "O.dt=0.5*PWaveTimeStep()\nO.step()\nbo.aabbEnlargeFactor=-1\nig.interactionDetectionFactor=-1");
+    let _ = writeln!(s, "left=[{}]\nright=[{}]", list(left), list(right));
+    let _ = writeln!(
+        s,
+        "for i in left+right: O.bodies[i].state.blockedDOFs='xyzXYZ'"
+    );
+    let _ = writeln!(s, "xl={xl:.15e}; xr={xr:.15e}; eps={strain:.15e}");
+    let _ = writeln!(s, "v=0.5*eps*(xr-xl)/({steps}*O.dt)");
+    let _ = writeln!(s, "for i in left: O.bodies[i].state.vel=Vector3(-v,0,0)");
+    let _ = writeln!(s, "for i in right: O.bodies[i].state.vel=Vector3(v,0,0)");
+    let _ = writeln!(s, "O.run({steps}, True)");
+    let _ = writeln!(
+        s,
+        "for i in left+right: O.bodies[i].state.vel=Vector3(0,0,0)"
+    );
+    let _ = writeln!(s, "O.run({steps}, True)");
+    let _ = writeln!(
+        s,
+        "fl=sum(O.forces.f(i)[0] for i in left); fr=sum(O.forces.f(i)[0] for i in right)"
+    );
+    let _ = writeln!(s, "print('RUBBERDEM_GRIPS', repr(fl), repr(fr))");
+    let _ = writeln!(s, "for b in O.bodies: print('RUBBERDEM_POS', b.id, repr(b.state.pos[0]), repr(b.state.pos[1]), repr(b.state.pos[2]))");
+    s
+}
+
+/// Grip reactions (left, right) and positions from the gripped script.
+pub fn parse_gripped(out: &str, n: usize) -> Option<((f64, f64), Vec<nalgebra::Vector3<f64>>)> {
+    let g = out.lines().find(|l| l.starts_with("RUBBERDEM_GRIPS"))?;
+    let w: Vec<f64> = g
+        .split_whitespace()
+        .skip(1)
+        .filter_map(|t| t.parse().ok())
+        .collect();
+    let mut pos = vec![nalgebra::Vector3::zeros(); n];
+    let mut seen = 0;
+    for l in out.lines().filter(|l| l.starts_with("RUBBERDEM_POS")) {
+        let v: Vec<f64> = l
+            .split_whitespace()
+            .skip(1)
+            .filter_map(|t| t.parse().ok())
+            .collect();
+        if v.len() == 4 {
+            *pos.get_mut(v[0] as usize)? = nalgebra::Vector3::new(v[1], v[2], v[3]);
+            seen += 1;
+        }
+    }
+    (w.len() == 2 && seen == n).then_some(((w[0], w[1]), pos))
+}

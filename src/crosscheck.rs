@@ -1,0 +1,293 @@
+//! `rubberdem crosscheck`: the same specimen and test run by rubberdem and
+//! by the established codes, measured with one set of definitions. The
+//! peers' final positions and grip reactions are read back and measured by
+//! rubberdem's own code (E = grip reaction / occupied cross-section / ε,
+//! ν by eq. 2 from the mid-length slab), so only the mechanics differ.
+
+use crate::error::{Error, Result};
+use crate::experiment::measure::Probes;
+use crate::experiment::{periodic, uniaxial, GripMode};
+use crate::io::Experiment;
+use crate::law::{self, BondLaw};
+use crate::peers;
+use crate::solver::SolverOptions;
+use crate::specimen::Specimen;
+use nalgebra::Vector3;
+use serde::Serialize;
+use std::time::Duration;
+
+/// One row of the table.
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    pub code: String,
+    pub version: String,
+    pub case: String,
+    pub young_modulus_pa: Option<f64>,
+    pub poisson_ratio: Option<f64>,
+    pub rel_diff_e: Option<f64>,
+    pub rel_diff_nu: Option<f64>,
+    pub passed: bool,
+    /// "ok", "reference", "theory", "not installed" or the failure.
+    pub status: String,
+}
+
+/// The whole crosscheck.
+#[derive(Debug, Clone, Serialize)]
+pub struct Table {
+    pub rows: Vec<Row>,
+    pub passed: bool,
+    pub tolerance: f64,
+}
+
+/// Relaxation steps for a specimen of `n` particles (damped waves must
+/// cross it many times).
+fn relax_steps(n: usize) -> usize {
+    (40_000.0 * (n as f64 / 91.0).cbrt()) as usize
+}
+
+fn measured(probes: &Probes, positions: &[Vector3<f64>], force: f64, strain: f64) -> (f64, f64) {
+    let [ly, lz] = probes.lateral_strains(&|p| positions[p]);
+    (
+        force / probes.occupied_area / strain,
+        -0.5 * (ly + lz) / strain,
+    )
+}
+
+fn compare(
+    code: &str,
+    version: String,
+    case: &str,
+    e: f64,
+    nu: f64,
+    reference: (f64, f64),
+    tol: f64,
+) -> Row {
+    let de = (e - reference.0) / reference.0;
+    let dn = (nu - reference.1) / reference.1.abs().max(1e-12);
+    Row {
+        code: code.into(),
+        version,
+        case: case.into(),
+        young_modulus_pa: Some(e),
+        poisson_ratio: Some(nu),
+        rel_diff_e: Some(de),
+        rel_diff_nu: Some(dn),
+        passed: de.abs() <= tol && dn.abs() <= tol,
+        status: "ok".into(),
+    }
+}
+
+fn missing(code: &str, case: &str, status: String) -> Row {
+    Row {
+        code: code.into(),
+        version: String::new(),
+        case: case.into(),
+        young_modulus_pa: None,
+        poisson_ratio: None,
+        rel_diff_e: None,
+        rel_diff_nu: None,
+        passed: false,
+        status,
+    }
+}
+
+/// LAMMPS's version from the first line of its output.
+fn lammps_version(out: &str) -> String {
+    out.lines()
+        .find(|l| l.starts_with("LAMMPS ("))
+        .unwrap_or("LAMMPS")
+        .trim()
+        .to_string()
+}
+
+/// Runs the gripped test of `exp` (clamped grips) in rubberdem and in every
+/// installed peer; `tolerance` is relative, on E and ν.
+pub fn run(exp: &Experiment, tolerance: f64, timeout: Duration) -> Result<Table> {
+    exp.validate()?;
+    if exp.test.grips != GripMode::Clamped {
+        return Err(Error::invalid(
+            "test.grips",
+            "sliding",
+            "clamped (the peers' inputs hold the end layers fixed)",
+        ));
+    }
+    let law = law::build(&exp.law)?;
+    let specimen = Specimen::build(&exp.specimen)?;
+    let case = format!(
+        "{} {:.1}x{:.1}x{:.1} mm, kn/ks {}, strain {:+.2} %, clamped",
+        exp.specimen.packing,
+        1e3 * exp.specimen.length_m,
+        1e3 * exp.specimen.width_m,
+        1e3 * exp.specimen.width_m,
+        exp.law.kn_over_ks,
+        100.0 * exp.test.strain
+    );
+    let mut test = exp.test.clone();
+    test.steps = 1;
+    test.unload = false;
+    let ours = uniaxial::run(&specimen, law.as_ref(), &test, &SolverOptions::default())?;
+    let s = ours.result.summary;
+    let reference = (s.young_modulus_grip_occupied_pa, s.poisson_ratio);
+    let mut rows = vec![Row {
+        code: "rubberdem static".into(),
+        version: env!("CARGO_PKG_VERSION").into(),
+        case: case.clone(),
+        young_modulus_pa: Some(reference.0),
+        poisson_ratio: Some(reference.1),
+        rel_diff_e: Some(0.0),
+        rel_diff_nu: Some(0.0),
+        passed: true,
+        status: "reference".into(),
+    }];
+    if let Ok(p) = periodic::run(&exp.specimen, law.as_ref(), 2) {
+        rows.push(Row {
+            code: "exact theory (infinite lattice)".into(),
+            version: String::new(),
+            case: format!("{} periodic, small strain", exp.specimen.packing),
+            young_modulus_pa: Some(p.young_modulus_pa),
+            poisson_ratio: Some(p.poisson_ratio),
+            rel_diff_e: Some((p.young_modulus_pa - reference.0) / reference.0),
+            rel_diff_nu: Some((p.poisson_ratio - reference.1) / reference.1),
+            passed: true,
+            status: "theory: an infinite lattice, not the gripped specimen (not compared)".into(),
+        });
+    }
+    let probes = &ours.probes;
+    let steps = relax_steps(specimen.len());
+    let strain = exp.test.strain;
+    rows.push(run_lammps(
+        &specimen,
+        law.as_ref(),
+        probes,
+        strain,
+        steps,
+        timeout,
+        &case,
+        reference,
+        tolerance,
+    ));
+    rows.push(run_yade(
+        &specimen,
+        law.as_ref(),
+        probes,
+        strain,
+        steps,
+        timeout,
+        &case,
+        reference,
+        tolerance,
+    ));
+    let passed = rows.iter().all(|r| r.passed);
+    Ok(Table {
+        rows,
+        passed,
+        tolerance,
+    })
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_lammps(
+    specimen: &Specimen,
+    law: &dyn BondLaw,
+    probes: &Probes,
+    strain: f64,
+    steps: usize,
+    timeout: Duration,
+    case: &str,
+    reference: (f64, f64),
+    tol: f64,
+) -> Row {
+    let code = "LAMMPS bpm/rotational";
+    let Some(peer) = peers::lammps_bpm() else {
+        return missing(code, case, "not installed: python3 -m venv ~/.cache/rubberdem-venv && ~/.cache/rubberdem-venv/bin/pip install lammps==2025.7.22.4.0 mpich".into());
+    };
+    let dir = match tempfile::tempdir() {
+        Ok(d) => d,
+        Err(e) => return missing(code, case, e.to_string()),
+    };
+    let input = peers::lammps::bpm_gripped_input(
+        specimen,
+        law,
+        &probes.left_grip,
+        &probes.right_grip,
+        strain,
+        steps,
+    );
+    if let Err(e) = std::fs::write(dir.path().join("in.grip"), input) {
+        return missing(code, case, e.to_string());
+    }
+    let out = match peers::run(
+        &peer,
+        &["-in", "in.grip", "-log", "none"],
+        dir.path(),
+        timeout,
+    ) {
+        Ok(o) => o,
+        Err(e) => return missing(code, case, e.to_string()),
+    };
+    let dump = std::fs::read_to_string(dir.path().join("final.dump")).unwrap_or_default();
+    match (
+        peers::lammps::last_grip_forces(&out),
+        peers::lammps::read_dump_positions(&dump, specimen.len()),
+    ) {
+        (Some((fl, fr)), Some(pos)) => {
+            let (e, nu) = measured(probes, &pos, 0.5 * (fl - fr), strain);
+            compare(code, lammps_version(&out), case, e, nu, reference, tol)
+        }
+        _ => missing(
+            code,
+            case,
+            "could not read its grip forces or final positions".into(),
+        ),
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_yade(
+    specimen: &Specimen,
+    law: &dyn BondLaw,
+    probes: &Probes,
+    strain: f64,
+    steps: usize,
+    timeout: Duration,
+    case: &str,
+    reference: (f64, f64),
+    tol: f64,
+) -> Row {
+    let code = "YADE CohFrictMat";
+    let Some(peer) = peers::yade() else {
+        return missing(code, case, "not installed: apt-get install -y yade".into());
+    };
+    let dir = match tempfile::tempdir() {
+        Ok(d) => d,
+        Err(e) => return missing(code, case, e.to_string()),
+    };
+    let script = peers::yade::gripped_script(
+        specimen,
+        law,
+        &probes.left_grip,
+        &probes.right_grip,
+        strain,
+        steps,
+    );
+    if let Err(e) = std::fs::write(dir.path().join("grip.py"), script) {
+        return missing(code, case, e.to_string());
+    }
+    let out = match peers::run(&peer, &["-n", "-x", "-j1", "grip.py"], dir.path(), timeout) {
+        Ok(o) => o,
+        Err(e) => return missing(code, case, e.to_string()),
+    };
+    match peers::yade::parse_gripped(&out, specimen.len()) {
+        // YADE's O.forces on a blocked body is the force the bonds exert on
+        // it: + on the left grip in tension, − on the right.
+        Some(((fl, fr), pos)) => {
+            let (e, nu) = measured(probes, &pos, 0.5 * (fl - fr), strain);
+            compare(code, "YADE 2023.02a".into(), case, e, nu, reference, tol)
+        }
+        None => missing(
+            code,
+            case,
+            "could not read its grip forces or final positions".into(),
+        ),
+    }
+}
