@@ -159,16 +159,14 @@ pub fn bpm_gripped_input(
 
 /// The last thermo line's grip reactions (left, right) [N].
 pub fn last_grip_forces(log: &str) -> Option<(f64, f64)> {
-    log.lines()
-        .filter_map(|l| {
-            let w: Vec<f64> = l
-                .split_whitespace()
-                .map(|t| t.parse::<f64>())
-                .collect::<std::result::Result<_, _>>()
-                .ok()?;
-            (w.len() == 4).then(|| (w[2], w[3]))
-        })
-        .last()
+    log.lines().rev().find_map(|l| {
+        let w: Vec<f64> = l
+            .split_whitespace()
+            .map(|t| t.parse::<f64>())
+            .collect::<std::result::Result<_, _>>()
+            .ok()?;
+        (w.len() == 4).then(|| (w[2], w[3]))
+    })
 }
 
 /// Positions from a `write_dump ... custom id x y z` file.

@@ -123,8 +123,11 @@ pub fn gripped_script(
     s
 }
 
-/// Grip reactions (left, right) and positions from the gripped script.
-pub fn parse_gripped(out: &str, n: usize) -> Option<((f64, f64), Vec<nalgebra::Vector3<f64>>)> {
+/// Grip reactions (left, right) [N] and final positions of a peer's run.
+pub type GrippedState = ((f64, f64), Vec<nalgebra::Vector3<f64>>);
+
+/// Grip reactions and positions from the gripped script's output.
+pub fn parse_gripped(out: &str, n: usize) -> Option<GrippedState> {
     let g = out.lines().find(|l| l.starts_with("RUBBERDEM_GRIPS"))?;
     let w: Vec<f64> = g
         .split_whitespace()
