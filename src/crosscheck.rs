@@ -185,6 +185,67 @@ pub fn run(exp: &Experiment, tolerance: f64, timeout: Duration) -> Result<Table>
     })
 }
 
+pub const LAMMPS_INSTALL: &str = "python3 -m venv ~/.cache/rubberdem-venv && ~/.cache/rubberdem-venv/bin/pip install lammps==2025.7.22.4.0 mpich";
+
+/// E and ν of the gripped test run by LAMMPS bpm/rotational on `ranks` MPI
+/// processes (1 = serial), measured with rubberdem's definitions; also the
+/// LAMMPS version line.
+pub fn lammps_gripped(
+    specimen: &Specimen,
+    law: &dyn BondLaw,
+    probes: &Probes,
+    strain: f64,
+    steps: usize,
+    ranks: usize,
+    timeout: Duration,
+) -> Result<(f64, f64, String)> {
+    let peer = if ranks > 1 {
+        peers::lammps_bpm_mpi(ranks)
+    } else {
+        peers::lammps_bpm()
+    }
+    .ok_or_else(|| {
+        Error::Solver(format!(
+            "LAMMPS with the BPM package is not installed: {LAMMPS_INSTALL}"
+        ))
+    })?;
+    let dir = tempfile::tempdir().map_err(|source| Error::Io {
+        path: "temporary folder".into(),
+        source,
+    })?;
+    let input = peers::lammps::bpm_gripped_input(
+        specimen,
+        law,
+        &probes.left_grip,
+        &probes.right_grip,
+        strain,
+        steps,
+    );
+    std::fs::write(dir.path().join("in.grip"), input).map_err(|source| Error::Io {
+        path: "in.grip".into(),
+        source,
+    })?;
+    let out = peers::run(
+        &peer,
+        &["-in", "in.grip", "-log", "none"],
+        dir.path(),
+        timeout,
+    )?;
+    let dump = std::fs::read_to_string(dir.path().join("final.dump")).unwrap_or_default();
+    match (
+        peers::lammps::last_grip_forces(&out),
+        peers::lammps::read_dump_positions(&dump, specimen.len()),
+    ) {
+        (Some((fl, fr)), Some(pos)) => {
+            let (e, nu) = measured(probes, &pos, 0.5 * (fl - fr), strain);
+            Ok((e, nu, lammps_version(&out)))
+        }
+        _ => Err(Error::Solver(
+            "could not read LAMMPS's grip forces or final positions".into(),
+        )),
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn run_lammps(
     specimen: &Specimen,
@@ -198,47 +259,12 @@ fn run_lammps(
     tol: f64,
 ) -> Row {
     let code = "LAMMPS bpm/rotational";
-    let Some(peer) = peers::lammps_bpm() else {
-        return missing(code, case, "not installed: python3 -m venv ~/.cache/rubberdem-venv && ~/.cache/rubberdem-venv/bin/pip install lammps==2025.7.22.4.0 mpich".into());
-    };
-    let dir = match tempfile::tempdir() {
-        Ok(d) => d,
-        Err(e) => return missing(code, case, e.to_string()),
-    };
-    let input = peers::lammps::bpm_gripped_input(
-        specimen,
-        law,
-        &probes.left_grip,
-        &probes.right_grip,
-        strain,
-        steps,
-    );
-    if let Err(e) = std::fs::write(dir.path().join("in.grip"), input) {
-        return missing(code, case, e.to_string());
+    if peers::lammps_bpm().is_none() {
+        return missing(code, case, format!("not installed: {LAMMPS_INSTALL}"));
     }
-    let out = match peers::run(
-        &peer,
-        &["-in", "in.grip", "-log", "none"],
-        dir.path(),
-        timeout,
-    ) {
-        Ok(o) => o,
-        Err(e) => return missing(code, case, e.to_string()),
-    };
-    let dump = std::fs::read_to_string(dir.path().join("final.dump")).unwrap_or_default();
-    match (
-        peers::lammps::last_grip_forces(&out),
-        peers::lammps::read_dump_positions(&dump, specimen.len()),
-    ) {
-        (Some((fl, fr)), Some(pos)) => {
-            let (e, nu) = measured(probes, &pos, 0.5 * (fl - fr), strain);
-            compare(code, lammps_version(&out), case, e, nu, reference, tol)
-        }
-        _ => missing(
-            code,
-            case,
-            "could not read its grip forces or final positions".into(),
-        ),
+    match lammps_gripped(specimen, law, probes, strain, steps, 1, timeout) {
+        Ok((e, nu, version)) => compare(code, version, case, e, nu, reference, tol),
+        Err(e) => missing(code, case, e.to_string()),
     }
 }
 
@@ -290,4 +316,32 @@ fn run_yade(
             "could not read its grip forces or final positions".into(),
         ),
     }
+}
+
+/// The peer inputs of `exp`'s gripped test, as (file name, text): what
+/// `rubberdem generate` writes to `lammps_inputs/` and `yade_scripts/`.
+/// Deterministic: the same experiment gives the same bytes.
+pub fn generate(exp: &Experiment, stem: &str) -> Result<(String, String, String, String)> {
+    exp.validate()?;
+    let law = law::build(&exp.law)?;
+    let specimen = Specimen::build(&exp.specimen)?;
+    let probes = Probes::new(&specimen, exp.test.measurement_sphere_diameter_m);
+    let steps = relax_steps(specimen.len());
+    let lammps = peers::lammps::bpm_gripped_input(
+        &specimen,
+        law.as_ref(),
+        &probes.left_grip,
+        &probes.right_grip,
+        exp.test.strain,
+        steps,
+    );
+    let yade = peers::yade::gripped_script(
+        &specimen,
+        law.as_ref(),
+        &probes.left_grip,
+        &probes.right_grip,
+        exp.test.strain,
+        steps,
+    );
+    Ok((format!("{stem}.in"), lammps, format!("{stem}.py"), yade))
 }

@@ -96,6 +96,18 @@ enum Command {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+    /// Write the LAMMPS input and the YADE script of an experiment's gripped
+    /// test (the committed ones: `rubberdem generate examples/paper_bcc.toml`).
+    Generate {
+        /// Experiment file; omitted = the embedded defaults.
+        file: Option<PathBuf>,
+        /// Folder for the LAMMPS input.
+        #[arg(long, default_value = "lammps_inputs")]
+        lammps_dir: PathBuf,
+        /// Folder for the YADE script.
+        #[arg(long, default_value = "yade_scripts")]
+        yade_dir: PathBuf,
+    },
     /// Elastic constants of the infinite (periodic) lattice.
     Periodic {
         /// Packing: sc, bcc, fcc or hcp.
@@ -346,6 +358,33 @@ fn execute(cli: Cli) -> Result<()> {
                 }
             }
             print!("{}", rubberdem::bench::table(&rows));
+            Ok(())
+        }
+        Command::Generate {
+            file,
+            lammps_dir,
+            yade_dir,
+        } => {
+            let exp = match &file {
+                Some(f) => Experiment::load(f)?,
+                None => Experiment::default(),
+            };
+            let stem = file
+                .as_ref()
+                .and_then(|f| f.file_stem())
+                .map_or("paper_bcc".to_string(), |s| {
+                    s.to_string_lossy().into_owned()
+                });
+            let (ln, lt, yn, yt) =
+                rubberdem::crosscheck::generate(&exp, &format!("{stem}_gripped"))?;
+            for (dir, name, text) in [(&lammps_dir, ln, lt), (&yade_dir, yn, yt)] {
+                std::fs::create_dir_all(dir).map_err(|source| Error::Io {
+                    path: dir.display().to_string(),
+                    source,
+                })?;
+                io::write_atomic(&dir.join(&name), text.as_bytes())?;
+                println!("wrote {}", dir.join(&name).display());
+            }
             Ok(())
         }
         Command::Crosscheck {

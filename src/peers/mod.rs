@@ -16,6 +16,8 @@ use std::time::{Duration, Instant};
 pub struct Peer {
     pub name: &'static str,
     pub program: PathBuf,
+    /// Arguments before the run's own (e.g. `-n 2 lmp` after mpiexec).
+    pub prefix: Vec<String>,
     pub env: Vec<(String, String)>,
 }
 
@@ -35,6 +37,7 @@ pub fn lammps_bpm() -> Option<Peer> {
         return Some(Peer {
             name: "LAMMPS (BPM)",
             program: PathBuf::from(p),
+            prefix: Vec::new(),
             env: Vec::new(),
         });
     }
@@ -47,10 +50,36 @@ pub fn lammps_bpm() -> Option<Peer> {
     lmp.is_file().then(|| Peer {
         name: "LAMMPS (BPM)",
         program: lmp,
+        prefix: Vec::new(),
         env: vec![(
             "LD_LIBRARY_PATH".into(),
             venv.join("lib").display().to_string(),
         )],
+    })
+}
+
+/// The same LAMMPS under MPI with `ranks` processes: the `mpiexec` next to
+/// its `lmp` (the wheel's MPICH), or `RUBBERDEM_MPIEXEC`.
+pub fn lammps_bpm_mpi(ranks: usize) -> Option<Peer> {
+    let serial = lammps_bpm()?;
+    let mpiexec = std::env::var_os("RUBBERDEM_MPIEXEC")
+        .map(PathBuf::from)
+        .or_else(|| {
+            serial
+                .program
+                .parent()
+                .map(|d| d.join("mpiexec"))
+                .filter(|p| p.is_file())
+        })?;
+    Some(Peer {
+        name: "LAMMPS (BPM, MPI)",
+        program: mpiexec,
+        prefix: vec![
+            "-n".into(),
+            ranks.to_string(),
+            serial.program.display().to_string(),
+        ],
+        env: serial.env,
     })
 }
 
@@ -62,6 +91,7 @@ pub fn yade() -> Option<Peer> {
         .map(|program| Peer {
             name: "YADE",
             program,
+            prefix: Vec::new(),
             env: Vec::new(),
         })
 }
@@ -70,7 +100,10 @@ pub fn yade() -> Option<Peer> {
 /// standard output; a failure carries the tail of its output.
 pub fn run(peer: &Peer, args: &[&str], dir: &Path, timeout: Duration) -> Result<String> {
     let mut cmd = Command::new(&peer.program);
-    cmd.args(args).current_dir(dir).stdin(Stdio::null());
+    cmd.args(&peer.prefix)
+        .args(args)
+        .current_dir(dir)
+        .stdin(Stdio::null());
     for (k, v) in &peer.env {
         cmd.env(k, v);
     }

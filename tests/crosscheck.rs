@@ -1,0 +1,109 @@
+//! `cargo test --features crosscheck`: the peers (LAMMPS with the BPM
+//! package, YADE) run the same specimens and tests; their E and ν must
+//! agree with rubberdem's within 1 %. A missing peer fails the test with
+//! the command that installs it.
+#![cfg(feature = "crosscheck")]
+
+use rubberdem::crosscheck;
+use rubberdem::experiment::measure::Probes;
+use rubberdem::io::Experiment;
+use rubberdem::law::{self, LawParams};
+use rubberdem::specimen::{Packing, Specimen, SpecimenParams};
+use rubberdem::validate::{validate_law, ValidateOptions};
+use std::time::Duration;
+
+fn experiment(packing: Packing, kn_over_ks: f64, strain: f64) -> Experiment {
+    let mut e = Experiment {
+        specimen: SpecimenParams {
+            packing,
+            length_m: 3e-3,
+            width_m: 3e-3,
+            ..SpecimenParams::default()
+        },
+        ..Experiment::default()
+    };
+    e.law.kn_over_ks = kn_over_ks;
+    e.test.strain = strain;
+    e.test.steps = 1;
+    e.test.measurement_sphere_diameter_m = 2e-3;
+    e
+}
+
+fn require_peers() {
+    assert!(
+        rubberdem::peers::lammps_bpm().is_some(),
+        "LAMMPS with the BPM package is missing: {}",
+        crosscheck::LAMMPS_INSTALL
+    );
+    assert!(
+        rubberdem::peers::yade().is_some(),
+        "YADE is missing: apt-get install -y yade"
+    );
+}
+
+#[test]
+fn peers_agree_with_rubberdem_on_every_case() {
+    require_peers();
+    let mut failures = Vec::new();
+    for packing in [Packing::Bcc, Packing::Fcc, Packing::Hcp] {
+        for ratio in [2.0, 4.5, 10.0] {
+            // Small strain: the codes' finite-strain shear measures differ at
+            // O(strain) (0.2 % at 1 % strain for LAMMPS), not their physics.
+            for strain in [1e-3, -1e-3] {
+                let t = crosscheck::run(
+                    &experiment(packing, ratio, strain),
+                    0.01,
+                    Duration::from_secs(600),
+                )
+                .unwrap();
+                for r in t
+                    .rows
+                    .iter()
+                    .filter(|r| r.status != "reference" && !r.status.starts_with("theory"))
+                {
+                    if !r.passed {
+                        failures.push(format!(
+                            "{} {}: {:?} {:?} {}",
+                            r.code, r.case, r.rel_diff_e, r.rel_diff_nu, r.status
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+#[test]
+fn mpi_run_equals_the_serial_run() {
+    require_peers();
+    let exp = experiment(Packing::Bcc, 4.5, 1e-3);
+    let specimen = Specimen::build(&exp.specimen).unwrap();
+    let law = law::build(&LawParams::default()).unwrap();
+    let probes = Probes::new(&specimen, exp.test.measurement_sphere_diameter_m);
+    let steps = 200_000;
+    let t = Duration::from_secs(900);
+    let (e1, n1, _) =
+        crosscheck::lammps_gripped(&specimen, law.as_ref(), &probes, 1e-3, steps, 1, t).unwrap();
+    let (e2, n2, _) =
+        crosscheck::lammps_gripped(&specimen, law.as_ref(), &probes, 1e-3, steps, 2, t).unwrap();
+    assert!((e1 - e2).abs() / e1 < 1e-6, "E serial {e1} vs 2 ranks {e2}");
+    assert!((n1 - n2).abs() < 1e-6, "nu serial {n1} vs 2 ranks {n2}");
+}
+
+#[test]
+fn peers_build_the_same_bonds_and_stiffnesses() {
+    require_peers();
+    let law = law::build(&LawParams::default()).unwrap();
+    let mut o = ValidateOptions::default();
+    o.solver_agreement = false;
+    let r = validate_law(law.as_ref(), &o);
+    for name in ["peer_lammps_bpm_rotational", "peer_yade_cohfrictmat"] {
+        let c = r.check(name).unwrap();
+        assert!(
+            c.passed && !c.note.starts_with("skipped"),
+            "{name}: {}",
+            c.note
+        );
+    }
+}
