@@ -251,66 +251,49 @@ pub fn run_observed<'a>(
         * (specimen.positions[probes.left_grip[0]].x + specimen.positions[probes.right_grip[0]].x);
     let mut last_strain = 0.0;
     for (step, &(strain, unloading)) in strains.iter().enumerate() {
-        // Predictor: the previous solution scaled to the new strain (the
-        // response is nearly linear), or an affine axial field at the start,
-        // so that Newton starts near the answer instead of from a jump at
-        // the grips.
-        if let Some(dynamic) = dynamic.as_mut() {
-            let stats = move_grips(dynamic, &system, &mut state, &probes, strain - last_strain)?;
-            last_strain = strain;
-            system.commit(&state);
-            let responses = system.bond_loads(&state);
-            let measurement = probes.measure(&system, &state, &responses);
-            let energy_j = responses.iter().filter_map(|r| r.energy).sum::<f64>();
-            if !unloading && step + 1 == test.steps {
-                peak = Some(summary(&measurement));
-            }
-            path.push(PathPoint {
-                step: step + 1,
-                unloading,
-                measurement,
-                energy_j,
-                iterations: stats,
-                unbalanced_ratio: dynamic.ratio,
-            });
-            observer(&StepView {
-                point: path.last().expect("pushed"),
-                system: &system,
-                state: &state,
-            });
-            continue;
-        }
-        if last_strain == 0.0 {
-            for (u, x) in state.u.iter_mut().zip(&specimen.positions) {
-                u.x = strain * (x.x - x_mid);
-            }
+        let (iterations, unbalanced_ratio) = if let Some(dynamic) = dynamic.as_mut() {
+            let steps = move_grips(dynamic, &system, &mut state, &probes, strain - last_strain)?;
+            (steps, dynamic.ratio)
         } else {
-            let k = strain / last_strain;
-            state.u.iter_mut().for_each(|u| *u *= k);
-            for q in state.q.iter_mut() {
-                *q = UnitQuaternion::from_scaled_axis(q.scaled_axis() * k);
+            // Predictor: the previous solution scaled to the new strain (the
+            // response is nearly linear), or an affine axial field at the
+            // start, so that Newton starts near the answer instead of from a
+            // jump at the grips.
+            if last_strain == 0.0 {
+                for (u, x) in state.u.iter_mut().zip(&specimen.positions) {
+                    u.x = strain * (x.x - x_mid);
+                }
+            } else {
+                let k = strain / last_strain;
+                state.u.iter_mut().for_each(|u| *u *= k);
+                for q in state.q.iter_mut() {
+                    *q = UnitQuaternion::from_scaled_axis(q.scaled_axis() * k);
+                }
             }
-        }
+            let half = 0.5 * strain * probes.grip_length0;
+            for (&p, sign) in probes
+                .left_grip
+                .iter()
+                .map(|p| (p, -1.0))
+                .chain(probes.right_grip.iter().map(|p| (p, 1.0)))
+            {
+                state.u[p].x = sign * half;
+                state.q[p] = UnitQuaternion::identity();
+                if test.grips == GripMode::Clamped {
+                    state.u[p].y = 0.0;
+                    state.u[p].z = 0.0;
+                }
+            }
+            let stats = solver
+                .as_mut()
+                .expect("static solver")
+                .solve(&system, &mut state)?;
+            totals.iterations += stats.iterations;
+            totals.factorizations += stats.factorizations;
+            (stats.iterations, stats.unbalanced_ratio)
+        };
         last_strain = strain;
-        let half = 0.5 * strain * probes.grip_length0;
-        for (&p, sign) in probes
-            .left_grip
-            .iter()
-            .map(|p| (p, -1.0))
-            .chain(probes.right_grip.iter().map(|p| (p, 1.0)))
-        {
-            state.u[p].x = sign * half;
-            state.q[p] = UnitQuaternion::identity();
-            if test.grips == GripMode::Clamped {
-                state.u[p].y = 0.0;
-                state.u[p].z = 0.0;
-            }
-        }
-        let solver = solver.as_mut().expect("static solver");
-        let stats = solver.solve(&system, &mut state)?;
         system.commit(&state);
-        totals.iterations += stats.iterations;
-        totals.factorizations += stats.factorizations;
         let responses = system.bond_loads(&state);
         let measurement = probes.measure(&system, &state, &responses);
         let energy_j = responses.iter().filter_map(|r| r.energy).sum::<f64>();
@@ -322,8 +305,8 @@ pub fn run_observed<'a>(
             unloading,
             measurement,
             energy_j,
-            iterations: stats.iterations,
-            unbalanced_ratio: stats.unbalanced_ratio,
+            iterations,
+            unbalanced_ratio,
         });
         observer(&StepView {
             point: path.last().expect("pushed"),
