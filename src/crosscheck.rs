@@ -104,6 +104,18 @@ fn lammps_version(out: &str) -> String {
 /// installed peer; `tolerance` is relative, on E and ν.
 pub fn run(exp: &Experiment, tolerance: f64, timeout: Duration) -> Result<Table> {
     exp.validate()?;
+    let law = law::build(&exp.law)?;
+    run_with_law(exp, law.as_ref(), tolerance, timeout)
+}
+
+/// [`run`] with a law object (e.g. one being validated, not registered).
+pub fn run_with_law(
+    exp: &Experiment,
+    law: &dyn BondLaw,
+    tolerance: f64,
+    timeout: Duration,
+) -> Result<Table> {
+    exp.validate()?;
     if exp.test.grips != GripMode::Clamped {
         return Err(Error::invalid(
             "test.grips",
@@ -111,7 +123,6 @@ pub fn run(exp: &Experiment, tolerance: f64, timeout: Duration) -> Result<Table>
             "clamped (the peers' inputs hold the end layers fixed)",
         ));
     }
-    let law = law::build(&exp.law)?;
     let specimen = Specimen::build(&exp.specimen)?;
     let case = format!(
         "{} {:.1}x{:.1}x{:.1} mm, kn/ks {}, strain {:+.2} %, clamped",
@@ -125,7 +136,7 @@ pub fn run(exp: &Experiment, tolerance: f64, timeout: Duration) -> Result<Table>
     let mut test = exp.test.clone();
     test.steps = 1;
     test.unload = false;
-    let ours = uniaxial::run(&specimen, law.as_ref(), &test, &SolverOptions::default())?;
+    let ours = uniaxial::run(&specimen, law, &test, &SolverOptions::default())?;
     let s = ours.result.summary;
     let reference = (s.young_modulus_grip_occupied_pa, s.poisson_ratio);
     let mut rows = vec![Row {
@@ -139,7 +150,7 @@ pub fn run(exp: &Experiment, tolerance: f64, timeout: Duration) -> Result<Table>
         passed: true,
         status: "reference".into(),
     }];
-    if let Ok(p) = periodic::run(&exp.specimen, law.as_ref(), 2) {
+    if let Ok(p) = periodic::run(&exp.specimen, law, 2) {
         rows.push(Row {
             code: "exact theory (infinite lattice)".into(),
             version: String::new(),
@@ -155,28 +166,17 @@ pub fn run(exp: &Experiment, tolerance: f64, timeout: Duration) -> Result<Table>
     let probes = &ours.probes;
     let steps = relax_steps(specimen.len());
     let strain = exp.test.strain;
-    rows.push(run_lammps(
-        &specimen,
-        law.as_ref(),
-        probes,
-        strain,
-        steps,
-        timeout,
-        &case,
-        reference,
-        tolerance,
-    ));
-    rows.push(run_yade(
-        &specimen,
-        law.as_ref(),
-        probes,
-        strain,
-        steps,
-        timeout,
-        &case,
-        reference,
-        tolerance,
-    ));
+    let eq = law.peer_equivalents();
+    if eq.contains(&"lammps_bpm_rotational") {
+        rows.push(run_lammps(
+            &specimen, law, probes, strain, steps, timeout, &case, reference, tolerance,
+        ));
+    }
+    if eq.contains(&"yade_cohfrictmat") {
+        rows.push(run_yade(
+            &specimen, law, probes, strain, steps, timeout, &case, reference, tolerance,
+        ));
+    }
     let passed = rows.iter().all(|r| r.passed);
     Ok(Table {
         rows,

@@ -547,6 +547,47 @@ fn peers(law: &dyn BondLaw) -> Vec<Check> {
         Err(e) => return vec![check("peers", f64::INFINITY, 0.0, e.to_string())],
     };
     let mut out = Vec::new();
+    // E and ν of a gripped cube in each installed equivalent.
+    let mut exp = crate::io::Experiment {
+        specimen: spec.params.clone(),
+        ..crate::io::Experiment::default()
+    };
+    exp.test.strain = 1e-3;
+    exp.test.steps = 1;
+    exp.test.measurement_sphere_diameter_m = 2e-3;
+    match crate::crosscheck::run_with_law(&exp, law, 0.01, std::time::Duration::from_secs(600)) {
+        Ok(t) => {
+            let compared = |r: &&crate::crosscheck::Row| {
+                r.status != "reference" && !r.status.starts_with("theory")
+            };
+            for r in t.rows.iter().filter(compared) {
+                let name = format!("crosscheck {}", r.code);
+                out.push(if r.status.starts_with("not installed") {
+                    skipped(&name, r.status.clone())
+                } else {
+                    let v = r
+                        .rel_diff_e
+                        .unwrap_or(f64::INFINITY)
+                        .abs()
+                        .max(r.rel_diff_nu.unwrap_or(f64::INFINITY).abs());
+                    let f = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.6e}"));
+                    check(
+                        &name,
+                        v,
+                        0.01,
+                        format!(
+                            "{}: E {} Pa, ν {} ({})",
+                            r.case,
+                            f(r.young_modulus_pa),
+                            f(r.poisson_ratio),
+                            r.status
+                        ),
+                    )
+                });
+            }
+        }
+        Err(e) => out.push(check("crosscheck", f64::INFINITY, 0.01, e.to_string())),
+    }
     for name in eq {
         let cname = format!("peer_{name}");
         out.push(match crate::peers::check_equivalent(name, &spec, law) {
