@@ -172,6 +172,11 @@ pub fn run_with_law(
             &specimen, law, probes, strain, steps, timeout, &case, reference, tolerance,
         ));
     }
+    if eq.contains(&"lammps_harmonic") {
+        rows.push(run_lammps_central(
+            &specimen, law, probes, strain, steps, timeout, &case, reference, tolerance,
+        ));
+    }
     if eq.contains(&"yade_cohfrictmat") {
         rows.push(run_yade(
             &specimen, law, probes, strain, steps, timeout, &case, reference, tolerance,
@@ -186,6 +191,45 @@ pub fn run_with_law(
 }
 
 pub const LAMMPS_INSTALL: &str = "python3 -m venv ~/.cache/rubberdem-venv && ~/.cache/rubberdem-venv/bin/pip install lammps==2025.7.22.4.0 mpich";
+
+/// Runs a generated LAMMPS gripped input and measures its final state.
+fn run_lammps_input(
+    peer: &peers::Peer,
+    input: String,
+    specimen: &Specimen,
+    probes: &Probes,
+    strain: f64,
+    timeout: Duration,
+) -> Result<(f64, f64, String)> {
+    let dir = tempfile::tempdir().map_err(|source| Error::Io {
+        path: "temporary folder".into(),
+        source,
+    })?;
+    std::fs::write(dir.path().join("in.grip"), input).map_err(|source| Error::Io {
+        path: "in.grip".into(),
+        source,
+    })?;
+    let out = peers::run(
+        peer,
+        &["-in", "in.grip", "-log", "none"],
+        dir.path(),
+        timeout,
+    )?;
+    let dump = std::fs::read_to_string(dir.path().join("final.dump")).unwrap_or_default();
+    match (
+        peers::lammps::last_grip_forces(&out),
+        peers::lammps::read_dump_positions(&dump, specimen.len()),
+    ) {
+        (Some((fl, fr)), Some(pos)) => {
+            let (e, nu) = measured(probes, &pos, 0.5 * (fl - fr), strain);
+            Ok((e, nu, lammps_version(&out)))
+        }
+        _ => Err(Error::Solver(format!(
+            "could not read {}'s grip forces or final positions",
+            peer.name
+        ))),
+    }
+}
 
 /// E and ν of the gripped test run by LAMMPS bpm/rotational on `ranks` MPI
 /// processes (1 = serial), measured with rubberdem's definitions; also the
@@ -209,10 +253,6 @@ pub fn lammps_gripped(
             "LAMMPS with the BPM package is not installed: {LAMMPS_INSTALL}"
         ))
     })?;
-    let dir = tempfile::tempdir().map_err(|source| Error::Io {
-        path: "temporary folder".into(),
-        source,
-    })?;
     let input = peers::lammps::bpm_gripped_input(
         specimen,
         law,
@@ -221,28 +261,40 @@ pub fn lammps_gripped(
         strain,
         steps,
     );
-    std::fs::write(dir.path().join("in.grip"), input).map_err(|source| Error::Io {
-        path: "in.grip".into(),
-        source,
-    })?;
-    let out = peers::run(
-        &peer,
-        &["-in", "in.grip", "-log", "none"],
-        dir.path(),
-        timeout,
-    )?;
-    let dump = std::fs::read_to_string(dir.path().join("final.dump")).unwrap_or_default();
-    match (
-        peers::lammps::last_grip_forces(&out),
-        peers::lammps::read_dump_positions(&dump, specimen.len()),
-    ) {
-        (Some((fl, fr)), Some(pos)) => {
-            let (e, nu) = measured(probes, &pos, 0.5 * (fl - fr), strain);
-            Ok((e, nu, lammps_version(&out)))
-        }
-        _ => Err(Error::Solver(
-            "could not read LAMMPS's grip forces or final positions".into(),
-        )),
+    run_lammps_input(&peer, input, specimen, probes, strain, timeout)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_lammps_central(
+    specimen: &Specimen,
+    law: &dyn BondLaw,
+    probes: &Probes,
+    strain: f64,
+    steps: usize,
+    timeout: Duration,
+    case: &str,
+    reference: (f64, f64),
+    tol: f64,
+) -> Row {
+    let code = "LAMMPS harmonic (central)";
+    let Some(peer) = peers::lammps_central() else {
+        return missing(
+            code,
+            case,
+            "not installed: apt-get install -y lammps".into(),
+        );
+    };
+    let input = peers::lammps::harmonic_gripped_input(
+        specimen,
+        law,
+        &probes.left_grip,
+        &probes.right_grip,
+        strain,
+        steps,
+    );
+    match run_lammps_input(&peer, input, specimen, probes, strain, timeout) {
+        Ok((e, nu, version)) => compare(code, version, case, e, nu, reference, tol),
+        Err(e) => missing(code, case, e.to_string()),
     }
 }
 

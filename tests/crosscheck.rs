@@ -107,3 +107,37 @@ fn peers_build_the_same_bonds_and_stiffnesses() {
         );
     }
 }
+
+#[test]
+fn central_bonds_match_debian_lammps_and_bcc_is_refused() {
+    require_peers();
+    assert!(
+        rubberdem::peers::lammps_central().is_some(),
+        "Debian LAMMPS is missing: apt-get install -y lammps"
+    );
+    for packing in [Packing::Fcc, Packing::Hcp] {
+        for strain in [1e-3, -1e-3] {
+            let t = crosscheck::run(
+                &experiment(packing, f64::INFINITY, strain),
+                0.01,
+                Duration::from_secs(600),
+            )
+            .unwrap();
+            let central = t
+                .rows
+                .iter()
+                .find(|r| r.code.starts_with("LAMMPS harmonic"))
+                .expect("central row");
+            assert!(central.passed, "{packing} {strain}: {central:?}");
+            assert!(t.passed, "{:#?}", t.rows);
+        }
+    }
+    // BCC with central bonds is a mechanism (C11 = C12): refused, not computed.
+    let err = crosscheck::run(
+        &experiment(Packing::Bcc, f64::INFINITY, 1e-3),
+        0.01,
+        Duration::from_secs(600),
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("unstable lattice"), "{err}");
+}

@@ -55,7 +55,16 @@ impl BondLaw for LinearContact {
     }
 
     fn peer_equivalents(&self) -> Vec<&'static str> {
-        vec!["lammps_bpm_rotational", "yade_cohfrictmat"]
+        if self.params.kn_over_ks.is_infinite() {
+            // ks = 0: also a plain harmonic bond network.
+            vec![
+                "lammps_bpm_rotational",
+                "yade_cohfrictmat",
+                "lammps_harmonic",
+            ]
+        } else {
+            vec!["lammps_bpm_rotational", "yade_cohfrictmat"]
+        }
     }
 
     fn physics(&self, radius: f64, length0: f64) -> BondPhysics {

@@ -83,6 +83,20 @@ pub fn lammps_bpm_mpi(ranks: usize) -> Option<Peer> {
     })
 }
 
+/// LAMMPS without the BPM package (central bonds only): `RUBBERDEM_LMP`,
+/// else Debian's `lmp` on PATH (29Sep2021).
+pub fn lammps_central() -> Option<Peer> {
+    std::env::var_os("RUBBERDEM_LMP")
+        .map(PathBuf::from)
+        .or_else(|| which("lmp"))
+        .map(|program| Peer {
+            name: "LAMMPS (central)",
+            program,
+            prefix: Vec::new(),
+            env: Vec::new(),
+        })
+}
+
 /// YADE: `RUBBERDEM_YADE`, else `yade` on PATH.
 pub fn yade() -> Option<Peer> {
     std::env::var_os("RUBBERDEM_YADE")
