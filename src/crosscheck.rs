@@ -166,20 +166,40 @@ pub fn run_with_law(
     let probes = &ours.probes;
     let steps = relax_steps(specimen.len());
     let strain = exp.test.strain;
+    let job = Job {
+        specimen: &specimen,
+        law,
+        probes,
+        strain,
+        steps,
+        timeout,
+        case: &case,
+        reference,
+        tolerance,
+    };
     let eq = law.peer_equivalents();
     if eq.contains(&"lammps_bpm_rotational") {
-        rows.push(run_lammps(
-            &specimen, law, probes, strain, steps, timeout, &case, reference, tolerance,
+        rows.push(job.row(
+            "LAMMPS bpm/rotational",
+            peers::lammps_bpm().is_some(),
+            &format!("not installed: {LAMMPS_INSTALL}"),
+            || lammps_gripped(&specimen, law, probes, strain, steps, 1, timeout),
         ));
     }
     if eq.contains(&"lammps_harmonic") {
-        rows.push(run_lammps_central(
-            &specimen, law, probes, strain, steps, timeout, &case, reference, tolerance,
+        rows.push(job.row(
+            "LAMMPS harmonic (central)",
+            peers::lammps_central().is_some(),
+            "not installed: apt-get install -y lammps",
+            || job.lammps_central(),
         ));
     }
     if eq.contains(&"yade_cohfrictmat") {
-        rows.push(run_yade(
-            &specimen, law, probes, strain, steps, timeout, &case, reference, tolerance,
+        rows.push(job.row(
+            "YADE CohFrictMat",
+            peers::yade().is_some(),
+            "not installed: apt-get install -y yade",
+            || job.yade(),
         ));
     }
     let passed = rows.iter().all(|r| r.passed);
@@ -264,109 +284,101 @@ pub fn lammps_gripped(
     run_lammps_input(&peer, input, specimen, probes, strain, timeout)
 }
 
-#[allow(clippy::too_many_arguments)]
-fn run_lammps_central(
-    specimen: &Specimen,
-    law: &dyn BondLaw,
-    probes: &Probes,
+/// One gripped case as every peer runs it.
+struct Job<'a> {
+    specimen: &'a Specimen,
+    law: &'a dyn BondLaw,
+    probes: &'a Probes,
     strain: f64,
     steps: usize,
     timeout: Duration,
-    case: &str,
+    case: &'a str,
     reference: (f64, f64),
-    tol: f64,
-) -> Row {
-    let code = "LAMMPS harmonic (central)";
-    let Some(peer) = peers::lammps_central() else {
-        return missing(
-            code,
-            case,
-            "not installed: apt-get install -y lammps".into(),
+    tolerance: f64,
+}
+
+impl Job<'_> {
+    /// The table row of one peer: "not installed", its failure, or its E
+    /// and ν compared with the reference.
+    fn row(
+        &self,
+        code: &str,
+        installed: bool,
+        install: &str,
+        run: impl FnOnce() -> Result<(f64, f64, String)>,
+    ) -> Row {
+        if !installed {
+            return missing(code, self.case, install.to_string());
+        }
+        match run() {
+            Ok((e, nu, version)) => compare(
+                code,
+                version,
+                self.case,
+                e,
+                nu,
+                self.reference,
+                self.tolerance,
+            ),
+            Err(e) => missing(code, self.case, e.to_string()),
+        }
+    }
+
+    /// Debian's LAMMPS with central (harmonic) bonds.
+    fn lammps_central(&self) -> Result<(f64, f64, String)> {
+        let peer = peers::lammps_central()
+            .ok_or_else(|| Error::Solver("LAMMPS is not installed".into()))?;
+        let input = peers::lammps::harmonic_gripped_input(
+            self.specimen,
+            self.law,
+            &self.probes.left_grip,
+            &self.probes.right_grip,
+            self.strain,
+            self.steps,
         );
-    };
-    let input = peers::lammps::harmonic_gripped_input(
-        specimen,
-        law,
-        &probes.left_grip,
-        &probes.right_grip,
-        strain,
-        steps,
-    );
-    match run_lammps_input(&peer, input, specimen, probes, strain, timeout) {
-        Ok((e, nu, version)) => compare(code, version, case, e, nu, reference, tol),
-        Err(e) => missing(code, case, e.to_string()),
+        run_lammps_input(
+            &peer,
+            input,
+            self.specimen,
+            self.probes,
+            self.strain,
+            self.timeout,
+        )
     }
-}
 
-#[allow(clippy::too_many_arguments)]
-fn run_lammps(
-    specimen: &Specimen,
-    law: &dyn BondLaw,
-    probes: &Probes,
-    strain: f64,
-    steps: usize,
-    timeout: Duration,
-    case: &str,
-    reference: (f64, f64),
-    tol: f64,
-) -> Row {
-    let code = "LAMMPS bpm/rotational";
-    if peers::lammps_bpm().is_none() {
-        return missing(code, case, format!("not installed: {LAMMPS_INSTALL}"));
-    }
-    match lammps_gripped(specimen, law, probes, strain, steps, 1, timeout) {
-        Ok((e, nu, version)) => compare(code, version, case, e, nu, reference, tol),
-        Err(e) => missing(code, case, e.to_string()),
-    }
-}
-
-#[allow(clippy::too_many_arguments)]
-fn run_yade(
-    specimen: &Specimen,
-    law: &dyn BondLaw,
-    probes: &Probes,
-    strain: f64,
-    steps: usize,
-    timeout: Duration,
-    case: &str,
-    reference: (f64, f64),
-    tol: f64,
-) -> Row {
-    let code = "YADE CohFrictMat";
-    let Some(peer) = peers::yade() else {
-        return missing(code, case, "not installed: apt-get install -y yade".into());
-    };
-    let dir = match tempfile::tempdir() {
-        Ok(d) => d,
-        Err(e) => return missing(code, case, e.to_string()),
-    };
-    let script = peers::yade::gripped_script(
-        specimen,
-        law,
-        &probes.left_grip,
-        &probes.right_grip,
-        strain,
-        steps,
-    );
-    if let Err(e) = std::fs::write(dir.path().join("grip.py"), script) {
-        return missing(code, case, e.to_string());
-    }
-    let out = match peers::run(&peer, &["-n", "-x", "-j1", "grip.py"], dir.path(), timeout) {
-        Ok(o) => o,
-        Err(e) => return missing(code, case, e.to_string()),
-    };
-    match peers::yade::parse_gripped(&out, specimen.len()) {
+    /// YADE with CohFrictMat.
+    fn yade(&self) -> Result<(f64, f64, String)> {
+        let peer = peers::yade().ok_or_else(|| Error::Solver("YADE is not installed".into()))?;
+        let dir = tempfile::tempdir().map_err(|source| Error::Io {
+            path: "temporary folder".into(),
+            source,
+        })?;
+        let script = peers::yade::gripped_script(
+            self.specimen,
+            self.law,
+            &self.probes.left_grip,
+            &self.probes.right_grip,
+            self.strain,
+            self.steps,
+        );
+        std::fs::write(dir.path().join("grip.py"), script).map_err(|source| Error::Io {
+            path: "grip.py".into(),
+            source,
+        })?;
+        let out = peers::run(
+            &peer,
+            &["-n", "-x", "-j1", "grip.py"],
+            dir.path(),
+            self.timeout,
+        )?;
         // YADE's O.forces on a blocked body is the force the bonds exert on
         // it: + on the left grip in tension, − on the right.
-        Some(((fl, fr), pos)) => {
-            let (e, nu) = measured(probes, &pos, 0.5 * (fl - fr), strain);
-            compare(code, "YADE 2023.02a".into(), case, e, nu, reference, tol)
-        }
-        None => missing(
-            code,
-            case,
-            "could not read its grip forces or final positions".into(),
-        ),
+        let ((fl, fr), pos) =
+            peers::yade::parse_gripped(&out, self.specimen.len()).ok_or_else(|| {
+                Error::Solver("could not read YADE's grip forces or final positions".into())
+            })?;
+        let (e, nu) = measured(self.probes, &pos, 0.5 * (fl - fr), self.strain);
+        Ok((e, nu, "YADE 2023.02a".into()))
     }
 }
 
