@@ -108,6 +108,27 @@ enum Command {
         #[arg(long, default_value = "yade_scripts")]
         yade_dir: PathBuf,
     },
+    /// Reproduce the paper's whole study (Figs. 2-11, Table 2) and write the
+    /// code-verification report: index.html (self-contained), report.md,
+    /// report.json and the SVG plots. Exits 1 if a verification check fails.
+    Report {
+        /// Output folder.
+        #[arg(long, default_value = "report")]
+        out: PathBuf,
+        /// Full size: R = 0.3 mm in every sweep, more points, more peer
+        /// cases (about 10 minutes on 2 cores); default is the quick study.
+        #[arg(long)]
+        full: bool,
+        /// Do not run LAMMPS or YADE even if installed.
+        #[arg(long)]
+        no_peers: bool,
+        /// Time limit for each peer run [s].
+        #[arg(long, default_value_t = 600)]
+        timeout_s: u64,
+        /// Worker threads (0 = all cores); results do not depend on it.
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+    },
     /// Elastic constants of the infinite (periodic) lattice.
     Periodic {
         /// Packing: sc, bcc, fcc or hcp.
@@ -155,6 +176,54 @@ fn mpa(pa: f64) -> String {
 
 fn execute(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::Report {
+            out,
+            full,
+            no_peers,
+            timeout_s,
+            threads,
+        } => {
+            use rubberdem::report::{self, ReportOptions};
+            let opts = ReportOptions {
+                fidelity: if full {
+                    rubberdem::study::Fidelity::Full
+                } else {
+                    rubberdem::study::Fidelity::Quick
+                },
+                peers: !no_peers,
+                peer_timeout: std::time::Duration::from_secs(timeout_s),
+            };
+            let bar = indicatif::ProgressBar::new_spinner().with_style(
+                indicatif::ProgressStyle::with_template("{spinner} report: {pos} runs, {elapsed}")
+                    .expect("valid template"),
+            );
+            bar.enable_steady_tick(std::time::Duration::from_millis(200));
+            let r = rubberdem::solver::with_threads(threads, || report::build(&opts, &bar))?;
+            bar.finish_and_clear();
+            report::write(&r, &out)?;
+            let failed: Vec<_> = r.checks.iter().filter(|c| !c.passed).collect();
+            println!(
+                "report written to {}/index.html ({} checks, {} failed; {:.1} s)",
+                out.display(),
+                r.checks.len(),
+                failed.len(),
+                r.wall_time_s
+            );
+            for c in &failed {
+                println!(
+                    "  FAILED: {}: value {:.6e}, reference {:.6e}, tolerance {:.0e}",
+                    c.name, c.value, c.reference, c.tolerance
+                );
+            }
+            if failed.is_empty() {
+                Ok(())
+            } else {
+                Err(Error::Solver(format!(
+                    "{} verification checks failed",
+                    failed.len()
+                )))
+            }
+        }
         Command::Run {
             file,
             json,

@@ -148,6 +148,41 @@ impl Stiffness {
     }
 }
 
+/// How far a lattice is from isotropic: E and ν along the cube's [100],
+/// [110] and [111], and the moduli ratios that summarise it.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Directional {
+    pub along_100: Uniaxial,
+    /// Loading along [110]: ν to [001] (`poisson_ratio_1`) and to [1-10].
+    pub along_110: Uniaxial,
+    /// Loading along [111]: ν to [1-10] and to [11-2] (equal for cubic).
+    pub along_111: Uniaxial,
+    /// Zener ratio 2 C44 / (C11 − C12): 1 for an isotropic solid.
+    pub zener_ratio: f64,
+    /// Voigt-average bulk over shear modulus K/G (5/3 at ν = 1/4, → ∞ as ν → 1/2).
+    pub bulk_over_shear: f64,
+}
+
+impl Stiffness {
+    /// E and ν along the three cube directions, the Zener ratio and K/G.
+    pub fn directional(&self) -> Result<Directional> {
+        let c = &self.voigt;
+        let v = |x: f64, y: f64, z: f64| Vector3::new(x, y, z);
+        let k =
+            (c[(0, 0)] + c[(1, 1)] + c[(2, 2)] + 2.0 * (c[(0, 1)] + c[(0, 2)] + c[(1, 2)])) / 9.0;
+        let g = (c[(0, 0)] + c[(1, 1)] + c[(2, 2)] - (c[(0, 1)] + c[(0, 2)] + c[(1, 2)])
+            + 3.0 * (c[(3, 3)] + c[(4, 4)] + c[(5, 5)]))
+            / 15.0;
+        Ok(Directional {
+            along_100: self.uniaxial_x()?,
+            along_110: self.uniaxial(v(1.0, 1.0, 0.0), v(0.0, 0.0, 1.0), v(1.0, -1.0, 0.0))?,
+            along_111: self.uniaxial(v(1.0, 1.0, 1.0), v(1.0, -1.0, 0.0), v(1.0, 1.0, -2.0))?,
+            zener_ratio: 2.0 * c[(3, 3)] / (c[(0, 0)] - c[(0, 1)]),
+            bulk_over_shear: k / g,
+        })
+    }
+}
+
 /// Cubic constants (C11, C12, C44) of the nearest-neighbour bonded SC, BCC
 /// or FCC lattice in closed form (see the module docs); None for HCP.
 pub fn cubic_closed_form(
@@ -339,22 +374,36 @@ pub fn uniaxial_finite(
             .sum::<f64>()
             / volume
     };
+    Some(uniaxial_from_energy(w, strain))
+}
+
+/// Uniaxial finite strain from an energy density w(λ1, λ2) [J/m³] of a
+/// cell stretched by diag(λ1, λ2, λ2): λ2 is found by Newton on ∂w/∂λ2 = 0
+/// (zero lateral stress), by central differences, which are exact to
+/// O(h²) for the smooth energies of the bond laws.
+pub fn uniaxial_from_energy(w: impl Fn(f64, f64) -> f64, strain: f64) -> FiniteUniaxial {
+    // Five-point first derivatives: O(h⁴) truncation and O(ε/h) roundoff,
+    // both near 1e-12 relative at h = 1e-3; the second derivative only
+    // steers Newton and needs no accuracy.
+    let h = 1e-3;
+    let d1 = |f: &dyn Fn(f64) -> f64, x: f64| {
+        (-f(x + 2.0 * h) + 8.0 * f(x + h) - 8.0 * f(x - h) + f(x - 2.0 * h)) / (12.0 * h)
+    };
     let l1 = 1.0 + strain;
-    let h = 1e-5;
     let mut l2 = 1.0;
     for _ in 0..50 {
-        let g = (w(l1, l2 + h) - w(l1, l2 - h)) / (2.0 * h);
-        let hh = (w(l1, l2 + h) - 2.0 * w(l1, l2) + w(l1, l2 - h)) / (h * h);
+        let g = d1(&|y| w(l1, y), l2);
+        let hh = (d1(&|y| w(l1, y), l2 + h) - d1(&|y| w(l1, y), l2 - h)) / (2.0 * h);
         let step = g / hh;
         l2 -= step;
-        if step.abs() < 1e-14 {
+        if step.abs() < 1e-15 {
             break;
         }
     }
-    let p11 = (w(l1 + h, l2) - w(l1 - h, l2)) / (2.0 * h);
-    Some(FiniteUniaxial {
+    let p11 = d1(&|x| w(x, l2), l1);
+    FiniteUniaxial {
         strain,
         lateral_strain: l2 - 1.0,
         kirchhoff_stress_pa: p11 * l1,
-    })
+    }
 }

@@ -222,6 +222,7 @@ fn small_test(strain: f64, grips: GripMode) -> TestParams {
         unload: false,
         grips,
         measurement_sphere_diameter_m: 2e-3,
+        breakpoints: Vec::new(),
     }
 }
 

@@ -30,6 +30,7 @@ fn test(strain: f64, steps: usize, grips: GripMode, sphere: f64) -> TestParams {
         grips,
         unload: false,
         measurement_sphere_diameter_m: sphere,
+        breakpoints: Vec::new(),
     }
 }
 

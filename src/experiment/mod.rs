@@ -41,6 +41,10 @@ pub struct TestParams {
     pub grips: GripMode,
     /// Diameter of the measurement sphere at the specimen centre [m] (paper: 6 mm).
     pub measurement_sphere_diameter_m: f64,
+    /// Extra load stations between 0 and `strain` (same sign), merged with
+    /// the uniform steps: where a study must see the specimen, e.g. the
+    /// strains at which the paper switched E* (Table 2).
+    pub breakpoints: Vec<f64>,
 }
 
 impl Default for TestParams {
@@ -51,6 +55,7 @@ impl Default for TestParams {
             unload: false,
             grips: GripMode::Clamped,
             measurement_sphere_diameter_m: 0.006,
+            breakpoints: Vec::new(),
         }
     }
 }
@@ -80,6 +85,27 @@ impl TestParams {
                 "a finite number > 0 [m]",
             ));
         }
+        for (k, &b) in self.breakpoints.iter().enumerate() {
+            if !(b.is_finite() && b * self.strain > 0.0 && b.abs() < self.strain.abs()) {
+                return Err(Error::invalid(
+                    &format!("test.breakpoints[{k}]"),
+                    b,
+                    "strictly between 0 and test.strain, with its sign",
+                ));
+            }
+        }
         Ok(())
+    }
+
+    /// The strains of the loading branch: the uniform steps and the
+    /// breakpoints, in order of magnitude, without repeats.
+    pub fn loading_strains(&self) -> Vec<f64> {
+        let mut s: Vec<f64> = (1..=self.steps)
+            .map(|k| self.strain * k as f64 / self.steps as f64)
+            .chain(self.breakpoints.iter().copied())
+            .collect();
+        s.sort_by(|a, b| a.abs().total_cmp(&b.abs()));
+        s.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * self.strain.abs());
+        s
     }
 }

@@ -66,15 +66,15 @@ pub fn run(params: &SpecimenParams, law: &dyn BondLaw, cells: usize) -> Result<P
     for (bond, resp) in specimen.bonds.iter().zip(&responses) {
         let (i, j) = (bond.i.index(), bond.j.index());
         let d = bond.r0;
-        // q_bond (12) → global unknowns; the macroscopic strain enters r =
-        // (I + ε) r0 + u_j − u_i exactly as a displacement of j by ε r0.
-        let mut t = DMatrix::<f64>::zeros(12, nq + 6);
+        // q_bond (12) → local unknowns (the two particles' 12, then the 6
+        // macroscopic strains); the strain enters r = (I + ε) r0 + u_j − u_i
+        // exactly as a displacement of j by ε r0.
+        let mut t = SMatrix::<f64, 12, 18>::zeros();
         for a in 0..6 {
             let s = if a < 3 { 1.0 } else { 1.0 / ell };
-            t[(a, 6 * i + a)] += s;
-            t[(6 + a, 6 * j + a)] += s;
+            t[(a, a)] = s;
+            t[(6 + a, 6 + a)] = s;
         }
-        let e = nq;
         let be = SMatrix::<f64, 3, 6>::new(
             d.x,
             0.0,
@@ -97,11 +97,20 @@ pub fn run(params: &SpecimenParams, law: &dyn BondLaw, cells: usize) -> Result<P
         );
         for a in 0..3 {
             for c in 0..6 {
-                t[(6 + a, e + c)] += be[(a, c)];
+                t[(6 + a, 12 + c)] = be[(a, c)];
             }
         }
-        let h = DMatrix::from_iterator(12, 12, resp.hess.iter().cloned());
-        k += t.transpose() * h * &t;
+        let local = t.transpose() * resp.hess * t;
+        let global = |l: usize| match l {
+            0..=5 => 6 * i + l,
+            6..=11 => 6 * j + l - 6,
+            _ => nq + l - 12,
+        };
+        for a in 0..18 {
+            for c in 0..18 {
+                k[(global(a), global(c))] += local[(a, c)];
+            }
+        }
     }
     let volume = {
         let s = specimen.periodic.expect("periodic specimen");

@@ -174,6 +174,8 @@ pub struct StepView<'s> {
     pub point: &'s PathPoint,
     pub system: &'s System<'s>,
     pub state: &'s State,
+    /// Degrees of freedom the grips prescribe (6 per particle).
+    pub fixed: &'s [bool],
 }
 
 /// Runs the test on `specimen` with `law`. Refuses a lattice whose infinite
@@ -222,6 +224,7 @@ pub fn run_observed<'a>(
     if test.grips == GripMode::Sliding {
         fix_lateral_gauge(specimen, &probes, &mut fixed);
     }
+    let fixed_mask = fixed.clone();
     let explicit = options.method == SolverMethod::Explicit;
     let mut dynamic = if explicit {
         Some(Explicit::new(&system, fixed.clone(), &options.dynamics)?)
@@ -234,14 +237,16 @@ pub fn run_observed<'a>(
         Some(StaticSolver::new(&system, fixed, options)?)
     };
     let mut state = State::reference(n);
-    let mut strains: Vec<(f64, bool)> = (1..=test.steps)
-        .map(|k| (test.strain * k as f64 / test.steps as f64, false))
-        .collect();
+    let loading = test.loading_strains();
+    let peak_step = loading.len();
+    let mut strains: Vec<(f64, bool)> = loading.iter().map(|&s| (s, false)).collect();
     if test.unload {
         strains.extend(
-            (0..test.steps)
+            loading[..peak_step - 1]
+                .iter()
                 .rev()
-                .map(|k| (test.strain * k as f64 / test.steps as f64, true)),
+                .chain(std::iter::once(&0.0))
+                .map(|&s| (s, true)),
         );
     }
     let mut path = Vec::with_capacity(strains.len());
@@ -297,7 +302,7 @@ pub fn run_observed<'a>(
         let responses = system.bond_loads(&state);
         let measurement = probes.measure(&system, &state, &responses);
         let energy_j = responses.iter().filter_map(|r| r.energy).sum::<f64>();
-        if !unloading && step + 1 == test.steps {
+        if step + 1 == peak_step {
             peak = Some(summary(&measurement));
         }
         path.push(PathPoint {
@@ -312,6 +317,7 @@ pub fn run_observed<'a>(
             point: path.last().expect("pushed"),
             system: &system,
             state: &state,
+            fixed: &fixed_mask,
         });
     }
     let result = UniaxialResult {

@@ -481,7 +481,8 @@ fn dynamics(law: &dyn BondLaw) -> Vec<Check> {
     ]
 }
 
-fn solver_agreement(law: &dyn BondLaw) -> Check {
+/// Explicit dynamics against statics on the 3 mm BCC cube at 0.5 %.
+pub fn solver_agreement(law: &dyn BondLaw) -> Check {
     let s = match Specimen::build(&SpecimenParams {
         length_m: 3e-3,
         width_m: 3e-3,
@@ -496,6 +497,7 @@ fn solver_agreement(law: &dyn BondLaw) -> Check {
         unload: false,
         grips: GripMode::Clamped,
         measurement_sphere_diameter_m: 2e-3,
+        breakpoints: Vec::new(),
     };
     let ex = SolverOptions {
         method: SolverMethod::Explicit,
