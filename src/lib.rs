@@ -6,6 +6,7 @@
 
 pub mod bench;
 pub mod crosscheck;
+pub mod diagnose;
 pub mod error;
 pub mod experiment;
 pub mod io;

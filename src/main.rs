@@ -129,6 +129,24 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         threads: usize,
     },
+    /// Diagnose measured data (CSV: strain, stress_pa [, lateral_strain,
+    /// strain_rate_per_s, test]): fit the paper's model, analyse what it
+    /// misses, fit each bond-law extension and name the cause with the
+    /// largest held-out gain (or none).
+    Diagnose {
+        /// Measured data, CSV with a header row; `#` lines are comments.
+        data: PathBuf,
+        /// Experiment file for the packing and starting kn/ks (default: the
+        /// paper's 10 mm BCC cube).
+        #[arg(long)]
+        experiment: Option<PathBuf>,
+        /// Write the diagnosis as JSON here (atomically).
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Write a readable summary with plots into this folder.
+        #[arg(long)]
+        report: Option<PathBuf>,
+    },
     /// Elastic constants of the infinite (periodic) lattice.
     Periodic {
         /// Packing: sc, bcc, fcc or hcp.
@@ -176,6 +194,33 @@ fn mpa(pa: f64) -> String {
 
 fn execute(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::Diagnose {
+            data,
+            experiment,
+            json,
+            report,
+        } => {
+            let exp = match &experiment {
+                Some(f) => Experiment::load(f)?,
+                None => Experiment::default(),
+            };
+            let text = std::fs::read_to_string(&data).map_err(|source| Error::Io {
+                path: data.display().to_string(),
+                source,
+            })?;
+            let dataset = rubberdem::diagnose::data::Dataset::parse(&text)?;
+            let d = rubberdem::diagnose::diagnose(&dataset, &exp.specimen, &exp.law)?;
+            println!("cause: {} (gain {:.3})", d.cause.name(), d.gain);
+            println!("{}", d.summary);
+            println!("ranking: {}", d.confidence);
+            if let Some(p) = &json {
+                io::write_atomic(p, io::to_json(&d).as_bytes())?;
+            }
+            if let Some(dir) = &report {
+                rubberdem::diagnose::report::write(&d, &dataset, dir)?;
+            }
+            Ok(())
+        }
         Command::Report {
             out,
             full,

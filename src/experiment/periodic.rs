@@ -154,3 +154,143 @@ pub fn run(params: &SpecimenParams, law: &dyn BondLaw, cells: usize) -> Result<P
         stiffness,
     })
 }
+
+/// The smallest periodic cell (≥ 2 conventional cells per edge) in which
+/// every bond's two ends are distinct images: edge > 2 × bond cutoff.
+pub fn periodic_cells(specimen: &SpecimenParams) -> usize {
+    let cell = specimen.packing.cell(specimen.radius_m);
+    let edge = cell.x.min(cell.y).min(cell.z);
+    let mut n = 2;
+    while n as f64 * edge <= 2.0 * specimen.cutoff() * (1.0 + 1e-9) {
+        n += 1;
+    }
+    n
+}
+
+/// One station of a uniaxial stress path of the infinite lattice.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PathSample {
+    /// Axial engineering strain [-].
+    pub strain: f64,
+    /// Nominal (engineering) axial stress, force / reference area [Pa].
+    pub nominal_stress_pa: f64,
+    /// Lateral engineering strain at zero lateral stress [-].
+    pub lateral_strain: f64,
+}
+
+/// Uniaxial stress along x of the infinite Bravais lattice, station by
+/// station: `stations` = (axial strain, time since the previous station
+/// [s]) in time order. The sites stay affine (exact for SC, BCC, FCC by
+/// symmetry, for any bond law of the bond vector); at each station the
+/// lateral stretch is found for zero lateral stress (secant on the virial
+/// stress), then the bonds' history is committed: any law, elastic,
+/// rate-dependent or path-dependent, runs through the engine's `System`.
+pub fn uniaxial_path(
+    params: &SpecimenParams,
+    law: &dyn BondLaw,
+    stations: &[(f64, f64)],
+) -> Result<Vec<PathSample>> {
+    if params.packing == crate::specimen::Packing::Hcp {
+        return Err(Error::invalid(
+            "specimen.packing",
+            "hcp",
+            "a Bravais lattice (sc, bcc, fcc): HCP's basis relaxes internally",
+        ));
+    }
+    let cell = Specimen::build_periodic(params, periodic_cells(params))?;
+    let size = cell.periodic.expect("periodic specimen");
+    let volume = size.x * size.y * size.z;
+    let mut system = System::new(&cell, law);
+    let mut state = State::reference(cell.len());
+    // Kirchhoff stress τ = −(1/V0) Σ r ⊗ f_j (tension positive).
+    let stress = |system: &System, state: &State| -> (f64, f64) {
+        let loads = system.bond_loads(state);
+        let (mut xx, mut yy) = (0.0, 0.0);
+        for (b, l) in loads.iter().enumerate() {
+            let r = system.kinematics(state, b).r;
+            xx -= r.x * l.force_j.x;
+            yy -= 0.5 * (r.y * l.force_j.y + r.z * l.force_j.z);
+        }
+        (xx / volume, yy / volume)
+    };
+    let set = |state: &mut State, e: f64, l2: f64| {
+        state.box_gradient =
+            nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::new(e, l2 - 1.0, l2 - 1.0));
+    };
+    let mut out = Vec::with_capacity(stations.len());
+    let mut l2 = 1.0;
+    for &(strain, dt) in stations {
+        system.step_duration_s = dt;
+        // Secant on τ_yy(λ2) = 0 from the previous station's λ2.
+        let (mut a, mut b) = (l2, l2 - 1e-4 * strain.abs().max(1e-4));
+        set(&mut state, strain, a);
+        let mut fa = stress(&system, &state).1;
+        set(&mut state, strain, b);
+        let mut fb = stress(&system, &state).1;
+        let scale = {
+            set(&mut state, strain.abs().max(1e-3), 1.0);
+            stress(&system, &state).0.abs().max(1e-300)
+        };
+        for _ in 0..60 {
+            if fb.abs() <= 1e-13 * scale || fb == fa {
+                break;
+            }
+            let c = b - fb * (b - a) / (fb - fa);
+            (a, fa) = (b, fb);
+            b = c;
+            set(&mut state, strain, b);
+            fb = stress(&system, &state).1;
+        }
+        // NaN counts as not converged.
+        let converged = |fb: f64| fb.abs() <= 1e-8 * scale;
+        if !converged(fb) {
+            // The secant can leave a curved branch: bracket the root by
+            // stepping out from the previous λ2, then bisect (Illinois).
+            let f = |state: &mut State, x: f64| {
+                set(state, strain, x);
+                stress(&system, state).1
+            };
+            let mut bracket = None;
+            let mut step = 1e-3;
+            while bracket.is_none() && step < 0.5 {
+                let (lo, hi) = (l2 - step, l2 + step);
+                let (flo, fhi) = (f(&mut state, lo), f(&mut state, hi));
+                if flo * fhi <= 0.0 {
+                    bracket = Some((lo, flo, hi, fhi));
+                }
+                step *= 2.0;
+            }
+            if let Some((mut lo, mut flo, mut hi, mut fhi)) = bracket {
+                for _ in 0..200 {
+                    let c = hi - fhi * (hi - lo) / (fhi - flo);
+                    let fc = f(&mut state, c);
+                    (b, fb) = (c, fc);
+                    if fc.abs() <= 1e-13 * scale || (hi - lo).abs() < 1e-15 {
+                        break;
+                    }
+                    if fc * fhi < 0.0 {
+                        (lo, flo) = (hi, fhi);
+                    } else {
+                        flo *= 0.5;
+                    }
+                    (hi, fhi) = (c, fc);
+                }
+            }
+        }
+        if !converged(fb) {
+            return Err(Error::Solver(format!(
+                "periodic uniaxial path: no zero lateral stress at strain {strain} (the lattice may have lost stability)"
+            )));
+        }
+        l2 = b;
+        set(&mut state, strain, l2);
+        let (xx, _) = stress(&system, &state);
+        system.commit(&state);
+        out.push(PathSample {
+            strain,
+            nominal_stress_pa: xx / (1.0 + strain),
+            lateral_strain: l2 - 1.0,
+        });
+    }
+    Ok(out)
+}

@@ -5,8 +5,9 @@
 //! it is the worked example of `docs/new_bond_law.md`.
 
 use super::linear_contact::LinearContact;
-use super::{BondKinematics, BondLaw, BondPhysics, BondResponse, LawEntry, LawParams};
-use nalgebra::Matrix3;
+use super::{
+    add_normal_force, BondKinematics, BondLaw, BondPhysics, BondResponse, LawEntry, LawParams,
+};
 
 pub const NAME: &str = "cubic_normal";
 
@@ -15,10 +16,7 @@ pub const ENTRY: LawEntry = LawEntry {
     summary: "linear contact bond plus a cubic normal term k3 = alpha kn ([law.parameters] alpha, default 0)",
     build: |p: &LawParams| {
         p.check_parameters(&["alpha"])?;
-        let alpha = p.parameters.get("alpha").copied().unwrap_or(0.0);
-        if !alpha.is_finite() {
-            return Err(crate::Error::invalid("law.parameters.alpha", alpha, "a finite number"));
-        }
+        let alpha = p.parameter("alpha", 0.0, f64::is_finite, "a finite number")?;
         Ok(Box::new(CubicNormal {
             base: LinearContact::new(p)?,
             alpha,
@@ -51,24 +49,18 @@ impl BondLaw for CubicNormal {
     ) -> BondResponse {
         let mut r = self.base.evaluate(phys, kin, state, with_tangent);
         let (l, l0) = (kin.r.norm(), phys.length0);
-        let (n, d, k3) = (kin.r / l, l - l0, self.alpha * phys.kn);
+        let (d, k3) = (l - l0, self.alpha * phys.kn);
         if let Some(e) = r.energy.as_mut() {
             *e += k3 * d * d * d / (3.0 * l0);
         }
-        // dE/dL of the cubic term, along n.
-        let f = k3 * d * d / l0;
-        for a in 0..3 {
-            r.grad[a] += f * n[a];
-        }
-        if with_tangent {
-            let h = (2.0 * k3 * d / l0) * n * n.transpose()
-                + (f / l) * (Matrix3::identity() - n * n.transpose());
-            for a in 0..3 {
-                for b in 0..3 {
-                    r.hess[(a, b)] += h[(a, b)];
-                }
-            }
-        }
+        // dE/dL of the cubic term and its derivative.
+        add_normal_force(
+            &mut r,
+            kin,
+            k3 * d * d / l0,
+            2.0 * k3 * d / l0,
+            with_tangent,
+        );
         r
     }
 }

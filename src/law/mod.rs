@@ -21,8 +21,13 @@
 //! once ([`BondKinematics::to_particles`]), so a law never handles rotations.
 //! A new law is one new file in this folder plus one line in [`REGISTRY`].
 
+pub mod bilinear_normal;
 pub mod cubic_normal;
 pub mod linear_contact;
+pub mod maxwell_bond;
+pub mod mullins_bond;
+pub mod plastic_bond;
+pub mod softening_bond;
 
 use crate::error::{Error, Result};
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
@@ -108,6 +113,27 @@ impl LawParams {
         }
         Ok(())
     }
+
+    /// The law parameter `name` (or `default`), refused unless `valid`,
+    /// naming the field and the `allowed` range.
+    pub fn parameter(
+        &self,
+        name: &str,
+        default: f64,
+        valid: fn(f64) -> bool,
+        allowed: &str,
+    ) -> Result<f64> {
+        let v = self.parameters.get(name).copied().unwrap_or(default);
+        if valid(v) {
+            Ok(v)
+        } else {
+            Err(Error::invalid(
+                &format!("law.parameters.{name}"),
+                v,
+                allowed,
+            ))
+        }
+    }
 }
 
 /// Per-bond constants derived from the materials (YADE's "IPhys").
@@ -133,6 +159,9 @@ pub struct BondKinematics {
     /// and vector parts (p = identity when both particles rotate alike).
     pub half_c: f64,
     pub half_v: Vector3<f64>,
+    /// Time from the committed state to this one [s] (0 when no clock
+    /// drives the test): what a rate-dependent law integrates over.
+    pub dt: f64,
 }
 
 /// A law's answer for one bond, in the variables z = (r, ā).
@@ -232,6 +261,52 @@ impl ParticleResponse {
     }
 }
 
+/// Adds a central force along the bond to a response: `f` = ∂E/∂L [N]
+/// (tension positive) and `df` = ∂f/∂L [N/m]. The laws that change only the
+/// normal spring of `linear_contact` are this plus their own f(δ, history).
+pub fn add_normal_force(
+    resp: &mut BondResponse,
+    kin: &BondKinematics,
+    f: f64,
+    df: f64,
+    with_tangent: bool,
+) {
+    let l = kin.r.norm();
+    let n = kin.r / l;
+    for a in 0..3 {
+        resp.grad[a] += f * n[a];
+    }
+    if with_tangent {
+        let nn = n * n.transpose();
+        let h = df * nn + (f / l) * (Matrix3::identity() - nn);
+        for a in 0..3 {
+            for b in 0..3 {
+                resp.hess[(a, b)] += h[(a, b)];
+            }
+        }
+    }
+}
+
+/// A response g(W) of the bond energy W of `base` (for laws that soften or
+/// scale the whole bond, normal and shear alike): energy `energy`, force
+/// g1 ∇W, tangent g1 H + g2 ∇W ∇Wᵀ. With g2 = ∂g1/∂W the law is
+/// hyperelastic; damage laws pass the g2 of their own rule.
+pub fn scale_by_energy(
+    base: &BondResponse,
+    energy: Option<f64>,
+    g1: f64,
+    g2: f64,
+    with_tangent: bool,
+) -> BondResponse {
+    let mut r = *base;
+    r.energy = energy;
+    r.grad = g1 * base.grad;
+    if with_tangent {
+        r.hess = g1 * base.hess + g2 * base.grad * base.grad.transpose();
+    }
+    r
+}
+
 /// Skew matrix [a]× with [a]× v = a × v.
 pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
@@ -272,6 +347,7 @@ impl BondKinematics {
             a: mean * n0,
             half_c: half.w,
             half_v: half.imag(),
+            dt: 0.0,
         }
     }
 
@@ -282,6 +358,7 @@ impl BondKinematics {
             a: r0.normalize(),
             half_c: 1.0,
             half_v: Vector3::zeros(),
+            dt: 0.0,
         }
     }
 
@@ -459,7 +536,15 @@ pub struct LawEntry {
 }
 
 /// Every law the crate ships. Adding a law: one file, one line here.
-pub const REGISTRY: &[LawEntry] = &[linear_contact::ENTRY, cubic_normal::ENTRY];
+pub const REGISTRY: &[LawEntry] = &[
+    linear_contact::ENTRY,
+    cubic_normal::ENTRY,
+    softening_bond::ENTRY,
+    bilinear_normal::ENTRY,
+    maxwell_bond::ENTRY,
+    mullins_bond::ENTRY,
+    plastic_bond::ENTRY,
+];
 
 /// Builds the law named in `params`, after checking the shared fields.
 pub fn build(params: &LawParams) -> Result<Box<dyn BondLaw>> {

@@ -7,6 +7,7 @@ pub mod doc;
 pub mod plot;
 
 use crate::crosscheck::{self, Row};
+use crate::diagnose::{self, Diagnosis};
 use crate::error::Result;
 use crate::experiment::periodic::check_lattice_stable;
 use crate::io::{self, Experiment};
@@ -74,6 +75,8 @@ pub struct Report {
     pub sweeps: Vec<Sweep>,
     pub midplane: Vec<MidPlane>,
     pub tyre: TyreStudy,
+    /// `diagnose` on the reconstructed tyre curve: one law, one parameter set.
+    pub tyre_diagnosis: Diagnosis,
     pub inverse: Vec<InverseRow>,
     pub anisotropy: Vec<AnisotropyRow>,
     pub peer_cases: Vec<PeerCase>,
@@ -276,6 +279,9 @@ pub fn build(opts: &ReportOptions, progress: &ProgressBar) -> Result<Report> {
         study::fig9_aspect_ratio(&so, progress)
     })?);
     let tyre = timed("fig10 tyre", &mut t, || tyre::fig10_tyre(&so, progress))?;
+    let tyre_diagnosis = timed("fig10 diagnosis", &mut t, || {
+        diagnose_tyre(&tyre::reconstructed_curve()?)
+    })?;
     sweeps.push(timed("fig11a chart", &mut t, || design::fig11a_chart(&so))?);
     sweeps.push(timed("fig11b chart", &mut t, || design::fig11b_chart(&so))?);
     let inverse = timed("fig11 inverse", &mut t, || {
@@ -359,6 +365,7 @@ pub fn build(opts: &ReportOptions, progress: &ProgressBar) -> Result<Report> {
         sweeps,
         midplane,
         tyre,
+        tyre_diagnosis,
         inverse,
         anisotropy,
         peer_cases,
@@ -369,6 +376,32 @@ pub fn build(opts: &ReportOptions, progress: &ProgressBar) -> Result<Report> {
         timings: t,
         wall_time_s: start.elapsed().as_secs_f64(),
     })
+}
+
+/// The diagnosis of the reconstructed tyre curve (the paper's specimen
+/// packing, Table 2's kn/ks).
+fn diagnose_tyre(curve: &[(f64, f64, f64)]) -> Result<Diagnosis> {
+    let rows = curve
+        .iter()
+        .skip(1)
+        .enumerate()
+        .map(|(k, &(e, s, _))| diagnose::data::Row {
+            strain: e,
+            stress_pa: s,
+            lateral_strain: None,
+            strain_rate_per_s: None,
+            test: "tyre".into(),
+            line: k + 2,
+        })
+        .collect();
+    let data = diagnose::data::Dataset {
+        tests: vec![("tyre".into(), rows)],
+    };
+    let law = LawParams {
+        kn_over_ks: reference::table2()?[0].kn_over_ks,
+        ..LawParams::default()
+    };
+    diagnose::diagnose(&data, &SpecimenParams::default(), &law)
 }
 
 /// Round trips of the inverse design: the design run forward again.
@@ -965,15 +998,44 @@ pub fn document(r: &Report) -> (String, Vec<Block>, Vec<(String, String)>) {
             });
         }
     }
-    // Fig. 10.
-    let ts = &r.tyre.sweep;
+    // Fig. 10, with the diagnosed one-law fit drawn in.
+    let mut ts = r.tyre.sweep.clone();
+    let d = &r.tyre_diagnosis;
+    if let Some(f) = d.fits.iter().find(|f| f.cause == d.cause) {
+        let curve = tyre::reconstructed_curve().unwrap_or_default();
+        let points = curve
+            .iter()
+            .skip(1)
+            .zip(&f.predicted)
+            .step_by(5)
+            .map(|(c, p)| study::Point {
+                x: c.0,
+                stress_pa: Some(p.0),
+                young_modulus_pa: Some(p.0 / c.0),
+                ..study::Point::default()
+            })
+            .collect();
+        ts.series.push(study::Series::new(
+            format!("one law: {} (diagnosed)", f.law),
+            SeriesKind::Finite,
+            points,
+        ));
+    }
+    let ts = &ts;
     b.push(heading(2, &ts.title, ts.id));
     b.push(Block::Paragraph(format!(
         "Setup: {}. Run time {:.1} s.",
         ts.setup, ts.wall_time_s
     )));
     b.push(figure(ts, &mut panels));
-    b.push(Block::List(ts.findings.clone()));
+    let mut findings = ts.findings.clone();
+    findings.push(format!(
+        "One law instead of four switched inputs: `rubberdem diagnose` on the reconstructed curve names {} (gain {:.2} in held-out RMSE over the linear bond). {}",
+        d.cause.name(),
+        d.gain,
+        d.summary
+    ));
+    b.push(Block::List(findings));
     b.push(Block::Table {
         id: "table-fig10".into(),
         caption: "fig10: what each switch of E* does (PFC absolute normal-force update)".into(),

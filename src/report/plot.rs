@@ -57,7 +57,7 @@ const PALETTE: [RGBColor; 8] = [
 ];
 const PAPER: RGBColor = RGBColor(214, 39, 40);
 const WIDTH: u32 = 400;
-const LEGEND: u32 = 180;
+const LEGEND: u32 = 200;
 const HEIGHT: u32 = 320;
 
 /// Number formatting for ticks: short, no trailing zeros.
@@ -249,6 +249,12 @@ fn draw_panel(
             SeriesKind::Reference => {
                 chart.draw_series(LineSeries::new(pts, BLACK.stroke_width(3)))?;
             }
+            SeriesKind::Measured => {
+                chart.draw_series(
+                    pts.into_iter()
+                        .map(|p| Circle::new(p, 2, RGBColor(90, 90, 90).filled())),
+                )?;
+            }
             SeriesKind::Paper => {
                 // Hollow in the packing's colour with a red centre: "the
                 // paper" at a glance, and whose value.
@@ -285,6 +291,9 @@ fn draw_panel(
                 right.draw(&Circle::new((x0 + 11, y), 6, color.stroke_width(2)))?;
                 right.draw(&Circle::new((x0 + 11, y), 2, PAPER.filled()))?;
             }
+            SeriesKind::Measured => {
+                right.draw(&Circle::new((x0 + 11, y), 2, RGBColor(90, 90, 90).filled()))?
+            }
             SeriesKind::Finite => {
                 right.draw(&PathElement::new(
                     vec![(x0, y), (x0 + 22, y)],
@@ -293,7 +302,7 @@ fn draw_panel(
                 marker_at(&right, (x0 + 11, y), color, shape)?;
             }
         }
-        let text: String = label.chars().take(30).collect();
+        let text: String = label.chars().take(34).collect();
         right.draw(&Text::new(text, (x0 + 30, y - 6), ("sans-serif", 11)))?;
         y += 18;
     }

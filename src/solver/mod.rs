@@ -164,6 +164,9 @@ pub struct System<'a> {
     pub history: Vec<f64>,
     /// Unit reference direction of each bond.
     directions: Vec<Vector3<f64>>,
+    /// Time from the committed state to the state being evaluated [s]: the
+    /// clock of rate-dependent laws (0 = no clock; see `BondKinematics::dt`).
+    pub step_duration_s: f64,
     /// Bonds of each particle (bond index, particle is its `i`), CSR.
     incident: Vec<(u32, bool)>,
     incident_start: Vec<usize>,
@@ -200,6 +203,7 @@ impl<'a> System<'a> {
             physics,
             history: vec![0.0; law.state_len() * specimen.bonds.len()],
             directions: specimen.bonds.iter().map(|b| b.r0.normalize()).collect(),
+            step_duration_s: 0.0,
             incident,
             incident_start,
         }
@@ -216,7 +220,10 @@ impl<'a> System<'a> {
         let (i, j) = (bond.i.index(), bond.j.index());
         let r0 = bond.r0;
         let r = r0 + state.box_gradient * r0 + state.u[j] - state.u[i];
-        BondKinematics::from_branch(&self.directions[b], r, &state.q[i], &state.q[j])
+        BondKinematics {
+            dt: self.step_duration_s,
+            ..BondKinematics::from_branch(&self.directions[b], r, &state.q[i], &state.q[j])
+        }
     }
 
     /// Every bond's response, computed in parallel; the order of the output

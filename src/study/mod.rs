@@ -11,6 +11,7 @@ pub mod reference;
 pub mod tyre;
 
 use crate::error::{Error, Result};
+pub use crate::experiment::periodic::periodic_cells;
 use crate::experiment::periodic::{self, check_lattice_stable};
 use crate::experiment::uniaxial::{self, UniaxialSummary};
 use crate::experiment::{GripMode, TestParams};
@@ -70,6 +71,8 @@ pub enum SeriesKind {
     Paper,
     /// A reconstruction from the paper's data (reference/).
     Reference,
+    /// A user's measured data (diagnosis).
+    Measured,
 }
 
 /// One point of a series; a quantity is None where the series has none
@@ -110,7 +113,7 @@ pub struct Series {
 }
 
 impl Series {
-    fn new(label: impl Into<String>, kind: SeriesKind, points: Vec<Point>) -> Series {
+    pub fn new(label: impl Into<String>, kind: SeriesKind, points: Vec<Point>) -> Series {
         Series {
             label: label.into(),
             kind,
@@ -171,7 +174,13 @@ pub struct Sweep {
 }
 
 impl Sweep {
-    fn new(id: &'static str, title: &str, x_label: &str, x_display: f64, setup: String) -> Sweep {
+    pub fn new(
+        id: &'static str,
+        title: &str,
+        x_label: &str,
+        x_display: f64,
+        setup: String,
+    ) -> Sweep {
         Sweep {
             id,
             title: title.into(),
@@ -252,18 +261,6 @@ pub fn periodic_point(x: f64, specimen: &SpecimenParams, law: &LawParams) -> Poi
         },
         Err(e) => Point::failed(x, &e),
     }
-}
-
-/// The smallest periodic cell (≥ 2 conventional cells per edge) in which
-/// every bond's two ends are distinct images: edge > 2 × bond cutoff.
-pub fn periodic_cells(specimen: &SpecimenParams) -> usize {
-    let cell = specimen.packing.cell(specimen.radius_m);
-    let edge = cell.x.min(cell.y).min(cell.z);
-    let mut n = 2;
-    while n as f64 * edge <= 2.0 * specimen.cutoff() * (1.0 + 1e-9) {
-        n += 1;
-    }
-    n
 }
 
 /// Exact lattice theory (bond sums, internal relaxation), small strain.

@@ -1,0 +1,91 @@
+//! Permanent set: an elastoplastic normal spring with linear isotropic
+//! hardening. Trial force kn (δ − δp); yield at |F| = kn L0 s_y + H α with
+//! H = `hardening` × kn and α the accumulated plastic stretch [m]; the
+//! return map gives the consistent tangent kn H/(kn + H) while yielding.
+//! s_y = `yield_stretch`. History: δp, α. Shear as in `linear_contact`.
+//! Diagnosis cause `permanent_set`.
+
+use super::linear_contact::LinearContact;
+use super::{
+    add_normal_force, BondKinematics, BondLaw, BondPhysics, BondResponse, LawEntry, LawParams,
+};
+
+pub const NAME: &str = "plastic_bond";
+
+pub const ENTRY: LawEntry = LawEntry {
+    name: NAME,
+    summary: "elastoplastic normal spring with linear hardening ([law.parameters] yield_stretch > 0, hardening >= 0)",
+    build: |p: &LawParams| {
+        p.check_parameters(&["yield_stretch", "hardening"])?;
+        let sy = p.parameter("yield_stretch", f64::INFINITY, |v| v > 0.0, "> 0 (inf = elastic)")?;
+        let h = p.parameter("hardening", 0.0, |v| v.is_finite() && v >= 0.0, "a finite number >= 0")?;
+        Ok(Box::new(PlasticBond {
+            base: LinearContact::new(p)?,
+            yield_stretch: sy,
+            hardening: h,
+        }))
+    },
+};
+
+#[derive(Debug, Clone)]
+pub struct PlasticBond {
+    base: LinearContact,
+    pub yield_stretch: f64,
+    pub hardening: f64,
+}
+
+impl PlasticBond {
+    /// (force, tangent, plastic increment Δγ with its sign) at stretch `d`.
+    fn return_map(&self, phys: &BondPhysics, d: f64, state: &[f64]) -> (f64, f64, f64) {
+        let (kn, hh) = (phys.kn, self.hardening * phys.kn);
+        let (dp, alpha) = (state[0], state[1]);
+        let trial = kn * (d - dp);
+        let fy = kn * phys.length0 * self.yield_stretch + hh * alpha;
+        if trial.abs() <= fy {
+            return (trial, kn, 0.0);
+        }
+        let gamma = (trial.abs() - fy) / (kn + hh);
+        let sign = trial.signum();
+        (trial - kn * gamma * sign, kn * hh / (kn + hh), gamma * sign)
+    }
+}
+
+impl BondLaw for PlasticBond {
+    fn name(&self) -> &str {
+        NAME
+    }
+
+    fn is_elastic(&self) -> bool {
+        false
+    }
+
+    fn state_len(&self) -> usize {
+        2
+    }
+
+    fn physics(&self, radius: f64, length0: f64) -> BondPhysics {
+        self.base.physics(radius, length0)
+    }
+
+    fn evaluate(
+        &self,
+        phys: &BondPhysics,
+        kin: &BondKinematics,
+        state: &[f64],
+        with_tangent: bool,
+    ) -> BondResponse {
+        let mut r = self.base.evaluate(phys, kin, state, with_tangent);
+        r.energy = None;
+        let d = kin.r.norm() - phys.length0;
+        let (f, df, _) = self.return_map(phys, d, state);
+        add_normal_force(&mut r, kin, f - phys.kn * d, df - phys.kn, with_tangent);
+        r
+    }
+
+    fn commit(&self, phys: &BondPhysics, kin: &BondKinematics, state: &mut [f64]) {
+        let d = kin.r.norm() - phys.length0;
+        let (_, _, g) = self.return_map(phys, d, state);
+        state[0] += g;
+        state[1] += g.abs();
+    }
+}
