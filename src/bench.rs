@@ -308,3 +308,68 @@ pub fn run_peers(cells: usize, steps: usize) -> Result<Vec<PeerRow>> {
     }
     Ok(rows)
 }
+
+/// The diagnosis benchmark: its data, its time and what it found.
+#[derive(Debug, Clone, Serialize)]
+pub struct DiagnoseBench {
+    pub points: usize,
+    pub candidates_fitted: usize,
+    pub seconds: f64,
+    pub cause: String,
+    pub gain: f64,
+}
+
+/// Diagnoses a 200-point dataset that lets every candidate be fitted: a
+/// tension and a compression cycle to 5 % at two strain rates, from a
+/// Maxwell bond (m = 0.5, τ = 1 s) with a deterministic ±1 % ripple as noise.
+pub fn run_diagnose() -> Result<DiagnoseBench> {
+    use crate::diagnose::{self, data::Dataset};
+    use crate::experiment::periodic::uniaxial_path;
+    let mut p = LawParams {
+        name: "maxwell_bond".into(),
+        ..LawParams::default()
+    };
+    p.parameters.insert("maxwell_ratio".into(), 0.5);
+    p.parameters.insert("relaxation_time_s".into(), 1.0);
+    let law = law::build(&p)?;
+    let spec = SpecimenParams::default();
+    let mut csv = String::from("strain,stress_pa,strain_rate_per_s,test\n");
+    let mut k = 0usize;
+    for (name, rate) in [("slow", 0.01), ("fast", 1.0)] {
+        for peak in [0.05, -0.05] {
+            // 25 stations up, 25 down.
+            let strains: Vec<f64> = (1..=25)
+                .map(|i| peak * i as f64 / 25.0)
+                .chain((0..25).rev().map(|i| peak * i as f64 / 25.0))
+                .collect();
+            let mut last = 0.0;
+            let stations: Vec<(f64, f64)> = strains
+                .iter()
+                .map(|&e| {
+                    let dt = (e - last).abs() / rate;
+                    last = e;
+                    (e, dt)
+                })
+                .collect();
+            for s in uniaxial_path(&spec, law.as_ref(), &stations)? {
+                k += 1;
+                let ripple = 1.0 + 0.01 * (k as f64 * 2.399).sin();
+                csv += &format!(
+                    "{},{},{rate},{name}-{peak}\n",
+                    s.strain,
+                    s.nominal_stress_pa * ripple
+                );
+            }
+        }
+    }
+    let data = Dataset::parse(&csv)?;
+    let t = Instant::now();
+    let d = diagnose::diagnose(&data, &spec, &LawParams::default())?;
+    Ok(DiagnoseBench {
+        points: data.len(),
+        candidates_fitted: d.fits.len(),
+        seconds: t.elapsed().as_secs_f64(),
+        cause: d.cause.name().into(),
+        gain: d.gain,
+    })
+}

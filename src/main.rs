@@ -62,6 +62,9 @@ enum Command {
         /// (CohFrictMat) on the same specimen, from generated inputs.
         #[arg(long)]
         peers: bool,
+        /// Time `diagnose` on a 200-point dataset (every candidate fitted).
+        #[arg(long)]
+        diagnose: bool,
     },
     /// Run the validation suite on a registered bond law (balance,
     /// objectivity, energy, tangent, patch test, two-particle dynamics,
@@ -398,7 +401,16 @@ fn execute(cli: Cli) -> Result<()> {
             single,
             dynamics_steps,
             peers,
+            diagnose,
         } => {
+            if diagnose {
+                let r = rubberdem::bench::run_diagnose()?;
+                println!(
+                    "diagnose: {} points, {} candidates fitted, {:.2} s, cause {} (gain {:.2})",
+                    r.points, r.candidates_fitted, r.seconds, r.cause, r.gain
+                );
+                return Ok(());
+            }
             if let (Some(steps), true) = (dynamics_steps, peers) {
                 println!("| code | threads | bonds | ms/step | rubberdem (1 thread) speed-up | note |\n|---|---|---|---|---|---|");
                 for n in cells {
