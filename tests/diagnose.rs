@@ -302,12 +302,14 @@ impl BondLaw for TwoEffects {
 #[test]
 fn two_effects_both_top_the_ranking() {
     let law = TwoEffects {
-        soft: law_with("softening_bond", 20e6, &[("saturation_stretch", 0.012)]),
+        soft: law_with("softening_bond", 20e6, &[("saturation_stretch", 0.02)]),
         ratio: 0.6,
     };
+    // This law loses lateral stability near 4.9 % compression (the
+    // periodic path refuses to go on); the protocol stays below.
     let protocol: Protocol = vec![
         ("tension", cycle(&[0.1], 40), None),
-        ("compression", cycle(&[-0.05], 40), None),
+        ("compression", cycle(&[-0.04], 40), None),
     ];
     let d = run(&generate(&law, &protocol, 7, false));
     let top: Vec<Cause> = d.ranking.iter().take(2).map(|r| r.cause).collect();
