@@ -141,7 +141,7 @@ pub fn run_dynamics(cells: usize, steps: usize) -> Result<DynamicsRow> {
     let sp = bcc_cube(cells);
     let specimen = Specimen::build(&sp)?;
     let law = law::build(&LawParams::default())?;
-    let system = System::new(&specimen, law.as_ref());
+    let mut system = System::new(&specimen, law.as_ref());
     let probes = Probes::new(&specimen, 0.6 * sp.width_m);
     let mut fixed = vec![false; 6 * specimen.len()];
     for &p in probes.left_grip.iter().chain(&probes.right_grip) {
@@ -155,10 +155,10 @@ pub fn run_dynamics(cells: usize, steps: usize) -> Result<DynamicsRow> {
         ex.prescribed_v[p].x = -1e-3;
     }
     let mut state = State::reference(specimen.len());
-    ex.step(&system, &mut state);
+    ex.step(&mut system, &mut state);
     let t = Instant::now();
     for _ in 0..steps {
-        ex.step(&system, &mut state);
+        ex.step(&mut system, &mut state);
     }
     let secs = t.elapsed().as_secs_f64();
     Ok(DynamicsRow {

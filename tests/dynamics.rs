@@ -48,7 +48,7 @@ fn period(signal: &[f64], dt: f64) -> f64 {
 fn bonded_pair_vibrates_at_the_analytic_periods_and_conserves_energy() {
     let s = pair();
     let law = law();
-    let sys = System::new(&s, law.as_ref());
+    let mut sys = System::new(&s, law.as_ref());
     let (kn, ks) = (sys.physics[0].kn, sys.physics[0].ks);
     let mut ex = Explicit::new(&sys, vec![false; 12], &undamped()).unwrap();
     let m = ex.mass;
@@ -66,7 +66,7 @@ fn bonded_pair_vibrates_at_the_analytic_periods_and_conserves_energy() {
     let e0 = sys.energy(&state).unwrap();
     let (mut stretch, mut max_drift) = (Vec::new(), 0.0f64);
     for k in 0..100_000 {
-        ex.step(&sys, &mut state);
+        ex.step(&mut sys, &mut state);
         stretch.push(state.u[1].x - state.u[0].x);
         if k % 100 == 0 {
             let e = sys.energy(&state).unwrap() + ex.kinetic_energy();
@@ -87,7 +87,7 @@ fn bonded_pair_vibrates_at_the_analytic_periods_and_conserves_energy() {
     state.u[0] = Vector3::new(0.0, -a, 0.0);
     let mut shear = Vec::new();
     for _ in 0..100_000 {
-        ex.step(&sys, &mut state);
+        ex.step(&mut sys, &mut state);
         // The oscillating part: transverse stretch minus the rigid rotation.
         let rot = state.q[0].scaled_axis().z + state.q[1].scaled_axis().z;
         shear.push(state.u[1].y - state.u[0].y - 0.5 * rot * 6e-4);
@@ -105,7 +105,7 @@ fn bonded_pair_vibrates_at_the_analytic_periods_and_conserves_energy() {
 fn bond_dashpots_only_dissipate_and_spare_rigid_motion() {
     let s = pair();
     let law = law();
-    let sys = System::new(&s, law.as_ref());
+    let mut sys = System::new(&s, law.as_ref());
     let opts = DynamicsOptions {
         damping: DampingKind::Bond,
         bond_damping: 0.2,
@@ -117,7 +117,7 @@ fn bond_dashpots_only_dissipate_and_spare_rigid_motion() {
     state.u[1] = Vector3::new(1e-7, 3e-8, -2e-8);
     let mut last = sys.energy(&state).unwrap();
     for _ in 0..40_000 {
-        ex.step(&sys, &mut state);
+        ex.step(&mut sys, &mut state);
         let e = sys.energy(&state).unwrap() + ex.kinetic_energy();
         // Passive: the total energy never grows (beyond the integrator's
         // O((ω dt)²) oscillation, bounded here by 1 %).
@@ -145,7 +145,7 @@ fn bond_dashpots_only_dissipate_and_spare_rigid_motion() {
     let mut state = State::reference(2);
     let k0 = ex.kinetic_energy();
     for _ in 0..20 {
-        ex.step(&sys, &mut state);
+        ex.step(&mut sys, &mut state);
     }
     assert!(
         (ex.kinetic_energy() - k0).abs() / k0 < 1e-4,
@@ -158,7 +158,7 @@ fn bond_dashpots_only_dissipate_and_spare_rigid_motion() {
 fn time_step_above_critical_is_refused_and_diverges_when_forced() {
     let s = pair();
     let law = law();
-    let sys = System::new(&s, law.as_ref());
+    let mut sys = System::new(&s, law.as_ref());
     let ex = Explicit::new(&sys, vec![false; 12], &undamped()).unwrap();
     // For the pair the bound is sharp: dt_crit = 2/ω_n.
     let omega_n = (2.0 * sys.physics[0].kn / ex.mass).sqrt();
@@ -175,13 +175,13 @@ fn time_step_above_critical_is_refused_and_diverges_when_forced() {
         err.contains("dynamics.time_step_s") && err.contains("critical"),
         "{err}"
     );
-    let run = |factor: f64| {
+    let mut run = |factor: f64| {
         let mut ex = Explicit::new(&sys, vec![false; 12], &undamped()).unwrap();
         ex.set_time_step_unchecked(factor * ex.dt_critical);
         let mut state = State::reference(2);
         state.u[1].x = 1e-9;
         for _ in 0..2000 {
-            ex.step(&sys, &mut state);
+            ex.step(&mut sys, &mut state);
         }
         (state.u[1].x - state.u[0].x).abs()
     };
@@ -198,7 +198,7 @@ fn time_step_above_critical_is_refused_and_diverges_when_forced() {
         ..SpecimenParams::default()
     })
     .unwrap();
-    let sys = System::new(&lattice, law.as_ref());
+    let mut sys = System::new(&lattice, law.as_ref());
     let mut ex = Explicit::new(&sys, vec![false; 6 * lattice.len()], &undamped()).unwrap();
     let mut state = State::reference(lattice.len());
     for (k, u) in state.u.iter_mut().enumerate() {
@@ -206,7 +206,7 @@ fn time_step_above_critical_is_refused_and_diverges_when_forced() {
     }
     let e0 = sys.energy(&state).unwrap();
     for _ in 0..5000 {
-        ex.step(&sys, &mut state);
+        ex.step(&mut sys, &mut state);
     }
     // Stable: bounded, with the energy oscillating by O((ω dt)²) about its
     // start (velocity Verlet conserves a shadow energy, not E itself).
@@ -223,6 +223,7 @@ fn small_test(strain: f64, grips: GripMode) -> TestParams {
         grips,
         measurement_sphere_diameter_m: 2e-3,
         breakpoints: Vec::new(),
+        strain_rate_per_s: 0.0,
     }
 }
 
@@ -346,4 +347,95 @@ fn explicit_runs_are_bit_identical_on_one_and_two_threads() {
         })
     };
     assert_eq!(run(1), run(2));
+}
+
+/// A law with history runs in the explicit solver step by step: a Maxwell
+/// bond held at a fixed stretch relaxes its branch force exactly as
+/// exp(−t/τ) (closed form of dq/dt = −q/τ at constant stretch).
+#[test]
+fn explicit_steps_integrate_a_maxwell_bond_in_time() {
+    let s = pair();
+    let mut p = LawParams {
+        name: "maxwell_bond".into(),
+        ..LawParams::default()
+    };
+    p.parameters.insert("maxwell_ratio".into(), 1.0);
+    p.parameters.insert("relaxation_time_s".into(), 1e-4);
+    let law = law::build(&p).unwrap();
+    let mut sys = System::new(&s, law.as_ref());
+    let mut ex = Explicit::new(&sys, vec![true; 12], &undamped()).unwrap();
+    let dt = 1e-6;
+    ex.set_time_step_unchecked(dt);
+    let mut state = State::reference(2);
+    state.u[1].x = 1e-6; // held stretch: every degree of freedom fixed
+    ex.step(&mut sys, &mut state);
+    let q1 = sys.history[0];
+    assert!(q1.abs() > 0.0);
+    for _ in 0..199 {
+        ex.step(&mut sys, &mut state);
+    }
+    let expected = q1 * (-199.0 * dt / 1e-4f64).exp();
+    assert!(
+        (sys.history[0] / expected - 1.0).abs() < 1e-9,
+        "{} vs {expected}",
+        sys.history[0]
+    );
+    // The first step ramps the stretch over dt: q1 = m kn δ (τ/dt)(1 − e^(−dt/τ)).
+    let kn = sys.physics[0].kn;
+    let q1_closed = kn * 1e-6 * (1e-4 / dt) * (1.0 - (-dt / 1e-4f64).exp());
+    assert!(
+        (q1.abs() / q1_closed - 1.0).abs() < 1e-9,
+        "{q1} vs {q1_closed}"
+    );
+}
+
+/// The static solver's clock: a Maxwell-bond specimen loaded fast is
+/// stiffer than loaded slowly, and the ratio matches the infinite lattice
+/// driven along the same stations (sliding grips: the BCC cube deforms
+/// affinely).
+#[test]
+fn static_clock_gives_the_rate_effect_of_the_lattice() {
+    use rubberdem::experiment::periodic::uniaxial_path;
+    let mut p = LawParams {
+        name: "maxwell_bond".into(),
+        ..LawParams::default()
+    };
+    p.parameters.insert("maxwell_ratio".into(), 1.0);
+    p.parameters.insert("relaxation_time_s".into(), 1.0);
+    let law = law::build(&p).unwrap();
+    let spec = SpecimenParams {
+        radius_m: 1e-3,
+        ..SpecimenParams::default()
+    };
+    let s = Specimen::build(&spec).unwrap();
+    let stress = |rate: f64| {
+        let t = TestParams {
+            strain: 0.01,
+            steps: 4,
+            grips: GripMode::Sliding,
+            strain_rate_per_s: rate,
+            measurement_sphere_diameter_m: 4e-3,
+            ..TestParams::default()
+        };
+        let r = uniaxial::run(&s, law.as_ref(), &t, &SolverOptions::default()).unwrap();
+        r.result.summary.young_modulus_grip_occupied_pa
+    };
+    let lattice = |rate: f64| {
+        let stations: Vec<(f64, f64)> = (1..=4)
+            .map(|k| (0.0025 * k as f64, 0.0025 / rate))
+            .collect();
+        uniaxial_path(&spec, law.as_ref(), &stations)
+            .unwrap()
+            .last()
+            .unwrap()
+            .nominal_stress_pa
+    };
+    let (fast, slow) = (stress(1.0), stress(0.001));
+    assert!(fast > 1.2 * slow, "{fast} vs {slow}");
+    let want = lattice(1.0) / lattice(0.001);
+    assert!(
+        (fast / slow / want - 1.0).abs() < 0.01,
+        "{} vs {want}",
+        fast / slow
+    );
 }

@@ -31,6 +31,7 @@ fn test(strain: f64, steps: usize, grips: GripMode, sphere: f64) -> TestParams {
         unload: false,
         measurement_sphere_diameter_m: sphere,
         breakpoints: Vec::new(),
+        strain_rate_per_s: 0.0,
     }
 }
 

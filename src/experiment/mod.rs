@@ -45,6 +45,11 @@ pub struct TestParams {
     /// the uniform steps: where a study must see the specimen, e.g. the
     /// strains at which the paper switched E* (Table 2).
     pub breakpoints: Vec<f64>,
+    /// Nominal strain rate of the static test [1/s]: each load step then
+    /// lasts |Δε|/rate, the clock of rate-dependent bond laws. 0 = no clock
+    /// (rate-dependent laws respond instantaneously). The explicit solver's
+    /// clock is its own time step.
+    pub strain_rate_per_s: f64,
 }
 
 impl Default for TestParams {
@@ -56,6 +61,7 @@ impl Default for TestParams {
             grips: GripMode::Clamped,
             measurement_sphere_diameter_m: 0.006,
             breakpoints: Vec::new(),
+            strain_rate_per_s: 0.0,
         }
     }
 }
@@ -83,6 +89,13 @@ impl TestParams {
                 "test.measurement_sphere_diameter_m",
                 self.measurement_sphere_diameter_m,
                 "a finite number > 0 [m]",
+            ));
+        }
+        if !(self.strain_rate_per_s.is_finite() && self.strain_rate_per_s >= 0.0) {
+            return Err(Error::invalid(
+                "test.strain_rate_per_s",
+                self.strain_rate_per_s,
+                "a finite number >= 0 [1/s] (0 = no clock)",
             ));
         }
         for (k, &b) in self.breakpoints.iter().enumerate() {

@@ -126,7 +126,7 @@ fn fix_lateral_gauge(specimen: &Specimen, probes: &Probes, fixed: &mut [bool]) {
 /// until the tolerance is met. Returns the steps taken.
 fn move_grips(
     dynamic: &mut Explicit,
-    system: &System,
+    system: &mut System,
     state: &mut State,
     probes: &Probes,
     dstrain: f64,
@@ -257,7 +257,13 @@ pub fn run_observed<'a>(
     let mut last_strain = 0.0;
     for (step, &(strain, unloading)) in strains.iter().enumerate() {
         let (iterations, unbalanced_ratio) = if let Some(dynamic) = dynamic.as_mut() {
-            let steps = move_grips(dynamic, &system, &mut state, &probes, strain - last_strain)?;
+            let steps = move_grips(
+                dynamic,
+                &mut system,
+                &mut state,
+                &probes,
+                strain - last_strain,
+            )?;
             (steps, dynamic.ratio)
         } else {
             // Predictor: the previous solution scaled to the new strain (the
@@ -288,6 +294,9 @@ pub fn run_observed<'a>(
                     state.u[p].y = 0.0;
                     state.u[p].z = 0.0;
                 }
+            }
+            if test.strain_rate_per_s > 0.0 {
+                system.step_duration_s = (strain - last_strain).abs() / test.strain_rate_per_s;
             }
             let stats = solver
                 .as_mut()

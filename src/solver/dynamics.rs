@@ -332,7 +332,15 @@ impl Explicit {
 
     /// One velocity-Verlet step. Fixed degrees of freedom move at their
     /// prescribed velocity (rotations of fixed particles stay put).
-    pub fn step(&mut self, system: &System, state: &mut State) {
+    /// One velocity-Verlet step. A law with history is integrated with it:
+    /// the forces at the new positions see the time step as the bond's
+    /// clock (`System::step_duration_s`) and the history is committed after
+    /// every step, as PFC, LAMMPS and YADE update their contact state.
+    pub fn step(&mut self, system: &mut System, state: &mut State) {
+        let history = system.law.state_len() > 0;
+        if history {
+            system.step_duration_s = self.dt;
+        }
         if self.loads.len() != state.u.len() {
             self.refresh_loads(system, state);
         }
@@ -389,6 +397,9 @@ impl Explicit {
         half_kick(self, &mut v, &mut w);
         self.v = v;
         self.w = w;
+        if history {
+            system.commit(state);
+        }
         self.steps += 1;
     }
 
@@ -400,7 +411,7 @@ impl Explicit {
 
     /// Relaxes with the grips at rest until the unbalanced-force ratio is
     /// met; errors after `max_steps`.
-    pub fn relax(&mut self, system: &System, state: &mut State) -> Result<()> {
+    pub fn relax(&mut self, system: &mut System, state: &mut State) -> Result<()> {
         self.prescribed_v
             .iter_mut()
             .for_each(|v| *v = Vector3::zeros());

@@ -332,6 +332,8 @@ impl<'a> System<'a> {
     }
 
     /// Commits the history of every bond once a load step has converged.
+    /// The committed state is then "now": the clock restarts at 0, so that
+    /// evaluating this same state again (a measurement) adds no time.
     pub fn commit(&mut self, state: &State) {
         let m = self.law.state_len();
         if m == 0 {
@@ -343,6 +345,7 @@ impl<'a> System<'a> {
             self.law
                 .commit(&phys, &kin, &mut self.history[b * m..(b + 1) * m]);
         }
+        self.step_duration_s = 0.0;
     }
 }
 

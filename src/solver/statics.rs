@@ -363,11 +363,29 @@ impl StaticSolver {
         let mut best = f64::INFINITY;
         let mut fresh = false;
         let mut indefinite = false;
+        // Path-dependent laws switch branches (yield, damage) between
+        // iterations, where a full Newton step can overshoot: a step that
+        // raises the unbalanced force is halved, up to 8 times. Elastic laws
+        // are smooth and keep the plain iteration (and its bits).
+        let globalise = !system.law.is_elastic();
+        let mut last_step: Option<(State, Vec<f64>)> = None;
+        let mut halvings = 0;
         loop {
             let need_tangent = self.factor.is_none();
             let mut responses = system.responses(state, need_tangent);
             let ratio = self.unbalanced_ratio(system, &responses);
             stats.unbalanced_ratio = ratio;
+            if globalise && ratio > self.options.tolerance && ratio > prev_ratio && halvings < 8 {
+                if let Some((before, step)) = &last_step {
+                    halvings += 1;
+                    *state = before.clone();
+                    let scaled: Vec<f64> = step.iter().map(|v| v * 0.5f64.powi(halvings)).collect();
+                    self.apply(state, &scaled);
+                    stats.iterations += 1;
+                    continue;
+                }
+            }
+            halvings = 0;
             if ratio <= self.options.tolerance {
                 if indefinite {
                     // The iteration met an indefinite tangent: the
@@ -449,6 +467,9 @@ impl StaticSolver {
                 return Err(Error::Solver(
                     "the linear solve produced non-finite values".into(),
                 ));
+            }
+            if globalise {
+                last_step = Some((state.clone(), delta.clone()));
             }
             self.apply(state, &delta);
             stats.iterations += 1;

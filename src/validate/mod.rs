@@ -414,7 +414,7 @@ fn period(signal: &[f64], dt: f64) -> f64 {
 
 fn dynamics(law: &dyn BondLaw) -> Vec<Check> {
     let s = pair();
-    let sys = System::new(&s, law);
+    let mut sys = System::new(&s, law);
     let (kn, ks) = law.small_strain_stiffness(&sys.physics[0]);
     let opts = DynamicsOptions {
         damping: DampingKind::None,
@@ -445,7 +445,7 @@ fn dynamics(law: &dyn BondLaw) -> Vec<Check> {
         let e0 = sys.energy(&state).unwrap_or(f64::NAN);
         let (mut sig, mut gain) = (Vec::new(), 0.0f64);
         for k in 0..100_000 {
-            ex.step(&sys, &mut state);
+            ex.step(&mut sys, &mut state);
             let rot = state.q[0].scaled_axis().z + state.q[1].scaled_axis().z;
             sig.push(if axis == 0 {
                 state.u[1].x - state.u[0].x
@@ -498,6 +498,7 @@ pub fn solver_agreement(law: &dyn BondLaw) -> Check {
         grips: GripMode::Clamped,
         measurement_sphere_diameter_m: 2e-3,
         breakpoints: Vec::new(),
+        strain_rate_per_s: 0.0,
     };
     let ex = SolverOptions {
         method: SolverMethod::Explicit,
