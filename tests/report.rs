@@ -345,6 +345,7 @@ fn report_builds_without_peers_and_its_html_parses() {
         "table-fig10",
         "table-inverse",
         "table-anisotropy",
+        "table-rubber",
         "table-versions",
         "table-timings",
     ] {
@@ -371,4 +372,74 @@ fn report_builds_without_peers_and_its_html_parses() {
         && r["status"].as_str().unwrap().starts_with("not installed")));
     assert!(rows.iter().any(|r| r["code"] == "YADE CohFrictMat"
         && r["status"].as_str().unwrap().starts_with("not installed")));
+}
+
+/// The directional constants against the cubic compliance in closed form:
+/// along [111], S'11 = S11 − 2J/3 and S'12 = S12 + J/3 with
+/// J = S11 − S12 − S44/2; along [110], S'11 = S11 − J/2, to [001]
+/// S'12 = S12, to [1-10] S'12 = S12 + J/2.
+#[test]
+fn directional_poisson_ratios_match_the_cubic_closed_forms() {
+    use rubberdem::theory;
+    for ratio in [1.0, 2.0, 4.5, 10.0, 100.0] {
+        let spec = SpecimenParams::default();
+        let r = spec.grown_radius();
+        let law = rubberdem::law::build(&LawParams {
+            kn_over_ks: ratio,
+            ..LawParams::default()
+        })
+        .unwrap();
+        let (kn, ks) = law.small_strain_stiffness(&law.physics(r, 2.0 * spec.radius_m));
+        let (c11, c12, c44) = theory::cubic_closed_form(
+            Packing::Bcc,
+            kn,
+            ks,
+            Packing::Bcc.lattice_constant(spec.radius_m),
+        )
+        .unwrap();
+        let s = theory::cubic_matrix(c11, c12, c44).compliance().unwrap();
+        let (s11, s12, s44) = (s[(0, 0)], s[(0, 1)], s[(3, 3)]);
+        let j = s11 - s12 - 0.5 * s44;
+        let d = study::rubber::directional(Packing::Bcc, ratio).unwrap();
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-9 * b.abs().max(1e-3);
+        assert!(
+            close(
+                d.along_111.poisson_ratio_1,
+                -(s12 + j / 3.0) / (s11 - 2.0 * j / 3.0)
+            ),
+            "{ratio}"
+        );
+        assert!(
+            close(d.along_110.poisson_ratio_1, -s12 / (s11 - j / 2.0)),
+            "{ratio}"
+        );
+        assert!(
+            close(
+                d.along_110.poisson_ratio_2,
+                -(s12 + j / 2.0) / (s11 - j / 2.0)
+            ),
+            "{ratio}"
+        );
+        assert!(close(d.zener_ratio, 2.0 * c44 / (c11 - c12)), "{ratio}");
+        // BCC along [100]: nu = (kn - ks)/(2 kn + ks).
+        assert!(
+            close(
+                d.along_100.poisson_ratio_1,
+                (ratio - 1.0) / (2.0 * ratio + 1.0)
+            ),
+            "{ratio}"
+        );
+    }
+    let limit = study::rubber::study().unwrap();
+    assert!(
+        limit.sweep.checks.iter().all(|c| c.passed),
+        "{:?}",
+        limit.sweep.checks
+    );
+    // No packing keeps nu >= 0.49 in every direction.
+    assert!(
+        limit.best.iter().all(|b| b.min_poisson_ratio < 0.25),
+        "{:?}",
+        limit.best
+    );
 }

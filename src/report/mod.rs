@@ -79,6 +79,8 @@ pub struct Report {
     pub tyre_diagnosis: Diagnosis,
     pub inverse: Vec<InverseRow>,
     pub anisotropy: Vec<AnisotropyRow>,
+    /// "Can a bonded lattice be rubber?"
+    pub rubber: study::rubber::RubberLimit,
     pub peer_cases: Vec<PeerCase>,
     pub checks: Vec<Check>,
     pub passed: bool,
@@ -288,8 +290,9 @@ pub fn build(opts: &ReportOptions, progress: &ProgressBar) -> Result<Report> {
         design::inverse_table(&so, progress)
     });
     let anisotropy = anisotropy();
+    let rubber = timed("rubber limit", &mut t, study::rubber::study)?;
     let mut checks = closed_form_checks();
-    for s in sweeps.iter().chain(std::iter::once(&tyre.sweep)) {
+    for s in sweeps.iter().chain([&tyre.sweep, &rubber.sweep]) {
         checks.extend(s.checks.iter().cloned());
     }
     checks.extend(inverse_checks(&inverse));
@@ -368,6 +371,7 @@ pub fn build(opts: &ReportOptions, progress: &ProgressBar) -> Result<Report> {
         tyre_diagnosis,
         inverse,
         anisotropy,
+        rubber,
         peer_cases,
         checks,
         passed,
@@ -477,6 +481,11 @@ fn num(v: Option<f64>) -> String {
     v.map_or("-".into(), |v| {
         format!("{:.4}", if v.abs() < 5e-5 { 0.0 } else { v })
     })
+}
+
+/// Four decimals, with no "-0.0000" for a value that is zero to rounding.
+fn f4(v: f64) -> String {
+    num(Some(v))
 }
 
 fn sci(v: f64) -> String {
@@ -1112,6 +1121,43 @@ pub fn document(r: &Report) -> (String, Vec<Block>, Vec<(String, String)>) {
                         }
                         Some(Err(e)) => format!("failed: {e}"),
                     },
+                ]
+            })
+            .collect(),
+    });
+    // Can a bonded lattice be rubber?
+    let rs = &r.rubber.sweep;
+    b.push(heading(2, "Can a bonded lattice be rubber?", "rubber"));
+    b.push(Block::Paragraph(format!(
+        "The paper's central claim is that BCC packing 'could achieve a Poisson's ratio of 0.5 representing no volume change'. Rubber's defining property is nu -> 0.5 in every direction at finite E. Setup: {} ({:.1} s).",
+        rs.setup, rs.wall_time_s
+    )));
+    b.push(figure(rs, &mut panels));
+    b.push(Block::List(rs.findings.clone()));
+    b.push(Block::Table {
+        id: "table-rubber".into(),
+        caption: "Each packing's best case: the kn/ks (1 to 1000) where the smallest directional nu is largest, and the near-central limit".into(),
+        header: ["packing", "kn/ks", "smallest nu (all directions)", "nu [100]", "nu [110] to [001] / [1-10]", "nu [111]", "Zener", "K/G", "nu [100] at kn/ks 1000", "E [100] at 1000 [MPa]"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
+        rows: r
+            .rubber
+            .best
+            .iter()
+            .map(|c| {
+                let d = &c.directional;
+                vec![
+                    c.packing.name().to_uppercase(),
+                    short(c.kn_over_ks),
+                    f4(c.min_poisson_ratio),
+                    f4(d.along_100.poisson_ratio_1),
+                    format!("{} / {}", f4(d.along_110.poisson_ratio_1), f4(d.along_110.poisson_ratio_2)),
+                    f4(d.along_111.poisson_ratio_1),
+                    format!("{:.3}", d.zener_ratio),
+                    format!("{:.3}", d.bulk_over_shear),
+                    f4(c.nu_100_at_1000),
+                    format!("{:.4}", 1e-6 * c.e_100_at_1000_pa),
                 ]
             })
             .collect(),

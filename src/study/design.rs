@@ -62,7 +62,9 @@ pub fn inverse_periodic(
     }
     let probe = 1e6;
     let nu = |ratio: f64| lattice(specimen, probe, ratio).map(|v| v.1);
-    let (lo, hi) = (nu(RATIO_RANGE.0)?, nu(RATIO_RANGE.1)?);
+    // A ν that is zero to rounding prints as 0, not −0.0000.
+    let clean = |v: f64| if v.abs() < 1e-12 { 0.0 } else { v };
+    let (lo, hi) = (clean(nu(RATIO_RANGE.0)?), clean(nu(RATIO_RANGE.1)?));
     if !(poisson_ratio > lo.min(hi) && poisson_ratio < lo.max(hi)) {
         return Err(Error::invalid(
             "target poisson_ratio",
@@ -227,7 +229,8 @@ pub fn fig11b_chart(_opts: &StudyOptions) -> Result<Sweep> {
                 .filter_map(|&e| f(e).map(|(ee, nu)| Point::en(e, ee, nu)))
                 .collect()
         };
-        let name = format!("E* {:.0} MPa", 1e-6 * estar);
+        // One word per E*: one colour each in the plot.
+        let name = format!("E*={:.0}MPa", 1e-6 * estar);
         sweep.series.push(Series::new(
             format!("{name} periodic"),
             SeriesKind::Periodic,

@@ -8,6 +8,7 @@
 
 pub mod design;
 pub mod reference;
+pub mod rubber;
 pub mod tyre;
 
 use crate::error::{Error, Result};
