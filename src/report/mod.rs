@@ -151,7 +151,7 @@ fn timed<T>(part: &str, timings: &mut Vec<Timing>, f: impl FnOnce() -> T) -> T {
     let t = Instant::now();
     let out = f();
     let seconds = t.elapsed().as_secs_f64();
-    eprintln!("report: {part} done in {seconds:.1} s");
+    eprintln!("report: {part} finished in {seconds:.1} s");
     timings.push(Timing {
         part: part.into(),
         seconds,
