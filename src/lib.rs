@@ -12,6 +12,7 @@ pub mod experiment;
 pub mod io;
 pub mod law;
 pub mod peers;
+pub mod render;
 pub mod report;
 pub mod specimen;
 pub mod study;

@@ -5,8 +5,8 @@ use super::data::Dataset;
 use super::{Diagnosis, Fit};
 use crate::error::Result;
 use crate::io;
-use crate::report::doc::{self, Block};
-use crate::report::plot::{self, Quantity};
+use crate::render::doc::{self, Block};
+use crate::render::plot::{self, Quantity};
 use crate::study::{Point, Series, SeriesKind, Sweep};
 use std::path::Path;
 

@@ -3,9 +3,6 @@
 //! number as JSON. Each number is computed by the run that writes it; the
 //! paper's come from `reference/`.
 
-pub mod doc;
-pub mod plot;
-
 use crate::crosscheck::{self, Row};
 use crate::diagnose::{self, Diagnosis};
 use crate::error::Result;
@@ -13,14 +10,14 @@ use crate::experiment::periodic::check_lattice_stable;
 use crate::io::{self, Experiment};
 use crate::law::{self, LawParams};
 use crate::peers;
+use crate::render::doc::{self, Block};
+use crate::render::plot::{self, short, Quantity};
 use crate::specimen::{Packing, SpecimenParams};
 use crate::study::design::{self, Design, InverseRow};
 use crate::study::tyre::{self, TyreStudy};
 use crate::study::{self, reference, Check, Fidelity, MidPlane, SeriesKind, StudyOptions, Sweep};
 use crate::theory::{self, Directional};
-use doc::Block;
 use indicatif::ProgressBar;
-use plot::{short, Quantity};
 use serde::Serialize;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -742,13 +739,15 @@ fn discrepancies(r: &Report) -> Vec<Block> {
         ));
     }
     if let (Some(f), Some(h)) = (&fcc, &hcp) {
+        let hd = an(Packing::Hcp, 4.5);
         items.push(format!(
-            "FCC and HCP Poisson's ratios. Paper: {} and {}. Exact theory at kn/ks 4.5: FCC {:.4}, HCP {:.4} (mean of y {:.4}... see Fig. 4 table). The paper's FCC value equals FCC's central-force limit 1/3 ({}), the same signature as BCC's 0.5: the paper's numbers match lattices without working shear springs, not the Table 1 inputs.",
+            "FCC and HCP Poisson's ratios. Paper: {} and {}. Exact theory at kn/ks 4.5: FCC {:.4}; HCP {:.4} (the mean of {:.4} to y, in the basal plane, and {:.4} to z, the c axis). The paper's FCC value equals FCC's central-force limit 1/3 ({}), the same signature as BCC's 0.5: the paper's numbers match lattices whose shear springs carry no load, not the Table 1 inputs. HCP's central limit is 1/3 and 1/6 (mean 1/4); the paper's 0.19 matches neither, and it does not say along which axis it loaded HCP.",
             paper("fcc_nu"),
             paper("hcp_nu"),
             f.poisson_ratio.unwrap_or(f64::NAN),
             h.poisson_ratio.unwrap_or(f64::NAN),
-            h.poisson_ratio.unwrap_or(f64::NAN),
+            hd.as_ref().map_or(f64::NAN, |d| d.along_100.poisson_ratio_1),
+            hd.as_ref().map_or(f64::NAN, |d| d.along_100.poisson_ratio_2),
             central(Packing::Fcc),
         ));
     }
@@ -858,7 +857,7 @@ pub fn document(r: &Report) -> (String, Vec<Block>, Vec<(String, String)>) {
         "rubberdem periodic cell".into(),
         mpa(bcc_p.as_ref().and_then(|p| p.young_modulus_pa)),
         num(bcc_p.as_ref().and_then(|p| p.poisson_ratio)),
-        "the law's own tangent, 54 particles".into(),
+        "the law's own tangent, internal relaxation".into(),
     ]);
     glance.push(vec![
         "rubberdem finite (paper's cube)".into(),
