@@ -510,3 +510,27 @@ fn cli_writes_json_and_a_readable_report() {
         .unwrap()
         .contains("Cause: hysteresis"));
 }
+
+/// Unevenly spaced data (no equal strain steps): the noise comes from the
+/// baseline's residual differences, and plain linear data still gives none.
+#[test]
+fn uneven_baseline_data_gives_none() {
+    // Steps alternating 1 and 3 units: no two neighbouring steps are equal.
+    let strains: Vec<f64> = (1..=60)
+        .map(|k| 0.1 / 120.0 * (2 * k - (k % 2)) as f64)
+        .collect();
+    let protocol: Protocol = vec![("tension", strains, None)];
+    let d = run(&generate(
+        law_with("linear_contact", 17e6, &[]).as_ref(),
+        &protocol,
+        8,
+        false,
+    ));
+    assert_eq!(d.cause, Cause::None, "{}", d.summary);
+    let noise = d.statistics.noise_pa;
+    let range = d.baseline.predicted.iter().map(|p| p.0).fold(0.0, f64::max);
+    assert!(
+        noise > 0.005 * range && noise < 0.02 * range,
+        "noise {noise} vs range {range}"
+    );
+}

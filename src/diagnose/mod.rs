@@ -559,13 +559,34 @@ pub fn diagnose(data: &Dataset, specimen: &SpecimenParams, law: &LawParams) -> R
     } else {
         1.0
     };
-    // Without a usable noise estimate, 0.1 % of the stress range.
+    let nl = if nl.is_finite() && nl > 0.0 { nl } else { 1e-6 };
+    // Unevenly spaced data has no second differences to read the noise
+    // from: then the successive differences of the baseline's residuals
+    // (a misfit that varies slowly between neighbours cancels in them).
     let ns = if ns.is_finite() && ns > 0.0 {
         ns
     } else {
-        1e-3 * data.stress_range()
+        let provisional = (1e-3 * data.stress_range()).max(1e-300);
+        let base = fit_candidate(
+            data,
+            specimen,
+            &CANDIDATES[0],
+            law.kn_over_ks,
+            (provisional, nl),
+        )?;
+        let res: Vec<f64> = data
+            .rows()
+            .zip(&base.predicted)
+            .map(|(r, p)| r.stress_pa - p.0)
+            .collect();
+        let d2: f64 = res.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum();
+        let est = (d2 / (2.0 * (res.len() - 1) as f64)).sqrt();
+        if est > 0.0 {
+            est
+        } else {
+            provisional
+        }
     };
-    let nl = if nl.is_finite() && nl > 0.0 { nl } else { 1e-6 };
     let not_identifiable: Vec<Unidentifiable> = CANDIDATES
         .iter()
         .filter_map(|c| {
