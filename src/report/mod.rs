@@ -771,8 +771,28 @@ fn discrepancies(r: &Report) -> Vec<Block> {
         "Tyre calibration (Fig. 10, Table 2). {}",
         r.tyre.sweep.findings.join(" ")
     ));
-    items.push("Particle size in the text. The paper writes 'diameter 0.3 mm', but 5,488 BCC spheres fill its 10 mm cube only with radius 0.3 mm (2 x 14^3 sites at lattice constant 4R/sqrt(3) = 0.69 mm); with diameter 0.3 mm the cube would hold about 44,000. We use R = 0.3 mm.".into());
-    items.push("Large strain with clamped grips. With the end layers clamped (all degrees of freedom fixed), our static solver finds the specimen's tangent indefinite beyond about 6.5 % tension (a negative-stiffness mode near the clamped corners) and refuses to report numbers there; the infinite lattice stays stable to 15 %. Fig. 2 and Fig. 10 therefore use laterally sliding grips, which the paper does not specify.".into());
+    {
+        // Count the sites of the paper's cube for both readings of "0.3 mm".
+        use crate::specimen::lattice::fill_box;
+        let size = nalgebra::Vector3::new(0.01, 0.01, 0.01);
+        let (radius, diameter) = (
+            fill_box(Packing::Bcc, 3e-4, size).len(),
+            fill_box(Packing::Bcc, 1.5e-4, size).len(),
+        );
+        items.push(format!(
+            "Particle size in the text. The paper writes 'diameter 0.3 mm' and 5,488 spheres. BCC sites whose spheres fit the 10 mm cube: {radius} with radius 0.3 mm, {diameter} with diameter 0.3 mm. We use R = 0.3 mm."
+        ));
+    }
+    if let Some(f) = r
+        .sweeps
+        .iter()
+        .find(|s| s.id == "fig2")
+        .and_then(|s| s.findings.iter().find(|f| f.starts_with("Clamped grips")))
+    {
+        items.push(format!(
+            "Large strain with clamped grips (the paper does not say how its end balls were held). {f} The infinite lattice stays stable to 15 %. Figs. 2 and 10 therefore use laterally sliding grips."
+        ));
+    }
     let mut blocks = vec![
         heading(2, "Discrepancies: where the paper differs from exact theory and the peers", "discrepancies"),
         Block::Paragraph("Each item: the paper's value, ours, the evidence, and the named cause. Every number here was computed by this run.".into()),

@@ -537,6 +537,35 @@ pub fn fig2_strain(opts: &StudyOptions, progress: &ProgressBar) -> Result<Sweep>
         0.0,
         1e-8,
     ));
+    // Why sliding grips: the clamped specimen (a small cube, cheap) loaded
+    // in 0.5 % steps until the static solver refuses.
+    let small = SpecimenParams {
+        radius_m: 1e-3,
+        ..spec.clone()
+    };
+    let cube = Specimen::build(&small)?;
+    let clamped = TestParams {
+        strain: 0.15,
+        steps: 30,
+        ..TestParams::default()
+    };
+    let mut last_ok = 0.0;
+    let outcome = uniaxial::run_observed(
+        &cube,
+        law.as_ref(),
+        &clamped,
+        &SolverOptions::default(),
+        &mut |v| {
+            last_ok = v.point.measurement.strain;
+        },
+    );
+    sweep.findings.push(match outcome {
+        Ok(_) => "Clamped grips: the small cube (R = 1 mm) reaches 15 % too.".to_string(),
+        Err(e) => format!(
+            "Clamped grips: on a 10 mm cube of R = 1 mm loaded in 0.5 % steps, the static solver converges up to {:.1} % and then refuses: {e}. The sliding grips used here do not meet it.",
+            100.0 * last_ok
+        ),
+    });
     let e0 = loading
         .first()
         .and_then(|p| p.young_modulus_pa)
