@@ -339,9 +339,11 @@ pub fn fig10_tyre(opts: &StudyOptions, progress: &ProgressBar) -> Result<TyreStu
         refitted.iter().map(|e| format!("{:.1}", 1e-6 * e)).collect::<Vec<_>>().join(", "),
     ));
     sweep.findings.push(format!(
-        "Switching E* with PFC's absolute normal-force update drops the stress by the E* ratio at each switch (a discontinuous curve) and unbalances the particles: right at the switch, before any relaxation, the unbalanced-force ratio goes from {:.0e} (converged) to {:.1e} at worst. PFC then cycles it down while loading continues; the paper reports the ratio's maximum over the run rising from below 1e-6 to below 1e-4. An incremental update changes only the slope: continuous and balanced.",
+        "Switching E* with PFC's absolute normal-force update drops the stress by the E* ratio at each switch (a discontinuous curve) and unbalances the particles: right at the switch, before any relaxation, the unbalanced-force ratio goes from {:.0e} (converged) to {:.1e} at worst. PFC then cycles it down while loading continues; the paper reports the ratio's maximum over the run rising from below {:.0e} to below {:.0e}. An incremental update changes only the slope: continuous and balanced.",
         switches.iter().map(|s| s.unbalanced_before).fold(0.0, f64::max).max(1e-12),
-        worst
+        worst,
+        reference::value("unbalanced_before_switching")?,
+        reference::value("unbalanced_after_switching")?
     ));
     // Check the E*-scaling the whole figure rests on, on a small specimen.
     let small = SpecimenParams {
