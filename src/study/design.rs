@@ -187,19 +187,7 @@ pub fn fig11a_chart(opts: &StudyOptions) -> Result<Sweep> {
             kn_over_ks: x,
             ..LawParams::default()
         };
-        sweep.series.push(super::lattice_series(
-            &format!("{name} periodic"),
-            SeriesKind::Periodic,
-            &xs,
-            |x| (spec.clone(), law(x)),
-        ));
-        sweep.series.push(super::lattice_series(
-            &format!("{name} theory"),
-            SeriesKind::Theory,
-            &xs,
-            |x| (spec.clone(), law(x)),
-        ));
-        super::lattice_checks(&mut sweep, &name);
+        super::push_lattice(&mut sweep, &name, &xs, |x| (spec.clone(), law(x)));
     }
     sweep.wall_time_s = start.elapsed().as_secs_f64();
     Ok(sweep)

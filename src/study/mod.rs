@@ -400,6 +400,29 @@ fn lattice_series(
     Series::new(label, kind, points)
 }
 
+/// The infinite lattice beside its exact theory at `xs` (series "{name}
+/// periodic" and "{name} theory"), with the check that they agree.
+fn push_lattice(
+    sweep: &mut Sweep,
+    name: &str,
+    xs: &[f64],
+    case: impl Fn(f64) -> (SpecimenParams, LawParams) + Sync,
+) {
+    sweep.series.push(lattice_series(
+        &format!("{name} periodic"),
+        SeriesKind::Periodic,
+        xs,
+        &case,
+    ));
+    sweep.series.push(lattice_series(
+        &format!("{name} theory"),
+        SeriesKind::Theory,
+        xs,
+        &case,
+    ));
+    lattice_checks(sweep, name);
+}
+
 /// Periodic vs theory checks, one per packing series pair.
 fn lattice_checks(sweep: &mut Sweep, packing: &str) {
     let (p, t) = (
@@ -618,22 +641,11 @@ pub fn fig3_estar(opts: &StudyOptions, progress: &ProgressBar) -> Result<Sweep> 
         .push(finite_series("BCC finite", &xs, progress, |x| {
             (spec.clone(), law(x), paper_test(0.01))
         }));
-    sweep.series.push(lattice_series(
-        "BCC periodic",
-        SeriesKind::Periodic,
-        &xs,
-        |x| (spec0.clone(), law(x)),
-    ));
-    sweep
-        .series
-        .push(lattice_series("BCC theory", SeriesKind::Theory, &xs, |x| {
-            (spec0.clone(), law(x))
-        }));
+    push_lattice(&mut sweep, "BCC", &xs, |x| (spec0.clone(), law(x)));
     let nu = reference::value("bcc_nu_estar")?;
     sweep
         .series
         .push(paper_marker("paper: BCC nu", &[(0.5e6, nu), (28e6, nu)]));
-    lattice_checks(&mut sweep, "BCC");
     // E ∝ E* exactly: the energy scales with kn, ks, so the equilibrium
     // configuration is independent of E*.
     let fin = sweep.series("BCC finite").expect("finite").clone();
@@ -703,19 +715,7 @@ pub fn fig4_kn_over_ks(opts: &StudyOptions, progress: &ProgressBar) -> Result<Sw
             progress,
             |x| (fspec.clone(), law(x), paper_test(0.01)),
         ));
-        sweep.series.push(lattice_series(
-            &format!("{name} periodic"),
-            SeriesKind::Periodic,
-            &xs,
-            |x| (spec.clone(), law(x)),
-        ));
-        sweep.series.push(lattice_series(
-            &format!("{name} theory"),
-            SeriesKind::Theory,
-            &xs,
-            |x| (spec.clone(), law(x)),
-        ));
-        lattice_checks(&mut sweep, &name);
+        push_lattice(&mut sweep, &name, &xs, |x| (spec.clone(), law(x)));
         let central = theory_point(f64::INFINITY, &spec, &law(f64::INFINITY));
         sweep.findings.push(match (central.young_modulus_pa, central.poisson_ratio) {
             (Some(e), Some(nu)) => format!(
@@ -821,19 +821,7 @@ pub fn fig5_overlap(opts: &StudyOptions, progress: &ProgressBar) -> Result<Sweep
                 )
             },
         ));
-        sweep.series.push(lattice_series(
-            &format!("{name} periodic"),
-            SeriesKind::Periodic,
-            &fine,
-            |x| (at(x), law0.clone()),
-        ));
-        sweep.series.push(lattice_series(
-            &format!("{name} theory"),
-            SeriesKind::Theory,
-            &fine,
-            |x| (at(x), law0.clone()),
-        ));
-        lattice_checks(&mut sweep, &name);
+        push_lattice(&mut sweep, &name, &fine, |x| (at(x), law0.clone()));
     }
     let found = bcc_transition_overlap()?;
     // Bonded from δ ≤ 2R'(1 + tol): the jump sits at 1 − (√3/2)(1 + tol).
@@ -1073,19 +1061,7 @@ pub fn fig8_particle_size(opts: &StudyOptions, progress: &ProgressBar) -> Result
             )
         }));
     let ends = [xs[0], xs[xs.len() - 1]];
-    sweep.series.push(lattice_series(
-        "BCC periodic",
-        SeriesKind::Periodic,
-        &ends,
-        |_| (spec0.clone(), law0.clone()),
-    ));
-    sweep.series.push(lattice_series(
-        "BCC theory",
-        SeriesKind::Theory,
-        &ends,
-        |_| (spec0.clone(), law0.clone()),
-    ));
-    lattice_checks(&mut sweep, "BCC");
+    push_lattice(&mut sweep, "BCC", &ends, |_| (spec0.clone(), law0.clone()));
     let threshold = reference::value("d0_over_r_threshold")?;
     sweep
         .markers_x
@@ -1139,19 +1115,7 @@ pub fn fig9_aspect_ratio(opts: &StudyOptions, progress: &ProgressBar) -> Result<
             )
         }));
     let ends = [1.0, 6.0];
-    sweep.series.push(lattice_series(
-        "BCC periodic",
-        SeriesKind::Periodic,
-        &ends,
-        |_| (spec0.clone(), law0.clone()),
-    ));
-    sweep.series.push(lattice_series(
-        "BCC theory",
-        SeriesKind::Theory,
-        &ends,
-        |_| (spec0.clone(), law0.clone()),
-    ));
-    lattice_checks(&mut sweep, "BCC");
+    push_lattice(&mut sweep, "BCC", &ends, |_| (spec0.clone(), law0.clone()));
     let fin = sweep.series("BCC finite").expect("finite").clone();
     let per = sweep.series("BCC periodic").expect("periodic").points[0].clone();
     let (first, last) = (&fin.points[0], &fin.points[fin.points.len() - 1]);
