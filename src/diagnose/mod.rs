@@ -223,16 +223,16 @@ fn law_params(c: &Candidate, theta: &[f64], ratio: f64, estar: f64) -> LawParams
 /// Unit responses: (nominal stress per unit E* [-], lateral strain) at every
 /// data point, by the engine.
 fn respond(
-    data: &Dataset,
+    stations: &[Vec<(f64, f64)>],
     spec: &SpecimenParams,
     c: &Candidate,
     theta: &[f64],
     ratio: f64,
 ) -> Option<Vec<(f64, f64)>> {
     let law = law::build(&law_params(c, theta, ratio, PROBE)).ok()?;
-    let mut out = Vec::with_capacity(data.len());
-    for stations in data.stations() {
-        let path = uniaxial_path(spec, law.as_ref(), &stations).ok()?;
+    let mut out = Vec::with_capacity(stations.iter().map(Vec::len).sum());
+    for test in stations {
+        let path = uniaxial_path(spec, law.as_ref(), test).ok()?;
         out.extend(
             path.iter()
                 .map(|s| (s.nominal_stress_pa / PROBE, s.lateral_strain)),
@@ -243,7 +243,10 @@ fn respond(
 
 #[derive(Clone)]
 struct Problem<'a> {
-    data: &'a Dataset,
+    /// The data's rows and stations, derived once per fit (the objective
+    /// runs thousands of times).
+    rows: &'a [&'a data::Row],
+    stations: &'a [Vec<(f64, f64)>],
     spec: &'a SpecimenParams,
     c: &'a Candidate,
     /// Fit kn/ks too (last θ entry, ln kn/ks) — only with lateral data.
@@ -267,8 +270,8 @@ impl Problem<'_> {
     /// E* by least squares on the training points, and the objective.
     fn evaluate(&self, x: &[f64]) -> Option<Evaluation> {
         let (theta, ratio) = self.split(x);
-        let g = respond(self.data, self.spec, self.c, &theta, ratio)?;
-        let ys: Vec<&data::Row> = self.data.rows().collect();
+        let g = respond(self.stations, self.spec, self.c, &theta, ratio)?;
+        let ys = self.rows;
         let (mut num, mut den) = (0.0, 0.0);
         for ((r, p), &t) in ys.iter().zip(&g).zip(&self.train) {
             if t {
@@ -368,9 +371,12 @@ fn fit_candidate(
         x0.push((ratio0 - 1.0).max(1e-3).ln());
     }
     let all = vec![true; n];
+    let rows: Vec<&data::Row> = data.rows().collect();
+    let stations = data.stations();
     let problem = |train: &[bool]| -> Problem {
         Problem {
-            data,
+            rows: &rows,
+            stations: &stations,
             spec,
             c,
             fit_ratio,
@@ -395,7 +401,6 @@ fn fit_candidate(
     let (estar, _, predicted) = full
         .evaluate(&best)
         .ok_or_else(|| Error::Solver(format!("{}: the fitted law does not run", c.law)))?;
-    let rows: Vec<&data::Row> = data.rows().collect();
     let sse: f64 = rows
         .iter()
         .zip(&predicted)
@@ -766,17 +771,13 @@ fn confirm_finite(
         &test,
         &crate::solver::SolverOptions::default(),
     )?;
-    let strains: Vec<(f64, f64)> = run
+    // The same stations on the periodic cell, from rest.
+    let stations: Vec<(f64, f64)> = run
         .result
         .path
         .iter()
         .map(|p| (p.measurement.strain, 0.0))
         .collect();
-    // The same stations on the periodic cell, from rest.
-    let mut stations = Vec::new();
-    for &(e, _) in &strains {
-        stations.push((e, 0.0));
-    }
     let per = uniaxial_path(specimen, law.as_ref(), &stations)?;
     Ok(run
         .result
