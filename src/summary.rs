@@ -92,15 +92,14 @@ pub fn run_observed(
         let periodic = periodic::run(&exp.specimen, law.as_ref(), 2)?;
         let run =
             uniaxial::run_observed(&specimen, law.as_ref(), &exp.test, &exp.solver, observer)?;
-        let r = specimen.radius();
-        let phys = law.physics(r, 2.0 * exp.specimen.radius_m);
-        let (kn, ks) = law.small_strain_stiffness(&phys);
+        let constants = theory::LawConstants::of(law.as_ref(), &exp.specimen);
         let a = exp.specimen.packing.lattice_constant(exp.specimen.radius_m);
         // The closed forms hold while only nearest neighbours are bonded.
         let nn_only = (specimen.coordination() - exp.specimen.packing.coordination() as f64).abs()
             < 1e-12
             || periodic.coordination == exp.specimen.packing.coordination() as f64;
-        let closed_form = theory::cubic_closed_form(exp.specimen.packing, kn, ks, a)
+        let closed_form = constants
+            .cubic(exp.specimen.packing, a)
             .filter(|_| nn_only)
             .and_then(|(c11, c12, c44)| {
                 let u = theory::cubic_matrix(c11, c12, c44).uniaxial_x().ok()?;
@@ -121,8 +120,8 @@ pub fn run_observed(
             particles: specimen.len(),
             bonds: specimen.bonds.len(),
             coordination: specimen.coordination(),
-            kn_n_per_m: kn,
-            ks_n_per_m: ks,
+            kn_n_per_m: constants.kn,
+            ks_n_per_m: constants.ks,
             measurements: s,
             periodic,
             closed_form,

@@ -26,9 +26,17 @@
 //! exactly: C = (K_εε − K_εq K_qq⁺ K_qε)/V over one conventional cell, with
 //! K_qq⁺ the pseudo-inverse (its null space, rigid translations and gear
 //! rotations, is not loaded by a strain).
+//!
+//! A law with a star term (a volumetric multibody term, `law::star`) adds,
+//! on these lattices whose stars are isotropic, an extra normal stiffness
+//! and λ_v δ_ij δ_kl ([`LawConstants`]): C11, C12 += λ_v, C44 unchanged. The
+//! volumetric part does not couple to HCP's internal shift (each site's
+//! neighbours sum to zero), so the condensation stays exact.
 
 use crate::error::{Error, Result};
-use crate::specimen::Packing;
+use crate::law::star::StarSmallStrain;
+use crate::law::BondLaw;
+use crate::specimen::{Packing, SpecimenParams};
 use nalgebra::{DMatrix, Matrix3, Matrix6, SMatrix, Vector3, Vector6};
 
 /// 6×6 stiffness in Voigt order (xx, yy, zz, yz, xz, xy), engineering shear
@@ -201,6 +209,61 @@ pub fn cubic_closed_form(
         )),
         Packing::Fcc => Some((2.0 * (kn + ks) / a, (kn - ks) / a, (kn + ks) / a)),
         Packing::Hcp => None,
+    }
+}
+
+/// The small-strain constants a law gives a lattice: its bonds' kn and ks
+/// and what its star term adds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LawConstants {
+    pub kn: f64,
+    pub ks: f64,
+    pub star: StarSmallStrain,
+}
+
+impl LawConstants {
+    /// The constants of `law` on the lattice of `params`.
+    pub fn of(law: &dyn BondLaw, params: &SpecimenParams) -> Self {
+        let length0 = 2.0 * params.radius_m;
+        let phys = law.physics(params.grown_radius(), length0);
+        let (kn, ks) = law.small_strain_stiffness(&phys);
+        let star = law.star_term().map_or(StarSmallStrain::default(), |t| {
+            t.small_strain(
+                length0,
+                params.packing.coordination() as f64,
+                params.packing.volume_per_site(params.radius_m),
+            )
+        });
+        LawConstants { kn, ks, star }
+    }
+
+    /// The normal stiffness the lattice's deviatoric response sees.
+    pub fn kn_total(&self) -> f64 {
+        self.kn + self.star.extra_kn
+    }
+
+    /// (C11, C12, C44) of a cubic packing in closed form.
+    pub fn cubic(&self, packing: Packing, lattice_constant: f64) -> Option<(f64, f64, f64)> {
+        let (c11, c12, c44) = cubic_closed_form(packing, self.kn_total(), self.ks, lattice_constant)?;
+        Some((c11 + self.star.lambda_pa, c12 + self.star.lambda_pa, c44))
+    }
+
+    /// The condensed lattice stiffness ([`lattice_stiffness`]) with the
+    /// star term's part, and the coordination.
+    pub fn lattice(&self, params: &SpecimenParams) -> (Stiffness, f64) {
+        let (mut c, z) = lattice_stiffness(
+            params.packing,
+            params.radius_m,
+            params.cutoff(),
+            self.kn_total(),
+            self.ks,
+        );
+        for a in 0..3 {
+            for b in 0..3 {
+                c.voigt[(a, b)] += self.star.lambda_pa;
+            }
+        }
+        (c, z)
     }
 }
 

@@ -37,11 +37,9 @@ pub struct PeriodicResult {
 /// The infinite lattice's stiffness from the exact theory, with the law's
 /// small-strain kn and ks; refuses a lattice with a zero-energy strain mode.
 pub fn check_lattice_stable(params: &SpecimenParams, law: &dyn BondLaw) -> Result<Stiffness> {
-    let r = params.grown_radius();
-    let phys = law.physics(r, 2.0 * params.radius_m);
-    let (kn, ks) = law.small_strain_stiffness(&phys);
-    let (c, _) =
-        theory::lattice_stiffness(params.packing, params.radius_m, params.cutoff(), kn, ks);
+    let lc = theory::LawConstants::of(law, params);
+    let (kn, ks) = (lc.kn_total(), lc.ks);
+    let (c, _) = lc.lattice(params);
     c.check_stable().map_err(|e| match e {
         Error::UnstableLattice(m) => Error::UnstableLattice(format!(
             "{} packing with kn = {kn:.4e} N/m, ks = {ks:.4e} N/m (kn/ks = {}): {m}",
@@ -75,26 +73,7 @@ pub fn run(params: &SpecimenParams, law: &dyn BondLaw, cells: usize) -> Result<P
             t[(a, a)] = s;
             t[(6 + a, 6 + a)] = s;
         }
-        let be = SMatrix::<f64, 3, 6>::new(
-            d.x,
-            0.0,
-            0.0,
-            0.0,
-            0.5 * d.z,
-            0.5 * d.y, //
-            0.0,
-            d.y,
-            0.0,
-            0.5 * d.z,
-            0.0,
-            0.5 * d.x, //
-            0.0,
-            0.0,
-            d.z,
-            0.5 * d.y,
-            0.5 * d.x,
-            0.0,
-        );
+        let be = strain_map(&d);
         for a in 0..3 {
             for c in 0..6 {
                 t[(6 + a, 12 + c)] = be[(a, c)];
@@ -109,6 +88,32 @@ pub fn run(params: &SpecimenParams, law: &dyn BondLaw, cells: usize) -> Result<P
         for a in 0..18 {
             for c in 0..18 {
                 k[(global(a), global(c))] += local[(a, c)];
+            }
+        }
+    }
+    // The star coupling: sym(U Wᵀ) per particle, with each bond's length
+    // gradient carrying the strain part ∂L/∂ε = beᵀ n.
+    if let Some(st) = system.star_state(&state) {
+        for (p, rows) in system.star_rows(&st).iter().enumerate() {
+            let (mut u, mut w) = (Vec::new(), Vec::new());
+            for (row, &(b, _)) in rows.iter().zip(system.bonds_of(p)) {
+                let bond = &specimen.bonds[b as usize];
+                let n = st.directions[b as usize];
+                let ge = strain_map(&bond.r0).transpose() * n;
+                let mut g: Vec<(usize, f64)> = Vec::with_capacity(12);
+                for a in 0..3 {
+                    g.push((6 * bond.i.index() + a, -n[a]));
+                    g.push((6 * bond.j.index() + a, n[a]));
+                }
+                g.extend((0..6).map(|c| (nq + c, ge[c])));
+                u.extend(g.iter().map(|&(k, v)| (k, row.u * v)));
+                w.extend(g.iter().map(|&(k, v)| (k, row.w * v)));
+            }
+            for &(a, ua) in &u {
+                for &(c, wc) in &w {
+                    k[(a, c)] += 0.5 * ua * wc;
+                    k[(c, a)] += 0.5 * ua * wc;
+                }
             }
         }
     }
@@ -153,6 +158,31 @@ pub fn run(params: &SpecimenParams, law: &dyn BondLaw, cells: usize) -> Result<P
         cells,
         stiffness,
     })
+}
+
+/// The displacement of a bond's end j by the six macroscopic strains
+/// (Voigt, engineering shear) for reference branch vector `d`: δr = B ε.
+fn strain_map(d: &nalgebra::Vector3<f64>) -> SMatrix<f64, 3, 6> {
+    SMatrix::<f64, 3, 6>::new(
+        d.x,
+        0.0,
+        0.0,
+        0.0,
+        0.5 * d.z,
+        0.5 * d.y, //
+        0.0,
+        d.y,
+        0.0,
+        0.5 * d.z,
+        0.0,
+        0.5 * d.x, //
+        0.0,
+        0.0,
+        d.z,
+        0.5 * d.y,
+        0.5 * d.x,
+        0.0,
+    )
 }
 
 /// The smallest periodic cell (≥ 2 conventional cells per edge) in which

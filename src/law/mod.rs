@@ -20,6 +20,8 @@
 //! The chain rule from z to the particles' six degrees of freedom lives here
 //! once ([`BondKinematics::to_particles`]), so a law never handles rotations.
 //! A new law is one new file in this folder plus one line in [`REGISTRY`].
+//! A law whose energy depends on more than one bond (a particle's volume)
+//! returns a [`star::StarTerm`] as well; the solvers do the rest.
 
 pub mod bilinear_normal;
 pub mod cubic_normal;
@@ -28,6 +30,9 @@ pub mod maxwell_bond;
 pub mod mullins_bond;
 pub mod plastic_bond;
 pub mod softening_bond;
+pub mod star;
+pub mod volume_factor_bond;
+pub mod volumetric_bond;
 
 use crate::error::{Error, Result};
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
@@ -515,6 +520,13 @@ pub trait BondLaw: Send + Sync + std::fmt::Debug {
         Vec::new()
     }
 
+    /// A multibody term on the particles' stars (volumetric laws), which
+    /// the solvers add to the bonds' forces and tangent; None for a law
+    /// whose bonds are independent.
+    fn star_term(&self) -> Option<&dyn star::StarTerm> {
+        None
+    }
+
     /// The bond's response in particle degrees of freedom (the tangent is
     /// left zero unless `with_tangent`).
     fn particle_response(
@@ -544,6 +556,8 @@ pub const REGISTRY: &[LawEntry] = &[
     maxwell_bond::ENTRY,
     mullins_bond::ENTRY,
     plastic_bond::ENTRY,
+    volumetric_bond::ENTRY,
+    volume_factor_bond::ENTRY,
 ];
 
 /// Builds the law named in `params`, after checking the shared fields.

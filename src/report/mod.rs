@@ -200,12 +200,10 @@ fn closed_form_checks() -> Vec<Check> {
                 ..LawParams::default()
             };
             let Ok(l) = law::build(&lawp) else { continue };
-            let phys = l.physics(spec.grown_radius(), 2.0 * spec.radius_m);
-            let (kn, ks) = l.small_strain_stiffness(&phys);
             let a = packing.lattice_constant(spec.radius_m);
             let p = study::periodic_point(ratio, &spec, &lawp);
             if let (Some((c11, c12, c44)), Some(e), Some(nu)) = (
-                theory::cubic_closed_form(packing, kn, ks, a),
+                theory::LawConstants::of(l.as_ref(), &spec).cubic(packing, a),
                 p.young_modulus_pa,
                 p.poisson_ratio,
             ) {

@@ -220,6 +220,21 @@ pub fn gershgorin_bound(system: &System, mass: f64, inertia: f64) -> f64 {
             rows[idx(a)] += s;
         }
     }
+    // The star coupling sym(U Wᵀ) (translations only): row sums of its
+    // absolute values are at most ½(|U_a| Σ|W| + |W_a| Σ|U|).
+    let state = State::reference(n);
+    if let Some(st) = system.star_state(&state) {
+        for (p, star) in system.star_rows(&st).iter().enumerate() {
+            let (nodes, u, w) = system.star_vectors(&st, star, p);
+            let su: f64 = u.iter().map(|v| v.abs().sum()).sum();
+            let sw: f64 = w.iter().map(|v| v.abs().sum()).sum();
+            for (x, &node) in nodes.iter().enumerate() {
+                for a in 0..3 {
+                    rows[6 * node + a] += 0.5 * (u[x][a].abs() * sw + w[x][a].abs() * su) / mass;
+                }
+            }
+        }
+    }
     rows.into_iter().fold(0.0, f64::max)
 }
 

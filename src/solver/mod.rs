@@ -7,6 +7,7 @@ pub mod ordering;
 pub mod sparse;
 pub mod statics;
 
+use crate::law::star::{Star, StarTension, StarTerm};
 use crate::law::{BondForces, BondKinematics, BondLaw, BondLoad, BondPhysics, ParticleResponse};
 use crate::specimen::Specimen;
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
@@ -170,6 +171,29 @@ pub struct System<'a> {
     /// Bonds of each particle (bond index, particle is its `i`), CSR.
     incident: Vec<(u32, bool)>,
     incident_start: Vec<usize>,
+    /// Reference stars (volume proxy and represented volume) of every
+    /// particle, when the law has a star term.
+    stars0: Vec<Star>,
+}
+
+/// The star term evaluated in one state: each bond's current length and
+/// unit direction (i → j), each particle's star, each bond's added tension.
+pub struct StarState {
+    pub lengths: Vec<f64>,
+    pub directions: Vec<Vector3<f64>>,
+    pub stars: Vec<Star>,
+    pub tensions: Vec<StarTension>,
+}
+
+/// One bond of a particle's star in the star coupling of the tangent:
+/// K += sym(U Wᵀ) with U = Σ u_b g_b, W = Σ w_b g_b, g_b = ∂L_b/∂x.
+#[derive(Debug, Clone, Copy)]
+pub struct StarRow {
+    pub bond: u32,
+    /// ∂τ_b/∂V_p [N/m³].
+    pub u: f64,
+    /// ∂V_p/∂L_b = 3 L_b² [m²].
+    pub w: f64,
 }
 
 impl<'a> System<'a> {
@@ -197,7 +221,7 @@ impl<'a> System<'a> {
                 fill[p] += 1;
             }
         }
-        System {
+        let mut system = System {
             specimen,
             law,
             physics,
@@ -206,7 +230,164 @@ impl<'a> System<'a> {
             step_duration_s: 0.0,
             incident,
             incident_start,
+            stars0: Vec::new(),
+        };
+        if law.star_term().is_some() {
+            let lengths: Vec<f64> = specimen.bonds.iter().map(|b| b.length0()).collect();
+            let v0 = system.star_volumes(&lengths);
+            let vmax = v0.iter().cloned().fold(0.0f64, f64::max);
+            // The volume a particle represents: the lattice's volume per
+            // site (the periodic box's share), less at a surface in
+            // proportion to the star it has kept.
+            let omega = match specimen.periodic {
+                Some(b) => b.x * b.y * b.z / n.max(1) as f64,
+                None => specimen
+                    .params
+                    .packing
+                    .volume_per_site(specimen.params.radius_m),
+            };
+            system.stars0 = v0
+                .iter()
+                .map(|&v| Star {
+                    volume: v,
+                    volume0: v,
+                    omega: if vmax > 0.0 { omega * v / vmax } else { 0.0 },
+                })
+                .collect();
         }
+        system
+    }
+
+    /// The bonds of particle `p`: (bond index, whether p is its `i`).
+    pub fn bonds_of(&self, p: usize) -> &[(u32, bool)] {
+        &self.incident[self.incident_start[p]..self.incident_start[p + 1]]
+    }
+
+    /// Σ L_b³ over each particle's bonds, gathered per particle in bond
+    /// order (the same bits for any thread count).
+    fn star_volumes(&self, lengths: &[f64]) -> Vec<f64> {
+        (0..self.specimen.len())
+            .into_par_iter()
+            .with_min_len(2048)
+            .map(|p| {
+                self.bonds_of(p)
+                    .iter()
+                    .map(|&(b, _)| lengths[b as usize].powi(3))
+                    .sum()
+            })
+            .collect()
+    }
+
+    /// The star term in `state` (None if the law has none).
+    pub fn star_state(&self, state: &State) -> Option<StarState> {
+        let term = self.law.star_term()?;
+        let branch: Vec<Vector3<f64>> = (0..self.specimen.bonds.len())
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|b| {
+                let bond = &self.specimen.bonds[b];
+                let r0 = bond.r0;
+                r0 + state.box_gradient * r0 + state.u[bond.j.index()] - state.u[bond.i.index()]
+            })
+            .collect();
+        let lengths: Vec<f64> = branch.iter().map(|r| r.norm()).collect();
+        let directions = branch
+            .iter()
+            .zip(&lengths)
+            .map(|(r, l)| r / *l)
+            .collect();
+        let stars: Vec<Star> = self
+            .star_volumes(&lengths)
+            .into_iter()
+            .zip(&self.stars0)
+            .map(|(v, s0)| Star { volume: v, ..*s0 })
+            .collect();
+        let tensions = (0..self.specimen.bonds.len())
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|b| {
+                let bond = &self.specimen.bonds[b];
+                term.tension(
+                    lengths[b],
+                    self.physics[b].length0,
+                    [&stars[bond.i.index()], &stars[bond.j.index()]],
+                )
+            })
+            .collect();
+        Some(StarState {
+            lengths,
+            directions,
+            stars,
+            tensions,
+        })
+    }
+
+    /// Each particle's star energy shared equally among its bonds, per bond
+    /// (None where the term has no energy): so that sums of bond energies
+    /// are the system's energy.
+    fn star_energy_per_bond(&self, term: &dyn StarTerm, st: &StarState) -> Vec<Option<f64>> {
+        let per_particle: Vec<Option<f64>> = (0..self.specimen.len())
+            .map(|p| {
+                let z = self.bonds_of(p).len();
+                term.star_energy(&st.stars[p])
+                    .map(|e| if z > 0 { e / z as f64 } else { 0.0 })
+            })
+            .collect();
+        self.specimen
+            .bonds
+            .iter()
+            .map(|b| Some(per_particle[b.i.index()]? + per_particle[b.j.index()]?))
+            .collect()
+    }
+
+    /// The star coupling of particle `p` as vectors over its star's nodes:
+    /// (nodes, U, W) with nodes[0] = p, then the other end of each bond in
+    /// bond order; its tangent is sym(U Wᵀ) on the nodes' translations.
+    pub fn star_vectors(
+        &self,
+        st: &StarState,
+        rows: &[StarRow],
+        p: usize,
+    ) -> (Vec<usize>, Vec<Vector3<f64>>, Vec<Vector3<f64>>) {
+        let mut nodes = vec![p];
+        let mut u = vec![Vector3::zeros()];
+        let mut w = vec![Vector3::zeros()];
+        for (row, &(b, is_i)) in rows.iter().zip(self.bonds_of(p)) {
+            let bond = &self.specimen.bonds[b as usize];
+            // g_b = ∂L_b/∂x: −n on i, +n on j.
+            let n = st.directions[b as usize];
+            let (at_p, other) = if is_i {
+                (-n, bond.j.index())
+            } else {
+                (n, bond.i.index())
+            };
+            u[0] += row.u * at_p;
+            w[0] += row.w * at_p;
+            nodes.push(other);
+            u.push(-row.u * at_p);
+            w.push(-row.w * at_p);
+        }
+        (nodes, u, w)
+    }
+
+    /// The star coupling of the tangent, per particle (empty without a star
+    /// term): the bonds of its star with u = ∂τ_b/∂V_p and w = ∂V_p/∂L_b.
+    pub fn star_rows(&self, st: &StarState) -> Vec<Vec<StarRow>> {
+        (0..self.specimen.len())
+            .map(|p| {
+                self.bonds_of(p)
+                    .iter()
+                    .map(|&(b, is_i)| {
+                        let l = st.lengths[b as usize];
+                        StarRow {
+                            bond: b,
+                            u: st.tensions[b as usize].d_volume[if is_i { 0 } else { 1 }],
+                            w: 3.0 * l * l,
+                        }
+                    })
+                    .collect()
+            })
+            .collect()
     }
 
     fn history_of(&self, b: usize) -> &[f64] {
@@ -228,8 +409,11 @@ impl<'a> System<'a> {
 
     /// Every bond's response, computed in parallel; the order of the output
     /// is the bond order, so results are identical for any thread count.
+    /// With a star term, each bond also carries its star tension τ_b (and the
+    /// explicit part ∂τ_b/∂L_b of the tangent); the star coupling is
+    /// [`System::star_rows`].
     pub fn responses(&self, state: &State, with_tangent: bool) -> Vec<ParticleResponse> {
-        (0..self.specimen.bonds.len())
+        let mut out: Vec<ParticleResponse> = (0..self.specimen.bonds.len())
             .into_par_iter()
             .with_min_len(1024)
             .map(|b| {
@@ -237,12 +421,39 @@ impl<'a> System<'a> {
                 self.law
                     .particle_response(&self.physics[b], &kin, self.history_of(b), with_tangent)
             })
-            .collect()
+            .collect();
+        if let (Some(term), Some(st)) = (self.law.star_term(), self.star_state(state)) {
+            let energies = self.star_energy_per_bond(term, &st);
+            out.par_iter_mut()
+                .enumerate()
+                .with_min_len(1024)
+                .for_each(|(b, r)| {
+                    let (t, n, l) = (&st.tensions[b], st.directions[b], st.lengths[b]);
+                    for a in 0..3 {
+                        r.grad[a] -= t.tension * n[a];
+                        r.grad[6 + a] += t.tension * n[a];
+                    }
+                    if with_tangent {
+                        let nn = n * n.transpose();
+                        let h = t.d_length * nn + (t.tension / l) * (Matrix3::identity() - nn);
+                        for a in 0..3 {
+                            for c in 0..3 {
+                                r.hess[(a, c)] += h[(a, c)];
+                                r.hess[(6 + a, 6 + c)] += h[(a, c)];
+                                r.hess[(a, 6 + c)] -= h[(a, c)];
+                                r.hess[(6 + a, c)] -= h[(a, c)];
+                            }
+                        }
+                    }
+                    r.energy = r.energy.zip(energies[b]).map(|(a, e)| a + e);
+                });
+        }
+        out
     }
 
     /// Every bond's forces and torques (no tangent), in parallel, in bond order.
     pub fn bond_loads(&self, state: &State) -> Vec<BondLoad> {
-        (0..self.specimen.bonds.len())
+        let mut out: Vec<BondLoad> = (0..self.specimen.bonds.len())
             .into_par_iter()
             .with_min_len(1024)
             .map(|b| {
@@ -253,7 +464,18 @@ impl<'a> System<'a> {
                         .evaluate(&self.physics[b], &kin, self.history_of(b), false),
                 )
             })
-            .collect()
+            .collect();
+        if let (Some(term), Some(st)) = (self.law.star_term(), self.star_state(state)) {
+            let energies = self.star_energy_per_bond(term, &st);
+            for (b, load) in out.iter_mut().enumerate() {
+                // A tension pulls i towards j.
+                let f = st.tensions[b].tension * st.directions[b];
+                load.force_i += f;
+                load.force_j -= f;
+                load.energy = load.energy.zip(energies[b]).map(|(a, e)| a + e);
+            }
+        }
+        out
     }
 
     /// Total stored energy [J] (None if the law has no energy).
@@ -273,8 +495,7 @@ impl<'a> System<'a> {
             .with_min_len(2048)
             .map(|p| {
                 let (mut f, mut t) = (Vector3::zeros(), Vector3::zeros());
-                for &(b, is_i) in &self.incident[self.incident_start[p]..self.incident_start[p + 1]]
-                {
+                for &(b, is_i) in self.bonds_of(p) {
                     let r = &responses[b as usize];
                     if is_i {
                         f += r.force_i();
@@ -329,6 +550,45 @@ impl<'a> System<'a> {
         } else {
             unbal
         }
+    }
+
+    /// The whole tangent ∂²E/∂q² as a dense 6n × 6n matrix (q = (u, ω) per
+    /// particle, rotations unscaled), for checks on small specimens: the
+    /// bonds' blocks plus the star coupling Σ_p U_p W_pᵀ, which is `exact`
+    /// (not symmetrised; the Jacobian of the forces of a term without an
+    /// energy) or its symmetric part, as the static solver uses it.
+    pub fn dense_tangent(&self, state: &State, exact: bool) -> nalgebra::DMatrix<f64> {
+        let n = self.specimen.len();
+        let mut k = nalgebra::DMatrix::<f64>::zeros(6 * n, 6 * n);
+        for (bond, r) in self.specimen.bonds.iter().zip(self.responses(state, true)) {
+            let (i, j) = (bond.i.index(), bond.j.index());
+            for a in 0..12 {
+                for c in 0..12 {
+                    let ga = if a < 6 { 6 * i + a } else { 6 * j + a - 6 };
+                    let gc = if c < 6 { 6 * i + c } else { 6 * j + c - 6 };
+                    k[(ga, gc)] += r.hess[(a, c)];
+                }
+            }
+        }
+        if let Some(st) = self.star_state(state) {
+            for (p, rows) in self.star_rows(&st).iter().enumerate() {
+                let (nodes, u, w) = self.star_vectors(&st, rows, p);
+                for (x, &nx) in nodes.iter().enumerate() {
+                    for (y, &ny) in nodes.iter().enumerate() {
+                        for a in 0..3 {
+                            for c in 0..3 {
+                                k[(6 * nx + a, 6 * ny + c)] += if exact {
+                                    u[x][a] * w[y][c]
+                                } else {
+                                    0.5 * (u[x][a] * w[y][c] + w[x][a] * u[y][c])
+                                };
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        k
     }
 
     /// Commits the history of every bond once a load step has converged.

@@ -79,6 +79,32 @@ impl StaticSolver {
                 entries.extend(block(j, i, false).into_iter().map(|e| e.1));
             }
         }
+        if system.law.star_term().is_some() {
+            // A particle's star couples every pair of its neighbours.
+            for p in 0..n {
+                let mut nodes = vec![p];
+                nodes.extend(system.bonds_of(p).iter().map(|&(b, is_i)| {
+                    let bond = &system.specimen.bonds[b as usize];
+                    if is_i {
+                        bond.j.index()
+                    } else {
+                        bond.i.index()
+                    }
+                }));
+                for &x in &nodes {
+                    for &y in &nodes {
+                        for a in 0..3 {
+                            for b in 0..3 {
+                                let (r, c) = (free_index[6 * x + a], free_index[6 * y + b]);
+                                if r != NONE && c != NONE && r >= c {
+                                    entries.push((r as usize, c as usize));
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
         let pattern = LowerPattern::from_entries(nfree, entries);
         let slots = |p: usize, q: usize, lower_only: bool| -> [u32; 36] {
             let mut s = [NONE; 36];
@@ -161,10 +187,11 @@ impl StaticSolver {
     fn cg_step(
         &mut self,
         system: &System,
+        state: &State,
         responses: &[ParticleResponse],
         rhs: &[f64],
     ) -> Result<Vec<f64>> {
-        self.assemble(system, responses);
+        self.assemble(system, state, responses);
         self.pin_local_floppy_modes();
         let max_diag = (0..self.nfree)
             .map(|c| self.values[self.pattern.col_ptr[c]])
@@ -235,8 +262,11 @@ impl StaticSolver {
         }
     }
 
-    /// Fills the tangent values in bond order (deterministic).
-    fn assemble(&mut self, system: &System, responses: &[ParticleResponse]) {
+    /// Fills the tangent values in bond order, then the star couplings in
+    /// particle order (deterministic). A star term without an energy has a
+    /// non-symmetric tangent: its symmetric part is used (Newton then
+    /// converges linearly, the residual stays exact).
+    fn assemble(&mut self, system: &System, state: &State, responses: &[ParticleResponse]) {
         self.values.iter_mut().for_each(|v| *v = 0.0);
         let s: [f64; 12] = std::array::from_fn(|k| self.scale(k));
         for (b, (bond, r)) in system.specimen.bonds.iter().zip(responses).enumerate() {
@@ -260,6 +290,29 @@ impl StaticSolver {
                 add(&self.diag_slots[i], 6, 0);
             } else {
                 add(&self.off_slots[b], 6, 0);
+            }
+        }
+        if let Some(st) = system.star_state(state) {
+            let rows = system.star_rows(&st);
+            for (p, rows) in rows.iter().enumerate() {
+                let (nodes, u, w) = system.star_vectors(&st, rows, p);
+                for (x, &nx) in nodes.iter().enumerate() {
+                    for (y, &ny) in nodes.iter().enumerate() {
+                        for a in 0..3 {
+                            for c in 0..3 {
+                                let (r, col) = (
+                                    self.free_index[6 * nx + a],
+                                    self.free_index[6 * ny + c],
+                                );
+                                if r != NONE && col != NONE && r >= col {
+                                    let slot = self.pattern.slot(r as usize, col as usize);
+                                    self.values[slot] +=
+                                        0.5 * (u[x][a] * w[y][c] + w[x][a] * u[y][c]);
+                                }
+                            }
+                        }
+                    }
+                }
             }
         }
     }
@@ -390,7 +443,7 @@ impl StaticSolver {
                 if indefinite {
                     // The iteration met an indefinite tangent: the
                     // equilibrium itself must be stable up to the tolerance.
-                    self.assemble(system, &system.responses(state, true));
+                    self.assemble(system, state, &system.responses(state, true));
                     self.pin_local_floppy_modes();
                     self.factor = Some(self.factorizer.as_ref().expect("direct path").factor(
                         &self.pattern,
@@ -412,7 +465,7 @@ impl StaticSolver {
                 let responses = system.responses(state, true);
                 let mut rhs = self.free_gradient(system, &responses);
                 rhs.iter_mut().for_each(|v| *v = -*v);
-                let delta = self.cg_step(system, &responses, &rhs)?;
+                let delta = self.cg_step(system, state, &responses, &rhs)?;
                 stats.factorizations += 1;
                 self.apply(state, &delta);
                 stats.iterations += 1;
@@ -426,7 +479,7 @@ impl StaticSolver {
                 if !need_tangent {
                     responses = system.responses(state, true);
                 }
-                self.assemble(system, &responses);
+                self.assemble(system, state, &responses);
                 self.pin_local_floppy_modes();
                 // A prestress can make a near-zero mode slightly negative
                 // (then LLᵀ refuses): Newton goes on with the exact

@@ -8,6 +8,7 @@
 
 pub mod design;
 pub mod reference;
+pub mod incompressible;
 pub mod rubber;
 pub mod tyre;
 
@@ -309,12 +310,16 @@ pub fn periodic_affine(
     Ok((f.kirchhoff_stress_pa / strain, -f.lateral_strain / strain))
 }
 
-/// Exact finite-strain Cauchy–Born theory for the same point.
+/// Exact finite-strain Cauchy–Born theory for the same point (pair laws:
+/// None for a law with a star term).
 pub fn theory_affine(
     specimen: &SpecimenParams,
     law: &dyn BondLaw,
     strain: f64,
 ) -> Option<(f64, f64)> {
+    if law.star_term().is_some() {
+        return None;
+    }
     let phys = law.physics(specimen.grown_radius(), 2.0 * specimen.radius_m);
     let (kn, ks) = law.small_strain_stiffness(&phys);
     let f = theory::uniaxial_finite(

@@ -1,9 +1,12 @@
 //! The suite any bond law must pass before a simulation with it is trusted:
-//! balance, objectivity, energy, tangent consistency, the small-strain patch
+//! balance, objectivity, energy, tangent consistency (of one bond, and of a
+//! small cluster through the engine, which is where a multibody term shows), the small-strain patch
 //! test on the periodic lattices, two-particle dynamics, agreement of the
 //! static and explicit solvers, and (where the law names an equivalent in
 //! an established code) the peers. Every check compares with an independent
 //! value: a conservation law, a symmetry, a finite difference, a closed form.
+
+mod network;
 
 use crate::experiment::{periodic, uniaxial, GripMode, TestParams};
 use crate::law::{BondKinematics, BondLaw, ParticleResponse, Vector12};
@@ -366,11 +369,9 @@ fn patch(law: &dyn BondLaw) -> Check {
             packing,
             ..SpecimenParams::default()
         };
-        let phys = law.physics(sp.grown_radius(), 2.0 * sp.radius_m);
-        let (kn, ks) = law.small_strain_stiffness(&phys);
-        let (c11, c12, c44) =
-            theory::cubic_closed_form(packing, kn, ks, packing.lattice_constant(sp.radius_m))
-                .expect("cubic");
+        let (c11, c12, c44) = theory::LawConstants::of(law, &sp)
+            .cubic(packing, packing.lattice_constant(sp.radius_m))
+            .expect("cubic");
         match periodic::run(&sp, law, 2) {
             Ok(r) => {
                 let c = r.stiffness.voigt;
@@ -385,7 +386,7 @@ fn patch(law: &dyn BondLaw) -> Check {
             }
         }
     }
-    check("patch", worst, 1e-8, format!("{note}periodic SC, BCC, FCC stiffness vs the Cauchy–Born closed form from the law's small-strain kn, ks"))
+    check("patch", worst, 1e-8, format!("{note}periodic SC, BCC, FCC stiffness vs the Cauchy–Born closed form from the law's small-strain kn, ks (and star term)"))
 }
 
 fn pair() -> Specimen {
@@ -415,7 +416,10 @@ fn period(signal: &[f64], dt: f64) -> f64 {
 fn dynamics(law: &dyn BondLaw) -> Vec<Check> {
     let s = pair();
     let mut sys = System::new(&s, law);
-    let (kn, ks) = law.small_strain_stiffness(&sys.physics[0]);
+    let (_, ks) = law.small_strain_stiffness(&sys.physics[0]);
+    // The pair's normal stiffness, star term included (a pair's stars are
+    // its one bond): the x–x entry of the reference tangent.
+    let kn = sys.dense_tangent(&State::reference(2), true)[(6, 6)];
     let opts = DynamicsOptions {
         damping: DampingKind::None,
         ..DynamicsOptions::default()
@@ -516,7 +520,8 @@ pub fn solver_agreement(law: &dyn BondLaw) -> Check {
             let (a, b) = (a.result.summary, b.result.summary);
             let v = ((a.young_modulus_pa - b.young_modulus_pa) / a.young_modulus_pa)
                 .abs()
-                .max(((a.poisson_ratio - b.poisson_ratio) / a.poisson_ratio).abs());
+                // ν relative, but not below 0.1 (a lattice with kn = ks has ν = 0).
+                .max(((a.poisson_ratio - b.poisson_ratio) / a.poisson_ratio.abs().max(0.1)).abs());
             check(
                 "solver_agreement",
                 v,
@@ -611,6 +616,7 @@ pub fn validate_law(law: &dyn BondLaw, options: &ValidateOptions) -> ValidationR
     ];
     checks.extend(energy(law, &mut g, options.cases));
     checks.push(tangent(law, &mut g, options.cases));
+    checks.extend(network::checks(law, &mut g));
     checks.push(patch(law));
     checks.extend(dynamics(law));
     checks.push(if options.solver_agreement {
