@@ -194,6 +194,14 @@ pub fn run_with_law(
             || job.lammps_central(),
         ));
     }
+    if eq.contains(&"lammps_bpm_spring_volume") {
+        rows.push(job.row(
+            "LAMMPS bpm/spring volume/factor",
+            peers::lammps_bpm().is_some(),
+            &format!("not installed: {LAMMPS_INSTALL}"),
+            || job.lammps_bpm_spring_volume(),
+        ));
+    }
     if eq.contains(&"yade_cohfrictmat") {
         rows.push(job.row(
             "YADE CohFrictMat",
@@ -329,6 +337,31 @@ impl Job<'_> {
         let peer = peers::lammps_central()
             .ok_or_else(|| Error::Solver("LAMMPS is not installed".into()))?;
         let input = peers::lammps::harmonic_gripped_input(
+            self.specimen,
+            self.law,
+            &self.probes.left_grip,
+            &self.probes.right_grip,
+            self.strain,
+            self.steps,
+        );
+        run_lammps_input(
+            &peer,
+            input,
+            self.specimen,
+            self.probes,
+            self.strain,
+            self.timeout,
+        )
+    }
+
+    /// LAMMPS 22Jul2025 with bpm/spring's volume/factor term.
+    fn lammps_bpm_spring_volume(&self) -> Result<(f64, f64, String)> {
+        let peer = peers::lammps_bpm().ok_or_else(|| {
+            Error::Solver(format!(
+                "LAMMPS with the BPM package is not installed: {LAMMPS_INSTALL}"
+            ))
+        })?;
+        let input = peers::lammps::bpm_spring_volume_gripped_input(
             self.specimen,
             self.law,
             &self.probes.left_grip,

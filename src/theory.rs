@@ -244,7 +244,8 @@ impl LawConstants {
 
     /// (C11, C12, C44) of a cubic packing in closed form.
     pub fn cubic(&self, packing: Packing, lattice_constant: f64) -> Option<(f64, f64, f64)> {
-        let (c11, c12, c44) = cubic_closed_form(packing, self.kn_total(), self.ks, lattice_constant)?;
+        let (c11, c12, c44) =
+            cubic_closed_form(packing, self.kn_total(), self.ks, lattice_constant)?;
         Some((c11 + self.star.lambda_pa, c12 + self.star.lambda_pa, c44))
     }
 

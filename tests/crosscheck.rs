@@ -141,3 +141,50 @@ fn central_bonds_match_debian_lammps_and_bcc_is_refused() {
     .unwrap_err();
     assert!(err.to_string().contains("unstable lattice"), "{err}");
 }
+
+/// LAMMPS 22Jul2025's multibody volume term (bpm/spring `volume/factor`)
+/// against our `volume_factor_bond` with ks = 0, on the stable central
+/// lattices, with a_v lowering the deviatoric stiffness (ν up) — and the
+/// surface effects of the gripped cube included (the stars of surface
+/// particles are incomplete in both codes alike).
+#[test]
+fn lammps_volume_factor_matches_volume_factor_bond() {
+    require_peers();
+    for packing in [Packing::Fcc, Packing::Hcp] {
+        for (av_over_kn_l0, strain) in [(-0.5, 1e-3), (-0.5, -1e-3), (0.5, 1e-3)] {
+            let mut e = experiment(packing, f64::INFINITY, strain);
+            e.law.name = "volume_factor_bond".into();
+            let l = law::build(&e.law).unwrap();
+            let kn = l
+                .physics(e.specimen.grown_radius(), 2.0 * e.specimen.radius_m)
+                .kn;
+            e.law.parameters.insert(
+                "volume_factor_n".into(),
+                av_over_kn_l0 * kn * 2.0 * e.specimen.radius_m,
+            );
+            let t = crosscheck::run(&e, 0.01, Duration::from_secs(600)).unwrap();
+            let row = t
+                .rows
+                .iter()
+                .find(|r| r.code.contains("volume/factor"))
+                .expect("a bpm/spring row");
+            assert!(
+                row.passed,
+                "{packing} a_v/(kn L0) {av_over_kn_l0} strain {strain}: {row:?}"
+            );
+            // The term is really on: ν differs from the plain central lattice's.
+            let plain = rubberdem::experiment::periodic::run(
+                &e.specimen,
+                law::build(&LawParams {
+                    kn_over_ks: f64::INFINITY,
+                    ..LawParams::default()
+                })
+                .unwrap()
+                .as_ref(),
+                2,
+            )
+            .unwrap();
+            assert!((row.poisson_ratio.unwrap() - plain.poisson_ratio).abs() > 0.02);
+        }
+    }
+}

@@ -208,6 +208,53 @@ pub fn harmonic_gripped_input(
     s
 }
 
+/// The gripped test with LAMMPS's multibody volume term, `bond_style
+/// bpm/spring volume/factor yes` (LAMMPS ≥ 4Feb2025): our
+/// `volume_factor_bond` with ks = 0. Coefficients k ε_c γ a_v: k = kn
+/// (force/distance: `normalize no`), ε_c unused with `break no`, no bond
+/// damping, a_v from the law's star term (its extra normal stiffness is
+/// a_v/L0). Point particles (`atom_style bond`): central forces only.
+pub fn bpm_spring_volume_gripped_input(
+    specimen: &Specimen,
+    law: &dyn BondLaw,
+    left: &[usize],
+    right: &[usize],
+    strain: f64,
+    steps: usize,
+) -> String {
+    let r = specimen.radius();
+    let p = &specimen.params;
+    let l0 = 2.0 * p.radius_m;
+    let phys = law.physics(r, l0);
+    let (kn, _) = law.small_strain_stiffness(&phys);
+    let av = law.star_term().map_or(0.0, |t| {
+        t.small_strain(
+            l0,
+            p.packing.coordination() as f64,
+            p.packing.volume_per_site(p.radius_m),
+        )
+        .extra_kn
+            * l0
+    });
+    let mut s = String::new();
+    write_atoms(
+        &mut s,
+        specimen,
+        ", bpm/spring with volume/factor",
+        "bond\nboundary s s s\ncomm_modify vel yes",
+    );
+    let _ = writeln!(s, "mass 1 {:e}", specimen.particle_mass());
+    write_bonding(&mut s, specimen);
+    let _ = writeln!(
+        s,
+        "bond_style bpm/spring volume/factor yes break no smooth no\nbond_coeff 1 {kn:e} 1.0 0.0 {av:e}"
+    );
+    let _ = writeln!(s, "create_bonds many all all 1 0.0 {:e}", p.cutoff());
+    let _ = writeln!(s, "neighbor {:e} bin", 0.1 * r);
+    write_gripped_protocol(&mut s, specimen, law, left, right, strain, steps, "nve");
+    s
+}
+
 /// Seconds per step from LAMMPS's "Loop time of T on P procs for N steps".
 pub fn loop_time_per_step(log: &str) -> Option<f64> {
     let line = log.lines().find(|l| l.starts_with("Loop time of"))?;

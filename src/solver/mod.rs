@@ -291,11 +291,7 @@ impl<'a> System<'a> {
             })
             .collect();
         let lengths: Vec<f64> = branch.iter().map(|r| r.norm()).collect();
-        let directions = branch
-            .iter()
-            .zip(&lengths)
-            .map(|(r, l)| r / *l)
-            .collect();
+        let directions = branch.iter().zip(&lengths).map(|(r, l)| r / *l).collect();
         let stars: Vec<Star> = self
             .star_volumes(&lengths)
             .into_iter()

@@ -300,10 +300,8 @@ impl StaticSolver {
                     for (y, &ny) in nodes.iter().enumerate() {
                         for a in 0..3 {
                             for c in 0..3 {
-                                let (r, col) = (
-                                    self.free_index[6 * nx + a],
-                                    self.free_index[6 * ny + c],
-                                );
+                                let (r, col) =
+                                    (self.free_index[6 * nx + a], self.free_index[6 * ny + c]);
                                 if r != NONE && col != NONE && r >= col {
                                     let slot = self.pattern.slot(r as usize, col as usize);
                                     self.values[slot] +=

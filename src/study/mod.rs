@@ -7,8 +7,8 @@
 //! is typed in (the paper's come from `reference/`).
 
 pub mod design;
-pub mod reference;
 pub mod incompressible;
+pub mod reference;
 pub mod rubber;
 pub mod tyre;
 

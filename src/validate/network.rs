@@ -170,8 +170,8 @@ pub fn checks(law: &dyn BondLaw, g: &mut Lcg) -> Vec<Check> {
     for c in 0..nd {
         let mut e = DVector::zeros(nd);
         e[c] = h / scaled(c);
-        let col = (gradient(&system, &moved(s0, &e)) - gradient(&system, &moved(s0, &(-&e))))
-            / (2.0 * h);
+        let col =
+            (gradient(&system, &moved(s0, &e)) - gradient(&system, &moved(s0, &(-&e)))) / (2.0 * h);
         fd.set_column(c, &col);
     }
     let kmax = ks.amax().max(1e-300);
