@@ -125,8 +125,13 @@ pub fn run_with_law(
     }
     let specimen = Specimen::build(&exp.specimen)?;
     let case = format!(
-        "{} {:.1}x{:.1}x{:.1} mm, kn/ks {}, strain {:+.2} %, clamped",
+        "{}{} {:.1}x{:.1}x{:.1} mm, kn/ks {}, strain {:+.2} %, clamped",
         exp.specimen.packing,
+        if law.name() == crate::law::linear_contact::NAME {
+            String::new()
+        } else {
+            format!(" {}", law.name())
+        },
         1e3 * exp.specimen.length_m,
         1e3 * exp.specimen.width_m,
         1e3 * exp.specimen.width_m,

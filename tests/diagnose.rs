@@ -534,3 +534,50 @@ fn uneven_baseline_data_gives_none() {
         "noise {noise} vs range {range}"
     );
 }
+
+#[test]
+fn finds_compressibility() {
+    // A nearly incompressible isotropic material (kn = ks plus a bulk
+    // modulus K drawn so that ν is 0.47 … 0.49): the paper's lattice can
+    // match its lateral strain only as a near-mechanism (BCC kn/ks ≈ 30 …
+    // 75, Zener ratio 20 … 50).
+    let estar = draw(71, 10e6, 30e6);
+    let nu = draw(72, 0.47, 0.49);
+    // kn = ks BCC: μ = kn/a = π R E*/(2a) (λ = 0), so K = λ = 2μν/(1 − 2ν).
+    let sp = SpecimenParams::default();
+    let a = sp.packing.lattice_constant(sp.radius_m);
+    let mu = std::f64::consts::PI * sp.grown_radius() * estar / (2.0 * a);
+    let k = 2.0 * mu * nu / (1.0 - 2.0 * nu);
+    let mut p = LawParams {
+        name: "volumetric_bond".into(),
+        estar_pa: estar,
+        kn_over_ks: 1.0,
+        ..LawParams::default()
+    };
+    p.parameters.insert("bulk_modulus_pa".into(), k);
+    let hidden = law::build(&p).unwrap();
+    let protocol: Protocol = vec![("tension", cycle(&[0.05], 40), None)];
+    let csv = generate(hidden.as_ref(), &protocol, 7, true);
+    let d = run(&csv);
+    assert_eq!(d.cause, Cause::Compressibility, "{}", d.summary);
+    let an = d.anisotropy.as_ref().unwrap();
+    assert!(an.extreme && an.baseline_zener > 10.0, "{an:?}");
+    assert!(
+        rel(d.parameters["estar_pa"], estar) < 0.05,
+        "{:?} vs {estar}",
+        d.parameters
+    );
+    assert!(
+        rel(d.parameters["bulk_modulus_pa"], k) < 0.10,
+        "{:?} vs {k}",
+        d.parameters
+    );
+    assert_eq!(d.parameters["kn_over_ks"], 1.0);
+    // The gain is not in the fitted curve (both match it within the noise)
+    // but in what the lattice is: the baseline predicts a different ν in
+    // other directions, the extension one ν everywhere.
+    assert!(
+        an.baseline_nu_111 < 0.2 && an.baseline_nu_110.1 < 0.0,
+        "{an:?}"
+    );
+}

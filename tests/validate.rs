@@ -196,8 +196,15 @@ fn energy_injecting_force_is_caught_by_the_passivity_check() {
 }
 
 #[test]
-fn wrong_tangent_entry_is_caught_by_the_tangent_check_only() {
+fn wrong_tangent_entry_is_caught_by_the_tangent_checks_only() {
+    // The one bond's tangent and the cluster's assembled tangent both see
+    // it; forces, energy and symmetry checks do not.
     let r = broken("wrong_tangent");
     let f = failed(&r);
-    assert_eq!(f, vec!["tangent".to_string()], "{:#?}", r.checks);
+    assert_eq!(
+        f,
+        vec!["tangent".to_string(), "network_tangent".to_string()],
+        "{:#?}",
+        r.checks
+    );
 }

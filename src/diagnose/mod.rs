@@ -36,6 +36,10 @@ pub enum Cause {
     RateDependence,
     Hysteresis,
     PermanentSet,
+    /// Lateral strain the pair-spring lattice matches only by an extreme
+    /// anisotropy (Zener ratio above [`ZENER_BOUND`]) or not at all: a
+    /// nearly incompressible material.
+    Compressibility,
 }
 
 impl Cause {
@@ -47,12 +51,15 @@ impl Cause {
             Cause::RateDependence => "rate_dependence",
             Cause::Hysteresis => "hysteresis",
             Cause::PermanentSet => "permanent_set",
+            Cause::Compressibility => "compressibility",
         }
     }
 }
 
-/// A law parameter: its name and the map from the unconstrained θ.
-type Parameter = (&'static str, fn(f64) -> f64);
+/// A law parameter: its name, the map from the unconstrained θ to its value
+/// at the probe E*, and whether it scales with E* (a modulus: then the
+/// fitted law's value is θ's times E*/probe, and stress stays linear in E*).
+type Parameter = (&'static str, fn(f64) -> f64, bool);
 
 /// What a model gives on the data: fitted E* [Pa], objective, predictions.
 type Evaluation = (f64, f64, Vec<(f64, f64)>);
@@ -65,6 +72,8 @@ struct Candidate {
     /// (parameter name, θ → value).
     params: &'static [Parameter],
     init: &'static [f64],
+    /// kn/ks held at this value (not fitted from the lateral strain).
+    kn_over_ks: Option<f64>,
     /// What the extension is, in words.
     what: &'static str,
 }
@@ -82,44 +91,67 @@ const CANDIDATES: &[Candidate] = &[
         law: "linear_contact",
         params: &[],
         init: &[],
+        kn_over_ks: None,
         what: "the paper's linear contact bond",
     },
     Candidate {
         cause: Cause::NonlinearElasticity,
         law: "softening_bond",
-        params: &[("saturation_stretch", exp)],
+        params: &[("saturation_stretch", exp, false)],
         init: &[-3.0],
+        kn_over_ks: None,
         what: "the whole bond softened with its energy, E = Wc ln(1 + W/Wc): smooth, reversible",
     },
     Candidate {
         cause: Cause::TensionCompressionAsymmetry,
         law: "bilinear_normal",
-        params: &[("compression_ratio", exp)],
+        params: &[("compression_ratio", exp, false)],
         init: &[0.0],
+        kn_over_ks: None,
         what: "normal stiffness kn in tension, compression_ratio x kn in compression",
     },
     Candidate {
         cause: Cause::RateDependence,
         law: "maxwell_bond",
-        params: &[("maxwell_ratio", exp), ("relaxation_time_s", exp)],
+        params: &[("maxwell_ratio", exp, false), ("relaxation_time_s", exp, false)],
         init: &[-0.7, 0.0],
+        kn_over_ks: None,
         what: "a Maxwell branch (maxwell_ratio x the bond, relaxation time) parallel to the whole bond",
     },
     Candidate {
         cause: Cause::Hysteresis,
         law: "mullins_bond",
-        params: &[("damage", sigmoid)],
+        params: &[("damage", sigmoid, false)],
         init: &[-1.0],
+        kn_over_ks: None,
         what: "Mullins softening of the whole bond below its largest past energy (damage d)",
     },
     Candidate {
         cause: Cause::PermanentSet,
         law: "plastic_bond",
-        params: &[("yield_stretch", exp), ("hardening", exp)],
+        params: &[("yield_stretch", exp, false), ("hardening", exp, false)],
         init: &[-6.0, -1.0],
+        kn_over_ks: None,
         what: "an elastoplastic normal spring (yield stretch, linear hardening)",
     },
+    Candidate {
+        cause: Cause::Compressibility,
+        law: "volumetric_bond",
+        params: &[("bulk_modulus_pa", exp, true)],
+        init: &[3.0],
+        kn_over_ks: Some(1.0),
+        what: "kn = ks (an isotropic lattice) plus a volumetric energy K Omega (ln J)^2/2 per particle: bulk modulus up by K, shear unchanged",
+    },
 ];
+
+/// Zener ratio above which a lattice's match of the lateral strain counts
+/// as an extreme anisotropy (cause `compressibility`): for BCC, kn/ks above
+/// 14.5, i.e. ν[100] above 0.45; FCC never exceeds 2 (its ν[100] ≤ 1/3).
+pub const ZENER_BOUND: f64 = 10.0;
+
+/// Lateral-strain misfit of the baseline, in noise levels, beyond which it
+/// cannot match the lateral strain at all.
+pub const LATERAL_THRESHOLD: f64 = 3.0;
 
 /// The probe E* the unit responses are computed with [Pa].
 const PROBE: f64 = 1e6;
@@ -191,6 +223,49 @@ pub struct Diagnosis {
     pub points: usize,
     /// Causes the data's protocol cannot reveal, with the reason.
     pub not_identifiable: Vec<Unidentifiable>,
+    /// How the baseline matches the lateral strain (with lateral data).
+    pub anisotropy: Option<Anisotropy>,
+}
+
+/// The baseline lattice that matches the measured lateral strain: how
+/// anisotropic it has to be, and whether it matches at all.
+#[derive(Debug, Clone, Serialize)]
+pub struct Anisotropy {
+    pub baseline_kn_over_ks: f64,
+    /// Zener ratio 2 C44/(C11 − C12) of the baseline lattice (1 = isotropic).
+    pub baseline_zener: f64,
+    /// ν along [111] and the two lateral ratios under [110] loading that the
+    /// baseline then predicts (an isotropic solid has one ν).
+    pub baseline_nu_111: f64,
+    pub baseline_nu_110: (f64, f64),
+    /// Baseline lateral-strain RMSE (held-out) over the lateral noise.
+    pub lateral_rmse_over_noise: f64,
+    /// Zener above [`ZENER_BOUND`] or lateral misfit above [`LATERAL_THRESHOLD`].
+    pub extreme: bool,
+}
+
+fn anisotropy(specimen: &SpecimenParams, base: &Fit, lateral_noise: f64) -> Option<Anisotropy> {
+    let ratio = base.parameters["kn_over_ks"];
+    let lateral = base.heldout_rmse_lateral? / lateral_noise;
+    let law = law::build(&LawParams {
+        kn_over_ks: ratio,
+        ..LawParams::default()
+    })
+    .ok()?;
+    let d = crate::experiment::periodic::check_lattice_stable(specimen, law.as_ref())
+        .and_then(|c| c.directional())
+        .ok();
+    let zener = d.as_ref().map_or(f64::INFINITY, |d| d.zener_ratio);
+    Some(Anisotropy {
+        baseline_kn_over_ks: ratio,
+        baseline_zener: zener,
+        baseline_nu_111: d.as_ref().map_or(f64::NAN, |d| d.along_111.poisson_ratio_1),
+        baseline_nu_110: d.as_ref().map_or((f64::NAN, f64::NAN), |d| {
+            (d.along_110.poisson_ratio_1, d.along_110.poisson_ratio_2)
+        }),
+        lateral_rmse_over_noise: lateral,
+        extreme: zener > ZENER_BOUND || lateral > LATERAL_THRESHOLD,
+    })
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -214,8 +289,9 @@ fn law_params(c: &Candidate, theta: &[f64], ratio: f64, estar: f64) -> LawParams
         kn_over_ks: ratio,
         ..LawParams::default()
     };
-    for ((name, f), u) in c.params.iter().zip(theta) {
-        p.parameters.insert((*name).into(), f(*u));
+    for ((name, f, modulus), u) in c.params.iter().zip(theta) {
+        let scale = if *modulus { estar / PROBE } else { 1.0 };
+        p.parameters.insert((*name).into(), scale * f(*u));
     }
     p
 }
@@ -262,7 +338,7 @@ impl Problem<'_> {
         let ratio = if self.fit_ratio {
             1.0 + x[k].exp()
         } else {
-            self.ratio
+            self.c.kn_over_ks.unwrap_or(self.ratio)
         };
         (x[..k].to_vec(), ratio)
     }
@@ -365,7 +441,7 @@ fn fit_candidate(
     noise: (f64, f64),
 ) -> Result<Fit> {
     let n = data.len();
-    let fit_ratio = data.has_lateral();
+    let fit_ratio = data.has_lateral() && c.kn_over_ks.is_none();
     let mut x0: Vec<f64> = c.init.to_vec();
     if fit_ratio {
         x0.push((ratio0 - 1.0).max(1e-3).ln());
@@ -426,7 +502,7 @@ fn fit_candidate(
         .sum::<f64>()
         / n as f64)
         .sqrt();
-    let heldout_lat = fit_ratio.then(|| {
+    let heldout_lat = data.has_lateral().then(|| {
         (rows
             .iter()
             .zip(&held)
@@ -633,11 +709,28 @@ pub fn diagnose(data: &Dataset, specimen: &SpecimenParams, law: &LawParams) -> R
     let significant = top.gain >= GAIN_THRESHOLD
         && base.heldout_rmse_pa >= NOISE_THRESHOLD * ns
         && top.delta_aic < -10.0;
+    // Compressibility is a cause of another kind: the baseline may match
+    // the data, but only as a near-mechanism. Named when no other cause is,
+    // the baseline's lattice is extreme and the isotropic volumetric
+    // extension matches the stress as well (held-out) and the lateral
+    // strain within the noise.
+    let anis = anisotropy(specimen, &base, nl);
+    let volumetric = fits.iter().find(|f| f.cause == Cause::Compressibility);
+    let compressible = match (&anis, volumetric) {
+        (Some(a), Some(v)) => {
+            a.extreme
+                && v.heldout_rmse_pa <= 1.1 * base.heldout_rmse_pa.max(ns)
+                && v.heldout_rmse_lateral.unwrap_or(f64::INFINITY) <= LATERAL_THRESHOLD * nl
+        }
+        _ => false,
+    };
     let chosen = if significant {
         fits.iter()
             .find(|f| f.cause == top.cause)
             .cloned()
             .expect("ranked fit")
+    } else if compressible {
+        volumetric.cloned().expect("volumetric fit")
     } else {
         base.clone()
     };
@@ -660,6 +753,33 @@ pub fn diagnose(data: &Dataset, specimen: &SpecimenParams, law: &LawParams) -> R
     };
     let finite_confirmation = confirm_finite(data, specimen, &base).unwrap_or_default();
     let mut summary = summary_text(&chosen, &base, &stats, significant, ns);
+    if let Some(a) = anis.as_ref().filter(|a| a.extreme) {
+        summary += &format!(
+            " The baseline matches the lateral strain only with kn/ks = {:.3}: a lattice with Zener ratio {:.1} (bound {ZENER_BOUND}; 1 = isotropic), nu[111] = {:.3} and lateral ratios {:.3} / {:.3} under [110] loading, lateral misfit {:.1} noise levels.",
+            a.baseline_kn_over_ks,
+            a.baseline_zener,
+            a.baseline_nu_111,
+            a.baseline_nu_110.0,
+            a.baseline_nu_110.1,
+            a.lateral_rmse_over_noise
+        );
+        if compressible && !significant {
+            let v = volumetric.expect("volumetric fit");
+            summary += &format!(
+                " Cause: compressibility. Extended law `{}`: {}; parameters {}. It matches the stress (held-out RMSE {:.3} vs {:.3} MPa) and the lateral strain ({:.2} noise levels) with an isotropic lattice.",
+                v.law,
+                v.extension,
+                v.parameters
+                    .iter()
+                    .map(|(k, x)| format!("{k} = {x:.4e}"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                1e-6 * v.heldout_rmse_pa,
+                1e-6 * base.heldout_rmse_pa,
+                v.heldout_rmse_lateral.unwrap_or(f64::NAN) / nl
+            );
+        }
+    }
     if !not_identifiable.is_empty() {
         summary += &format!(
             " Not identifiable with this protocol: {}.",
@@ -685,6 +805,7 @@ pub fn diagnose(data: &Dataset, specimen: &SpecimenParams, law: &LawParams) -> R
         summary,
         points: data.len(),
         not_identifiable,
+        anisotropy: anis,
     })
 }
 
@@ -731,6 +852,13 @@ fn identifiable(data: &Dataset, cause: Cause) -> std::result::Result<(), String>
                 Err(format!(
                     "needs tension and compression data ({t} and {c} points, at least 5 each)"
                 ))
+            }
+        }
+        Cause::Compressibility => {
+            if data.has_lateral() {
+                Ok(())
+            } else {
+                Err("needs lateral strain (column lateral_strain)".into())
             }
         }
         Cause::None | Cause::NonlinearElasticity => Ok(()),
@@ -839,7 +967,7 @@ fn summary_text(
             1e-6 * chosen.heldout_rmse_pa,
             base.heldout_rmse_pa / chosen.heldout_rmse_pa
         );
-    } else {
+    } else if chosen.cause == Cause::None {
         out += "Cause: none: no extension improves the held-out fit beyond the noise; the paper's model explains the data.";
     }
     out

@@ -61,6 +61,22 @@ const LEGEND: u32 = 200;
 const HEIGHT: u32 = 320;
 
 /// Number formatting for ticks: short, no trailing zeros.
+/// A tick label with as many decimals as the axis span needs to tell
+/// neighbouring ticks apart (a narrow range far from zero, e.g. 20.00 …
+/// 20.04 MPa, would otherwise repeat labels).
+fn tick(v: f64, span: f64) -> String {
+    let step = span / 8.0;
+    if step <= 0.0 || !step.is_finite() || v.abs() < 0.01 * step {
+        return short(v);
+    }
+    let decimals = (-step.log10()).ceil().max(0.0) as usize;
+    if v.abs() >= 1.0 && decimals > 2 {
+        format!("{v:.decimals$}")
+    } else {
+        short(v)
+    }
+}
+
 pub fn short(v: f64) -> String {
     if v == 0.0 {
         return "0".into();
@@ -183,7 +199,7 @@ fn draw_panel(
         .x_desc(sweep.x_label.as_str())
         .y_desc(q.label())
         .x_label_formatter(&xfmt)
-        .y_label_formatter(&|v| short(*v))
+        .y_label_formatter(&|v| tick(*v, yr.1 - yr.0))
         .light_line_style(RGBColor(240, 240, 240))
         .draw()?;
     for (x, label) in &sweep.markers_x {

@@ -78,6 +78,8 @@ pub struct Report {
     pub anisotropy: Vec<AnisotropyRow>,
     /// "Can a bonded lattice be rubber?"
     pub rubber: study::rubber::RubberLimit,
+    /// ... and with a volumetric term it can.
+    pub incompressible: study::incompressible::IncompressibleStudy,
     pub peer_cases: Vec<PeerCase>,
     pub checks: Vec<Check>,
     pub passed: bool,
@@ -104,8 +106,19 @@ fn crosscheck_cases(fidelity: Fidelity) -> Vec<Experiment> {
         e.test.measurement_sphere_diameter_m = 2e-3;
         e
     };
+    // LAMMPS's multibody volume term (bpm/spring volume/factor) on central
+    // FCC, a_v = −kn L0/2: ν up from 0.25 towards 0.41 on the lattice.
+    let mut volume_factor = case(Packing::Fcc, f64::INFINITY, 1e-3);
+    volume_factor.law.name = crate::law::volume_factor_bond::NAME.into();
+    let kn =
+        std::f64::consts::PI * volume_factor.specimen.grown_radius() * volume_factor.law.estar_pa
+            / 2.0;
+    volume_factor.law.parameters.insert(
+        "volume_factor_n".into(),
+        -0.5 * kn * 2.0 * volume_factor.specimen.radius_m,
+    );
     match fidelity {
-        Fidelity::Quick => vec![case(Packing::Bcc, 4.5, 1e-3)],
+        Fidelity::Quick => vec![case(Packing::Bcc, 4.5, 1e-3), volume_factor],
         Fidelity::Full => vec![
             case(Packing::Bcc, 4.5, 1e-3),
             case(Packing::Bcc, 4.5, -1e-3),
@@ -113,6 +126,7 @@ fn crosscheck_cases(fidelity: Fidelity) -> Vec<Experiment> {
             case(Packing::Fcc, 4.5, 1e-3),
             case(Packing::Hcp, 4.5, 1e-3),
             case(Packing::Fcc, f64::INFINITY, 1e-3),
+            volume_factor,
         ],
     }
 }
@@ -286,8 +300,14 @@ pub fn build(opts: &ReportOptions, progress: &ProgressBar) -> Result<Report> {
     });
     let anisotropy = anisotropy();
     let rubber = timed("rubber limit", &mut t, study::rubber::study)?;
+    let incompressible = timed("incompressible", &mut t, || {
+        study::incompressible::study(&so)
+    })?;
     let mut checks = closed_form_checks();
-    for s in sweeps.iter().chain([&tyre.sweep, &rubber.sweep]) {
+    for s in sweeps
+        .iter()
+        .chain([&tyre.sweep, &rubber.sweep, &incompressible.sweep])
+    {
         checks.extend(s.checks.iter().cloned());
     }
     checks.extend(inverse_checks(&inverse));
@@ -367,6 +387,7 @@ pub fn build(opts: &ReportOptions, progress: &ProgressBar) -> Result<Report> {
         inverse,
         anisotropy,
         rubber,
+        incompressible,
         peer_cases,
         checks,
         passed,
@@ -375,6 +396,62 @@ pub fn build(opts: &ReportOptions, progress: &ProgressBar) -> Result<Report> {
         timings: t,
         wall_time_s: start.elapsed().as_secs_f64(),
     })
+}
+
+/// "... and with a volumetric term it can": the extension, its
+/// calibration and its verification.
+fn incompressible_section(r: &Report, panels: &mut Vec<(String, String)>) -> Vec<Block> {
+    let s = &r.incompressible.sweep;
+    let mut b = vec![heading(
+        3,
+        "The volumetric extension: nu -> 0.5 in every direction at E = 20 MPa",
+        "incompressible",
+    )];
+    b.push(Block::Paragraph(format!(
+        "Two star (multibody) terms on the particles' bond stars, each a bond law of its own (one file each): `volumetric_bond`, an energy K Omega (ln J)^2 / 2 per particle with J the ratio of its star volume sum(L^3) now to its reference (hyperelastic, symmetric tangent); and `volume_factor_bond`, LAMMPS bpm/spring's `volume/factor` force a_v (L/L0 - ((Vi + Vj)/(V0i + V0j))^(1/3)) (Clemmer, Monti & Lechman 2024), a force law without an energy. With kn = ks every packing is isotropic with nu = 0; the energy form adds exactly K to the bulk modulus and nothing to the shear moduli, so nu is set anywhere in [0, 0.5) while staying isotropic. The LAMMPS form acts on the deviatoric bond strain only: a_v = -(kn - ks) L0 makes the lattice isotropic while kn carries the volume. Setup: {} ({:.1} s).",
+        s.setup, s.wall_time_s
+    )));
+    b.push(figure(s, panels));
+    b.push(Block::List(s.findings.clone()));
+    b.push(Block::Table {
+        id: "table-incompressible".into(),
+        caption: "Calibrated to E = 20 MPa and the target nu on the periodic cell (each row's law then run on the cell): both forms, every packing".into(),
+        header: ["packing", "law", "target nu", "E* [MPa]", "kn/ks", "volumetric parameter", "nu [100]", "nu [110] to [001] / [1-10]", "nu [111]", "E [111] [MPa]", "Zener", "K/G"]
+            .iter()
+            .map(|x| x.to_string())
+            .collect(),
+        rows: r
+            .incompressible
+            .calibrations
+            .iter()
+            .map(|c| {
+                let d = &c.directional;
+                let param = c
+                    .law
+                    .parameters
+                    .iter()
+                    .map(|(k, v)| format!("{k} = {v:.4e}"))
+                    .collect::<Vec<_>>()
+                    .join(", ");
+                vec![
+                    c.packing.name().to_uppercase(),
+                    c.form.law_name().to_string(),
+                    format!("{}", c.target_poisson_ratio),
+                    format!("{:.4}", 1e-6 * c.law.estar_pa),
+                    format!("{:.4}", c.law.kn_over_ks),
+                    param,
+                    f4(d.along_100.poisson_ratio_1),
+                    format!("{} / {}", f4(d.along_110.poisson_ratio_1), f4(d.along_110.poisson_ratio_2)),
+                    f4(d.along_111.poisson_ratio_1),
+                    format!("{:.4}", 1e-6 * d.along_111.young_modulus_pa),
+                    format!("{:.6}", d.zener_ratio),
+                    format!("{:.2}", d.bulk_over_shear),
+                ]
+            })
+            .collect(),
+    });
+    b.push(Block::Paragraph("Verified: the periodic stiffness of both forms equals their closed forms (C += lambda_v delta_ij delta_kl plus the LAMMPS form's extra normal stiffness a_v/L0) on SC, BCC, FCC and HCP to 1e-9 (tests/volumetric.rs, validate-law's patch test); `volumetric_bond` passes the whole validate-law suite at the calibrated parameters, including the cluster checks a multibody term needs (balance, objectivity, energy gradient, assembled tangent vs finite differences, zero work around a closed loop); `volume_factor_bond` passes balance, objectivity and the tangent but does work around a closed loop of a cluster with surfaces (no energy: the static solver uses its symmetric tangent); explicit dynamics equals statics; LAMMPS 22Jul2025 `bond_style bpm/spring volume/factor yes` runs the same gripped FCC cube as `volume_factor_bond` with ks = 0 (crosscheck table above).".into()));
+    b
 }
 
 /// The diagnosis of the reconstructed tyre curve (the paper's specimen
@@ -1179,6 +1256,7 @@ pub fn document(r: &Report) -> (String, Vec<Block>, Vec<(String, String)>) {
             })
             .collect(),
     });
+    b.extend(incompressible_section(r, &mut panels));
     b.extend(discrepancies(r));
     b.push(heading(2, "Versions, machine and run time", "versions"));
     let mut rows = vec![vec!["rubberdem".to_string(), r.version.to_string()]];

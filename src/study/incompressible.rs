@@ -148,3 +148,228 @@ pub fn calibrate(
         directional,
     })
 }
+
+/// The gripped 10 mm cube with a calibrated law.
+#[derive(Debug, Clone, Serialize)]
+pub struct FiniteCube {
+    pub grips: crate::experiment::GripMode,
+    pub radius_m: f64,
+    pub particles: usize,
+    /// Sphere stress over the sphere's own strain [Pa] (the material's E
+    /// where the grips leave the centre uniform).
+    pub young_modulus_pa: f64,
+    /// ν by eq. 2 (mid-length width).
+    pub poisson_ratio: f64,
+    /// ν from the measurement sphere's own strains.
+    pub poisson_ratio_sphere: f64,
+}
+
+/// The report's part: directional ν of BCC at E = 20 MPa with pair springs
+/// only (kn/ks chosen for ν[100]) and with the volumetric term (calibrated),
+/// the calibration table, the finite cube, and their checks.
+#[derive(Debug, Clone, Serialize)]
+pub struct IncompressibleStudy {
+    pub sweep: super::Sweep,
+    pub calibrations: Vec<Calibration>,
+    pub finite: Vec<FiniteCube>,
+}
+
+fn finite_cube(
+    law: &LawParams,
+    radius_m: f64,
+    grips: crate::experiment::GripMode,
+) -> Result<FiniteCube> {
+    let sp = SpecimenParams {
+        radius_m,
+        ..SpecimenParams::default()
+    };
+    let test = crate::experiment::TestParams {
+        strain: 1e-3,
+        steps: 1,
+        unload: false,
+        grips,
+        measurement_sphere_diameter_m: 6e-3,
+        breakpoints: Vec::new(),
+        strain_rate_per_s: 0.0,
+    };
+    let f = super::finite(&sp, law, &test)?;
+    let s = f.summary;
+    Ok(FiniteCube {
+        grips,
+        radius_m,
+        particles: f.particles,
+        young_modulus_pa: s.young_modulus_sphere_strain_pa,
+        poisson_ratio: s.poisson_ratio,
+        poisson_ratio_sphere: 0.5 * (s.poisson_ratio_sphere_y + s.poisson_ratio_sphere_z),
+    })
+}
+
+pub fn study(options: &super::StudyOptions) -> Result<IncompressibleStudy> {
+    use super::{Check, Point, Series, SeriesKind, Sweep};
+    use crate::experiment::GripMode;
+    let start = std::time::Instant::now();
+    let e_target = 20e6;
+    let mut sweep = Sweep::new(
+        "incompressible",
+        "BCC at E = 20 MPa: Poisson's ratios by direction, pair springs alone vs with the volumetric term",
+        "target nu along [100] [-]",
+        1.0,
+        format!(
+            "pair springs: kn/ks = (1 + nu)/(1 - 2 nu) (exact theory); volumetric_bond: kn = ks, K calibrated on the periodic cell; finite: 10 mm cube, R = {} mm, sliding grips, 0.1 % tension",
+            1e3 * options.sweep_radius()
+        ),
+    );
+    let xs = [0.0, 0.1, 0.2, 0.3, 0.4, 0.45, 0.48, 0.49, 0.495, 0.499];
+    let labels = ["[100]", "[110]->[001]", "[110]->[1-10]", "[111]"];
+    let pick = |d: &Directional| {
+        [
+            d.along_100.poisson_ratio_1,
+            d.along_110.poisson_ratio_1,
+            d.along_110.poisson_ratio_2,
+            d.along_111.poisson_ratio_1,
+        ]
+    };
+    let nu_point = |x: f64, nu: f64| Point {
+        x,
+        poisson_ratio: Some(nu),
+        ..Point::default()
+    };
+    let mut pair: Vec<Vec<Point>> = vec![Vec::new(); 4];
+    let mut vol: Vec<Vec<Point>> = vec![Vec::new(); 4];
+    let mut worst_min = 0.0f64;
+    for &x in &xs {
+        let d = super::rubber::directional(Packing::Bcc, (1.0 + x) / (1.0 - 2.0 * x))?;
+        for (k, nu) in pick(&d).into_iter().enumerate() {
+            pair[k].push(nu_point(x, nu));
+        }
+        let c = calibrate(Packing::Bcc, VolumetricForm::Energy, e_target, x)?;
+        for (k, nu) in pick(&c.directional).into_iter().enumerate() {
+            vol[k].push(Point {
+                young_modulus_pa: Some(c.directional.along_100.young_modulus_pa),
+                ..nu_point(x, nu)
+            });
+        }
+        worst_min = worst_min.max(x - c.min_poisson_ratio);
+    }
+    for (k, l) in labels.iter().enumerate() {
+        sweep.series.push(Series::new(
+            format!("{l} pair springs"),
+            SeriesKind::Theory,
+            pair[k].clone(),
+        ));
+        sweep.series.push(Series::new(
+            format!("{l} volumetric"),
+            SeriesKind::Periodic,
+            vol[k].clone(),
+        ));
+    }
+    sweep.checks.push(Check::new(
+        "incompressible: BCC volumetric_bond calibrated to nu 0 ... 0.499: target - smallest directional nu",
+        worst_min.max(0.0),
+        0.0,
+        1e-9,
+    ));
+    // Calibrations: every packing and both forms at 0.49, BCC up to 0.499.
+    let mut calibrations = Vec::new();
+    for form in [VolumetricForm::Energy, VolumetricForm::VolumeFactor] {
+        for packing in [Packing::Sc, Packing::Bcc, Packing::Fcc, Packing::Hcp] {
+            calibrations.push(calibrate(packing, form, e_target, 0.49)?);
+        }
+    }
+    for nu in [0.495, 0.499] {
+        calibrations.push(calibrate(
+            Packing::Bcc,
+            VolumetricForm::Energy,
+            e_target,
+            nu,
+        )?);
+    }
+    for c in &calibrations {
+        // The closed form of the calibrated law, independent of the cell.
+        let sp = spec(c.packing);
+        let l = law::build(&c.law)?;
+        let (stiff, _) = crate::theory::LawConstants::of(l.as_ref(), &sp).lattice(&sp);
+        let u = stiff.uniaxial_x()?;
+        sweep.checks.push(Check::new(
+            format!(
+                "incompressible: {} {} at nu {}: closed-form E of the calibrated law vs 20 MPa",
+                c.packing.name().to_uppercase(),
+                c.form.law_name(),
+                c.target_poisson_ratio
+            ),
+            u.young_modulus_pa,
+            e_target,
+            1e-8,
+        ));
+        sweep.checks.push(Check::new(
+            format!(
+                "incompressible: {} {} at nu {}: Zener ratio of the periodic cell",
+                c.packing.name().to_uppercase(),
+                c.form.law_name(),
+                c.target_poisson_ratio
+            ),
+            c.directional.zener_ratio,
+            1.0,
+            1e-6,
+        ));
+    }
+    // The finite cube at 0.3, 0.45, 0.49 (sliding), and clamped at 0.49.
+    let mut finite = Vec::new();
+    let mut fin_points = Vec::new();
+    for x in [0.3, 0.45, 0.49] {
+        let c = calibrate(Packing::Bcc, VolumetricForm::Energy, e_target, x)?;
+        let f = finite_cube(&c.law, options.sweep_radius(), GripMode::Sliding)?;
+        fin_points.push(Point {
+            young_modulus_pa: Some(f.young_modulus_pa),
+            ..nu_point(x, f.poisson_ratio)
+        });
+        sweep.checks.push(Check::new(
+            format!(
+                "incompressible: finite 10 mm BCC cube (sliding grips) at calibrated nu {x}: nu by eq. 2 (tolerance 0.01 absolute)"
+            ),
+            f.poisson_ratio - x,
+            0.0,
+            0.01,
+        ));
+        finite.push(f);
+    }
+    let c49 = calibrate(Packing::Bcc, VolumetricForm::Energy, e_target, 0.49)?;
+    let clamped = finite_cube(&c49.law, options.sweep_radius(), GripMode::Clamped)?;
+    sweep.series.push(Series::new(
+        "finite cube, sliding grips (eq. 2)",
+        SeriesKind::Finite,
+        fin_points,
+    ));
+    let d49 = super::rubber::directional(Packing::Bcc, 74.5)?;
+    sweep.findings.push(format!(
+        "Pair springs alone reach nu[100] = 0.49 only at kn/ks = 74.5, where nu[111] = {:.3} and the [110] lateral ratios are {:.3} and {:.3} (Zener {:.1}); with the volumetric term (kn = ks, K = {:.1} MPa, E* = {:.2} MPa) every direction has nu = {:.4} and E = {:.3} MPa, Zener {:.6}, K/G {:.2}.",
+        d49.along_111.poisson_ratio_1,
+        d49.along_110.poisson_ratio_1,
+        d49.along_110.poisson_ratio_2,
+        d49.zener_ratio,
+        1e-6 * c49.law.parameters["bulk_modulus_pa"],
+        1e-6 * c49.law.estar_pa,
+        c49.min_poisson_ratio,
+        1e-6 * c49.directional.along_100.young_modulus_pa,
+        c49.directional.zener_ratio,
+        c49.directional.bulk_over_shear
+    ));
+    if let Some(f) = finite.last() {
+        sweep.findings.push(format!(
+            "The finite 10 mm cube ({} spheres, sliding grips) at the nu = 0.49 calibration: nu by eq. 2 = {:.4}, sphere nu {:.4}, E (sphere stress / sphere strain) {:.3} MPa. With clamped grips the same material gives nu by eq. 2 = {:.4} (sphere {:.4}): a nearly incompressible block whose ends cannot contract must narrow more at mid-length (barrelling inwards), so eq. 2 on a clamped specimen over-reads nu for rubber-like materials.",
+            f.particles,
+            f.poisson_ratio,
+            f.poisson_ratio_sphere,
+            1e-6 * f.young_modulus_pa,
+            clamped.poisson_ratio,
+            clamped.poisson_ratio_sphere
+        ));
+    }
+    finite.push(clamped);
+    sweep.wall_time_s = start.elapsed().as_secs_f64();
+    Ok(IncompressibleStudy {
+        sweep,
+        calibrations,
+        finite,
+    })
+}
