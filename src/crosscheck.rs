@@ -155,7 +155,8 @@ pub fn run_with_law(
         passed: true,
         status: "reference".into(),
     }];
-    if let Ok(p) = periodic::run(&exp.specimen, law, 2) {
+    let ours_periodic = periodic::run(&exp.specimen, law, 2);
+    if let Ok(p) = &ours_periodic {
         rows.push(Row {
             code: "exact theory (infinite lattice)".into(),
             version: String::new(),
@@ -168,6 +169,7 @@ pub fn run_with_law(
             status: "theory: an infinite lattice, not the gripped specimen (not compared)".into(),
         });
     }
+    rows.extend(periodic_rows(exp, law, &ours_periodic, tolerance, timeout));
     let probes = &ours.probes;
     let steps = relax_steps(specimen.len());
     let strain = exp.test.strain;
@@ -418,6 +420,201 @@ impl Job<'_> {
         let (e, nu) = measured(self.probes, &pos, 0.5 * (fl - fr), self.strain);
         Ok((e, nu, "YADE 2023.02a".into()))
     }
+}
+
+/// What a peer's periodic cell gives: E and ν along x from its normal
+/// stiffness block, or the zero-energy strain it found; and its largest
+/// residual force component.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PeriodicPeer {
+    pub young_modulus_pa: f64,
+    pub poisson_ratio: f64,
+    /// A strain that costs no energy (C11 = C12, or C66 = 0), if any.
+    pub zero_mode: Option<String>,
+    pub fmax_n: f64,
+}
+
+/// E, ν along x from the four states of the periodic protocol: the 3×3
+/// normal block C (column k = σ/ε_k, symmetrised) and C66, inverted for
+/// uniaxial stress (E = 1/S11, ν = −(S12 + S13)/(2 S11)).
+pub fn periodic_from_states(states: &[(String, f64, [f64; 4], f64)]) -> Result<PeriodicPeer> {
+    let get = |name: &str| {
+        states
+            .iter()
+            .find(|s| s.0 == name)
+            .ok_or_else(|| Error::Solver(format!("the peer printed no '{name}' state")))
+    };
+    let mut c = nalgebra::Matrix3::zeros();
+    let mut fmax = 0.0f64;
+    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+        let (_, e, sig, f) = get(axis)?;
+        fmax = fmax.max(*f);
+        for r in 0..3 {
+            c[(r, k)] = sig[r] / e;
+        }
+    }
+    let c = 0.5 * (c + c.transpose());
+    let (_, g, sig, f) = get("xy")?;
+    fmax = fmax.max(*f);
+    let c66 = sig[3] / g;
+    let eig = c.symmetric_eigen().eigenvalues;
+    let (lo, hi) = (eig.min(), eig.max().max(c66));
+    // A zero mode measured at finite strain keeps an O(strain) stiffness
+    // (the prestressed geometry): the threshold scales with it.
+    let emax = states.iter().map(|s| s.1.abs()).fold(0.0, f64::max);
+    let tiny = (10.0 * emax).max(1e-6) * hi;
+    let zero_mode = if lo < tiny {
+        Some(format!(
+            "a volume-preserving normal strain costs no energy (normal-block eigenvalue {lo:.3e} Pa vs {hi:.3e} Pa)"
+        ))
+    } else if c66 < tiny {
+        Some(format!(
+            "a shear strain costs no energy (C66 = {c66:.3e} Pa vs {hi:.3e} Pa)"
+        ))
+    } else {
+        None
+    };
+    let (e, nu) = match (zero_mode.is_none(), c.try_inverse()) {
+        (true, Some(s)) => (1.0 / s[(0, 0)], -0.5 * (s[(0, 1)] + s[(0, 2)]) / s[(0, 0)]),
+        _ => (f64::NAN, f64::NAN),
+    };
+    Ok(PeriodicPeer {
+        young_modulus_pa: e,
+        poisson_ratio: nu,
+        zero_mode,
+        fmax_n: fmax,
+    })
+}
+
+/// Box strain of the peers' periodic cells: small, so that their Cauchy
+/// stress at finite strain differs from the small-strain theory by
+/// O(strain) (2.4e-4 for FCC here), far inside the tolerance.
+pub const PERIODIC_STRAIN: f64 = 1e-4;
+
+/// The periodic cell in each LAMMPS the law has an equivalent in, against
+/// rubberdem's periodic cell; where ours finds the lattice unstable, the
+/// peer must find a zero-energy strain too.
+fn periodic_rows(
+    exp: &Experiment,
+    law: &dyn BondLaw,
+    ours: &Result<periodic::PeriodicResult>,
+    tolerance: f64,
+    timeout: Duration,
+) -> Vec<Row> {
+    let eq = law.peer_equivalents();
+    let case = format!(
+        "{} periodic, 3 cells, kn/ks {}, box strain {:.0e}",
+        exp.specimen.packing, exp.law.kn_over_ks, PERIODIC_STRAIN
+    );
+    let mut rows = Vec::new();
+    for (name, central, installed, install) in [
+        (
+            "LAMMPS bpm/rotational (periodic)",
+            false,
+            eq.contains(&"lammps_bpm_rotational") && peers::lammps_bpm().is_some(),
+            format!("not installed: {LAMMPS_INSTALL}"),
+        ),
+        (
+            "LAMMPS harmonic (periodic, central)",
+            true,
+            eq.contains(&"lammps_harmonic") && peers::lammps_central().is_some(),
+            "not installed: apt-get install -y lammps".to_string(),
+        ),
+    ] {
+        let wanted = if central {
+            eq.contains(&"lammps_harmonic")
+        } else {
+            eq.contains(&"lammps_bpm_rotational")
+        };
+        if !wanted {
+            continue;
+        }
+        if !installed {
+            rows.push(missing(name, &case, install));
+            continue;
+        }
+        let peer = lammps_periodic(&exp.specimen, law, 3, PERIODIC_STRAIN, central, timeout);
+        rows.push(match (peer, ours) {
+            (Err(e), _) => missing(name, &case, e.to_string()),
+            (Ok((p, version)), Ok(o)) => match &p.zero_mode {
+                None => compare(
+                    name,
+                    version,
+                    &case,
+                    p.young_modulus_pa,
+                    p.poisson_ratio,
+                    (o.young_modulus_pa, o.poisson_ratio),
+                    tolerance,
+                ),
+                Some(m) => Row {
+                    status: format!("peer finds {m}, rubberdem a stable lattice"),
+                    ..missing(name, &case, String::new())
+                },
+            },
+            (Ok((p, version)), Err(e)) => Row {
+                code: name.into(),
+                version,
+                case: case.clone(),
+                young_modulus_pa: None,
+                poisson_ratio: None,
+                rel_diff_e: None,
+                rel_diff_nu: None,
+                passed: p.zero_mode.is_some(),
+                status: match &p.zero_mode {
+                    Some(m) => format!("unstable in both: peer finds {m}; rubberdem: {e}"),
+                    None => format!("peer finds a stable lattice, rubberdem: {e}"),
+                },
+            },
+        });
+    }
+    rows
+}
+
+/// The periodic cell of `cells`³ conventional cells in LAMMPS: BPM
+/// (bpm/rotational) or central (Debian's, harmonic) — which one by
+/// `central` — at box strain `strain`.
+pub fn lammps_periodic(
+    params: &crate::specimen::SpecimenParams,
+    law: &dyn BondLaw,
+    cells: usize,
+    strain: f64,
+    central: bool,
+    timeout: Duration,
+) -> Result<(PeriodicPeer, String)> {
+    let cell = Specimen::build_periodic(params, cells)?;
+    let (peer, input) = if central {
+        (
+            peers::lammps_central().ok_or_else(|| {
+                Error::Solver("LAMMPS is not installed: apt-get install -y lammps".into())
+            })?,
+            peers::lammps::harmonic_periodic_input(&cell, law, strain, 4000),
+        )
+    } else {
+        (
+            peers::lammps_bpm().ok_or_else(|| {
+                Error::Solver(format!(
+                    "LAMMPS with the BPM package is not installed: {LAMMPS_INSTALL}"
+                ))
+            })?,
+            peers::lammps::bpm_periodic_input(&cell, law, strain, 4000),
+        )
+    };
+    let dir = tempfile::tempdir().map_err(|source| Error::Io {
+        path: "temporary folder".into(),
+        source,
+    })?;
+    std::fs::write(dir.path().join("in.periodic"), input).map_err(|source| Error::Io {
+        path: "in.periodic".into(),
+        source,
+    })?;
+    let out = peers::run(
+        &peer,
+        &["-in", "in.periodic", "-log", "none"],
+        dir.path(),
+        timeout,
+    )?;
+    let states = peers::lammps::parse_periodic(&out);
+    Ok((periodic_from_states(&states)?, lammps_version(&out)))
 }
 
 /// The peer inputs of `exp`'s gripped test, as (file name, text): what

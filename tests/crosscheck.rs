@@ -56,6 +56,12 @@ fn peers_agree_with_rubberdem_on_every_case() {
                     Duration::from_secs(600),
                 )
                 .unwrap();
+                // The periodic cell runs in LAMMPS too, beside the gripped cube.
+                assert!(
+                    t.rows.iter().any(|r| r.code.contains("(periodic)")),
+                    "{:#?}",
+                    t.rows
+                );
                 for r in t
                     .rows
                     .iter()
@@ -140,6 +146,48 @@ fn central_bonds_match_debian_lammps_and_bcc_is_refused() {
     )
     .unwrap_err();
     assert!(err.to_string().contains("unstable lattice"), "{err}");
+    // The peer shows it too: Debian LAMMPS's periodic BCC and SC cells with
+    // harmonic bonds have a strain that costs no energy (BCC a normal one,
+    // SC a shear), FCC and HCP none — as rubberdem's periodic cell says.
+    for (packing, mode) in [
+        (Packing::Bcc, Some("normal strain")),
+        (Packing::Sc, Some("shear strain")),
+        (Packing::Fcc, None),
+        (Packing::Hcp, None),
+    ] {
+        let sp = SpecimenParams {
+            packing,
+            ..SpecimenParams::default()
+        };
+        let law = law::build(&LawParams {
+            kn_over_ks: f64::INFINITY,
+            ..LawParams::default()
+        })
+        .unwrap();
+        let (peer, _) = crosscheck::lammps_periodic(
+            &sp,
+            law.as_ref(),
+            3,
+            crosscheck::PERIODIC_STRAIN,
+            true,
+            Duration::from_secs(600),
+        )
+        .unwrap();
+        let ours = rubberdem::experiment::periodic::run(&sp, law.as_ref(), 2);
+        match mode {
+            Some(m) => {
+                let z = peer.zero_mode.as_deref().unwrap_or("");
+                assert!(z.contains(m), "{packing}: {peer:?}");
+                assert!(ours.unwrap_err().to_string().contains("unstable lattice"));
+            }
+            None => {
+                let o = ours.unwrap();
+                assert!(peer.zero_mode.is_none(), "{packing}: {peer:?}");
+                assert!((peer.young_modulus_pa / o.young_modulus_pa - 1.0).abs() < 0.01);
+                assert!((peer.poisson_ratio / o.poisson_ratio - 1.0).abs() < 0.01);
+            }
+        }
+    }
 }
 
 /// LAMMPS 22Jul2025's multibody volume term (bpm/spring `volume/factor`)

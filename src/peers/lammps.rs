@@ -22,11 +22,24 @@ fn write_atoms(s: &mut String, specimen: &Specimen, what: &str, style: &str) {
         specimen.len()
     );
     let _ = writeln!(s, "units si\natom_style {style}");
-    let _ = writeln!(
-        s,
-        "region box block 0 {:e} 0 {:e} 0 {:e}",
-        p.length_m, p.width_m, p.width_m
-    );
+    match specimen.periodic {
+        // A periodic cell: a (zero-tilt) triclinic box, so that a shear
+        // strain can be applied by its tilt.
+        Some(b) => {
+            let _ = writeln!(
+                s,
+                "region box prism 0 {:.15e} 0 {:.15e} 0 {:.15e} 0 0 0",
+                b.x, b.y, b.z
+            );
+        }
+        None => {
+            let _ = writeln!(
+                s,
+                "region box block 0 {:e} 0 {:e} 0 {:e}",
+                p.length_m, p.width_m, p.width_m
+            );
+        }
+    }
     let _ = writeln!(
         s,
         "create_box 1 box bond/types 1 extra/bond/per/atom 16 extra/special/per/atom 64"
@@ -60,7 +73,8 @@ pub fn bpm_timing_input(specimen: &Specimen, law: &dyn BondLaw, steps: usize, dt
     s
 }
 
-/// The specimen with bpm/rotational bonds, ready to run.
+/// The specimen with bpm/rotational bonds, ready to run (periodic if the
+/// specimen is).
 fn bpm_specimen(specimen: &Specimen, law: &dyn BondLaw) -> String {
     let r = specimen.radius();
     let phys = law.physics(r, 2.0 * specimen.params.radius_m);
@@ -71,7 +85,11 @@ fn bpm_specimen(specimen: &Specimen, law: &dyn BondLaw) -> String {
         &mut s,
         specimen,
         "",
-        "bpm/sphere\nboundary s s s\nnewton on off\ncomm_modify vel yes",
+        if specimen.periodic.is_some() {
+            "bpm/sphere\nboundary p p p\nnewton on off\ncomm_modify vel yes"
+        } else {
+            "bpm/sphere\nboundary s s s\nnewton on off\ncomm_modify vel yes"
+        },
     );
     let _ = writeln!(
         s,
@@ -188,12 +206,24 @@ pub fn harmonic_gripped_input(
     strain: f64,
     steps: usize,
 ) -> String {
+    let mut s = harmonic_specimen(specimen, law);
+    write_gripped_protocol(&mut s, specimen, law, left, right, strain, steps, "nve");
+    s
+}
+
+/// The specimen with harmonic (central) bonds, ready to run.
+fn harmonic_specimen(specimen: &Specimen, law: &dyn BondLaw) -> String {
     let r = specimen.radius();
     let phys = law.physics(r, 2.0 * specimen.params.radius_m);
     let (kn, _) = law.small_strain_stiffness(&phys);
     let p = &specimen.params;
     let mut s = String::new();
-    write_atoms(&mut s, specimen, ", central bonds", "bond\nboundary s s s");
+    let style = if specimen.periodic.is_some() {
+        "bond\nboundary p p p"
+    } else {
+        "bond\nboundary s s s"
+    };
+    write_atoms(&mut s, specimen, ", central bonds", style);
     let _ = writeln!(s, "mass 1 {:e}", specimen.particle_mass());
     write_bonding(&mut s, specimen);
     let _ = writeln!(
@@ -204,7 +234,6 @@ pub fn harmonic_gripped_input(
     );
     let _ = writeln!(s, "create_bonds many all all 1 0.0 {:e}", p.cutoff());
     let _ = writeln!(s, "neighbor {:e} bin", 0.1 * r);
-    write_gripped_protocol(&mut s, specimen, law, left, right, strain, steps, "nve");
     s
 }
 
@@ -253,6 +282,109 @@ pub fn bpm_spring_volume_gripped_input(
     let _ = writeln!(s, "neighbor {:e} bin", 0.1 * r);
     write_gripped_protocol(&mut s, specimen, law, left, right, strain, steps, "nve");
     s
+}
+
+/// The periodic-cell protocol: from the bonded reference state, four
+/// strain states of size `strain` applied to the box with the atoms
+/// remapped affinely (xx, then yy, zz and the xy tilt, each from the
+/// reference), each relaxed by damped dynamics at fixed box (the internal
+/// relaxation HCP needs; Bravais lattices stay affine) and measured by the
+/// virial stress (σ = −p). Prints one `RUBBERDEM_PERIODIC` line per state:
+/// the state, the box strain it realised, σxx σyy σzz σxy, and fmax.
+fn write_periodic_protocol(
+    s: &mut String,
+    specimen: &Specimen,
+    law: &dyn BondLaw,
+    strain: f64,
+    steps: usize,
+    integrator: &str,
+) {
+    let b = specimen.periodic.expect("a periodic specimen");
+    let m = specimen.particle_mass();
+    let kn = law
+        .physics(specimen.radius(), 2.0 * specimen.params.radius_m)
+        .kn;
+    let dt = 0.2 * (m / kn).sqrt();
+    let gamma = 0.5 * (m * kn).sqrt();
+    let _ = writeln!(s, "timestep {dt:e}\nvelocity all set 0 0 0\nrun 0");
+    let _ = writeln!(s, "fix 1 all {integrator}\nfix 2 all viscous {gamma:e}");
+    if integrator == "nve/bpm/sphere" {
+        // Rotations relax too (a shear turns the particles).
+        let r = specimen.radius();
+        let _ = writeln!(s, "fix 3 all viscous/sphere {:e}", gamma * r * r);
+    }
+    // The stress components on every thermo line: older LAMMPS evaluates
+    // them between runs only if the last run's thermo output needed them.
+    let _ = writeln!(
+        s,
+        "thermo_style custom step pxx pyy pzz pxy fmax\nthermo_modify format float %.15e\nthermo {}",
+        steps.max(1)
+    );
+    let measure = |s: &mut String, state: &str, realised: &str| {
+        let _ = writeln!(s, "run {steps}\nvelocity all set 0 0 0\nrun 0");
+        let _ = writeln!(
+            s,
+            "print \"RUBBERDEM_PERIODIC {state} {realised} $(-pxx:%.15e) $(-pyy:%.15e) $(-pzz:%.15e) $(-pxy:%.15e) $(fmax:%.15e)\""
+        );
+    };
+    let f = 1.0 + strain;
+    for (k, axis) in ["x", "y", "z"].iter().enumerate() {
+        let len = [b.x, b.y, b.z][k];
+        let _ = writeln!(s, "change_box all {axis} scale {f:.15e} remap units box");
+        measure(s, axis, &format!("$(l{axis}/{len:.15e}-1:%.15e)"));
+        let _ = writeln!(
+            s,
+            "change_box all {axis} scale {:.15e} remap units box",
+            1.0 / f
+        );
+    }
+    // Engineering shear γ_xy = xy tilt / ly.
+    let _ = writeln!(
+        s,
+        "change_box all xy final {:.15e} remap units box",
+        strain * b.y
+    );
+    measure(s, "xy", &format!("$(xy/{:.15e}:%.15e)", b.y));
+}
+
+/// The periodic cell (`specimen` from `Specimen::build_periodic`) in LAMMPS
+/// bpm/rotational: the normal stiffness block and C66 from four strain
+/// states (see [`write_periodic_protocol`]).
+pub fn bpm_periodic_input(
+    specimen: &Specimen,
+    law: &dyn BondLaw,
+    strain: f64,
+    steps: usize,
+) -> String {
+    let mut s = bpm_specimen(specimen, law);
+    write_periodic_protocol(&mut s, specimen, law, strain, steps, "nve/bpm/sphere");
+    s
+}
+
+/// The same with central bonds (`bond_style harmonic`, any LAMMPS): BCC
+/// (C11 = C12) and SC (C66 = 0) show their zero-energy strain.
+pub fn harmonic_periodic_input(
+    specimen: &Specimen,
+    law: &dyn BondLaw,
+    strain: f64,
+    steps: usize,
+) -> String {
+    let mut s = harmonic_specimen(specimen, law);
+    write_periodic_protocol(&mut s, specimen, law, strain, steps, "nve");
+    s
+}
+
+/// The four states of [`write_periodic_protocol`]: (state, realised
+/// strain, [σxx, σyy, σzz, σxy], fmax).
+pub fn parse_periodic(out: &str) -> Vec<(String, f64, [f64; 4], f64)> {
+    out.lines()
+        .filter_map(|l| l.strip_prefix("RUBBERDEM_PERIODIC "))
+        .filter_map(|l| {
+            let w: Vec<&str> = l.split_whitespace().collect();
+            let v: Vec<f64> = w.get(1..7)?.iter().filter_map(|x| x.parse().ok()).collect();
+            (v.len() == 6).then(|| (w[0].to_string(), v[0], [v[1], v[2], v[3], v[4]], v[5]))
+        })
+        .collect()
 }
 
 /// Seconds per step from LAMMPS's "Loop time of T on P procs for N steps".
