@@ -57,19 +57,38 @@ pub fn peak_rss_mib() -> f64 {
         .unwrap_or(0.0)
 }
 
-/// Runs one size in this process.
-pub fn run_one(cells: usize) -> Result<BenchRow> {
+/// Runs one size in this process: Table 1 at 1 % (clamped), or with
+/// `volumetric` the rubber-like law calibrated to E = 20 MPa, ν = 0.49 at
+/// 0.1 % (sliding grips), whose star coupling fills the factor more.
+pub fn run_one(cells: usize, volumetric: bool) -> Result<BenchRow> {
     let start = Instant::now();
     let sp = bcc_cube(cells);
     let specimen = Specimen::build(&sp)?;
-    let law = law::build(&LawParams::default())?;
-    let build_s = start.elapsed().as_secs_f64();
-    let test = TestParams {
-        strain: 0.01,
-        steps: 1,
-        measurement_sphere_diameter_m: 0.6 * sp.width_m,
-        ..TestParams::default()
+    let (law, test) = if volumetric {
+        let c = crate::study::incompressible::calibrate(
+            Packing::Bcc,
+            crate::study::incompressible::VolumetricForm::Energy,
+            20e6,
+            0.49,
+        )?;
+        let test = TestParams {
+            strain: 0.001,
+            steps: 1,
+            grips: crate::experiment::GripMode::Sliding,
+            measurement_sphere_diameter_m: 0.6 * sp.width_m,
+            ..TestParams::default()
+        };
+        (law::build(&c.law)?, test)
+    } else {
+        let test = TestParams {
+            strain: 0.01,
+            steps: 1,
+            measurement_sphere_diameter_m: 0.6 * sp.width_m,
+            ..TestParams::default()
+        };
+        (law::build(&LawParams::default())?, test)
     };
+    let build_s = start.elapsed().as_secs_f64();
     let t = Instant::now();
     let run = uniaxial::run(&specimen, law.as_ref(), &test, &SolverOptions::default())?;
     let solve_s = t.elapsed().as_secs_f64();

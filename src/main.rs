@@ -65,6 +65,11 @@ enum Command {
         /// Time `diagnose` on a 200-point dataset (every candidate fitted).
         #[arg(long)]
         diagnose: bool,
+        /// Static solver with the volumetric law instead (`volumetric_bond`
+        /// calibrated to E = 20 MPa, nu = 0.49 on BCC, 0.1 % tension,
+        /// sliding grips).
+        #[arg(long)]
+        volumetric: bool,
     },
     /// Run the validation suite on a registered bond law (balance,
     /// objectivity, energy, tangent, patch test, two-particle dynamics,
@@ -402,6 +407,7 @@ fn execute(cli: Cli) -> Result<()> {
             dynamics_steps,
             peers,
             diagnose,
+            volumetric,
         } => {
             if diagnose {
                 let r = rubberdem::bench::run_diagnose()?;
@@ -449,7 +455,7 @@ fn execute(cli: Cli) -> Result<()> {
                 for n in cells {
                     println!(
                         "{}",
-                        serde_json::to_string(&rubberdem::bench::run_one(n)?)
+                        serde_json::to_string(&rubberdem::bench::run_one(n, volumetric)?)
                             .expect("serialisable")
                     );
                 }
@@ -463,6 +469,7 @@ fn execute(cli: Cli) -> Result<()> {
             for n in cells {
                 let out = std::process::Command::new(&exe)
                     .args(["bench", "--single", "--cells", &n.to_string()])
+                    .args(volumetric.then_some("--volumetric"))
                     .output()
                     .map_err(|source| Error::Io {
                         path: exe.display().to_string(),

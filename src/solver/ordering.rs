@@ -14,12 +14,20 @@ const LEAF: usize = 48;
 /// of the upper half bonded to the lower half form the separator, which is
 /// eliminated after both halves.
 pub fn nested_dissection(positions: &[Vector3<f64>], bonds: &[Bond]) -> Vec<usize> {
+    let edges: Vec<(usize, usize)> = bonds.iter().map(|b| (b.i.index(), b.j.index())).collect();
+    nested_dissection_of(positions, &edges)
+}
+
+/// The same for any coupling graph given by its edges (a multibody term
+/// couples a particle's neighbours with each other: the separator must cut
+/// those couplings too, or it is no separator and the factor fills in).
+pub fn nested_dissection_of(positions: &[Vector3<f64>], edges: &[(usize, usize)]) -> Vec<usize> {
     let n = positions.len();
     let mut start = vec![0usize; n + 1];
-    for b in bonds {
-        if b.i != b.j {
-            start[b.i.index() + 1] += 1;
-            start[b.j.index() + 1] += 1;
+    for &(i, j) in edges {
+        if i != j {
+            start[i + 1] += 1;
+            start[j + 1] += 1;
         }
     }
     for k in 0..n {
@@ -27,8 +35,7 @@ pub fn nested_dissection(positions: &[Vector3<f64>], bonds: &[Bond]) -> Vec<usiz
     }
     let mut fill = start.clone();
     let mut adj = vec![0usize; start[n]];
-    for b in bonds {
-        let (i, j) = (b.i.index(), b.j.index());
+    for &(i, j) in edges {
         if i != j {
             adj[fill[i]] = j;
             fill[i] += 1;

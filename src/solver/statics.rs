@@ -79,8 +79,15 @@ impl StaticSolver {
                 entries.extend(block(j, i, false).into_iter().map(|e| e.1));
             }
         }
+        // Particle couplings: the bonds, and with a star term every pair of
+        // a particle's neighbours.
+        let mut couplings: Vec<(usize, usize)> = system
+            .specimen
+            .bonds
+            .iter()
+            .map(|b| (b.i.index(), b.j.index()))
+            .collect();
         if system.law.star_term().is_some() {
-            // A particle's star couples every pair of its neighbours.
             for p in 0..n {
                 let mut nodes = vec![p];
                 nodes.extend(system.bonds_of(p).iter().map(|&(b, is_i)| {
@@ -91,6 +98,11 @@ impl StaticSolver {
                         bond.i.index()
                     }
                 }));
+                for (k, &x) in nodes.iter().enumerate() {
+                    for &y in &nodes[k + 1..] {
+                        couplings.push((x, y));
+                    }
+                }
                 for &x in &nodes {
                     for &y in &nodes {
                         for a in 0..3 {
@@ -129,9 +141,7 @@ impl StaticSolver {
         // Elimination order: nested dissection of the particles, each
         // particle's free unknowns together.
         let mut order = Vec::with_capacity(nfree);
-        for p in
-            super::ordering::nested_dissection(&system.specimen.positions, &system.specimen.bonds)
-        {
+        for p in super::ordering::nested_dissection_of(&system.specimen.positions, &couplings) {
             order.extend(
                 (0..6)
                     .map(|a| free_index[6 * p + a])
