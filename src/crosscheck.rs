@@ -486,6 +486,17 @@ pub fn periodic_from_states(states: &[(String, f64, [f64; 4], f64)]) -> Result<P
     })
 }
 
+/// Conventional cells per edge of the peers' periodic boxes: at least 3,
+/// and every edge at least four grown diameters (YADE's collider refuses a
+/// body larger than half the cell; LAMMPS's bonds then never meet two
+/// images of one atom).
+pub fn peer_cells(params: &crate::specimen::SpecimenParams) -> usize {
+    let c = params.packing.cell(params.radius_m);
+    let edge = c.x.min(c.y).min(c.z);
+    let need = 4.0 * 2.0 * params.grown_radius() * 1.05;
+    ((need / edge).ceil() as usize).max(3)
+}
+
 /// Box strain of the peers' periodic cells: small, so that their Cauchy
 /// stress at finite strain differs from the small-strain theory by
 /// O(strain) (2.4e-4 for FCC here), far inside the tolerance.
@@ -502,8 +513,9 @@ fn periodic_rows(
     timeout: Duration,
 ) -> Vec<Row> {
     let eq = law.peer_equivalents();
+    let cells = peer_cells(&exp.specimen);
     let case = format!(
-        "{} periodic, 3 cells, kn/ks {}, box strain {:.0e}",
+        "{} periodic, {cells} cells, kn/ks {}, box strain {:.0e}",
         exp.specimen.packing, exp.law.kn_over_ks, PERIODIC_STRAIN
     );
     let mut rows = Vec::new();
@@ -520,8 +532,17 @@ fn periodic_rows(
             eq.contains(&"lammps_harmonic") && peers::lammps_central().is_some(),
             "not installed: apt-get install -y lammps".to_string(),
         ),
+        (
+            "YADE CohFrictMat (periodic)",
+            false,
+            eq.contains(&"yade_cohfrictmat") && peers::yade().is_some(),
+            "not installed: apt-get install -y yade".to_string(),
+        ),
     ] {
-        let wanted = if central {
+        let yade = name.starts_with("YADE");
+        let wanted = if yade {
+            eq.contains(&"yade_cohfrictmat")
+        } else if central {
             eq.contains(&"lammps_harmonic")
         } else {
             eq.contains(&"lammps_bpm_rotational")
@@ -533,7 +554,11 @@ fn periodic_rows(
             rows.push(missing(name, &case, install));
             continue;
         }
-        let peer = lammps_periodic(&exp.specimen, law, 3, PERIODIC_STRAIN, central, timeout);
+        let peer = if yade {
+            yade_periodic(&exp.specimen, law, cells, PERIODIC_STRAIN, timeout)
+        } else {
+            lammps_periodic(&exp.specimen, law, cells, PERIODIC_STRAIN, central, timeout)
+        };
         rows.push(match (peer, ours) {
             (Err(e), _) => missing(name, &case, e.to_string()),
             (Ok((p, version)), Ok(o)) => match &p.zero_mode {
@@ -568,6 +593,37 @@ fn periodic_rows(
         });
     }
     rows
+}
+
+/// The periodic cell of `cells`³ conventional cells in YADE (`O.periodic`,
+/// strained through the cell's velocity gradient).
+pub fn yade_periodic(
+    params: &crate::specimen::SpecimenParams,
+    law: &dyn BondLaw,
+    cells: usize,
+    strain: f64,
+    timeout: Duration,
+) -> Result<(PeriodicPeer, String)> {
+    let cell = Specimen::build_periodic(params, cells)?;
+    let peer = peers::yade()
+        .ok_or_else(|| Error::Solver("YADE is not installed: apt-get install -y yade".into()))?;
+    let dir = tempfile::tempdir().map_err(|source| Error::Io {
+        path: "temporary folder".into(),
+        source,
+    })?;
+    let script = peers::yade::periodic_script(&cell, law, strain, 2000);
+    std::fs::write(dir.path().join("periodic.py"), script).map_err(|source| Error::Io {
+        path: "periodic.py".into(),
+        source,
+    })?;
+    let out = peers::run(
+        &peer,
+        &["-n", "-x", "-j1", "periodic.py"],
+        dir.path(),
+        timeout,
+    )?;
+    let states = peers::parse_periodic(&out);
+    Ok((periodic_from_states(&states)?, "YADE 2023.02a".into()))
 }
 
 /// The periodic cell of `cells`³ conventional cells in LAMMPS: BPM
@@ -613,7 +669,7 @@ pub fn lammps_periodic(
         dir.path(),
         timeout,
     )?;
-    let states = peers::lammps::parse_periodic(&out);
+    let states = peers::parse_periodic(&out);
     Ok((periodic_from_states(&states)?, lammps_version(&out)))
 }
 

@@ -167,7 +167,7 @@ fn central_bonds_match_debian_lammps_and_bcc_is_refused() {
         let (peer, _) = crosscheck::lammps_periodic(
             &sp,
             law.as_ref(),
-            3,
+            crosscheck::peer_cells(&sp),
             crosscheck::PERIODIC_STRAIN,
             true,
             Duration::from_secs(600),

@@ -374,19 +374,6 @@ pub fn harmonic_periodic_input(
     s
 }
 
-/// The four states of [`write_periodic_protocol`]: (state, realised
-/// strain, [σxx, σyy, σzz, σxy], fmax).
-pub fn parse_periodic(out: &str) -> Vec<(String, f64, [f64; 4], f64)> {
-    out.lines()
-        .filter_map(|l| l.strip_prefix("RUBBERDEM_PERIODIC "))
-        .filter_map(|l| {
-            let w: Vec<&str> = l.split_whitespace().collect();
-            let v: Vec<f64> = w.get(1..7)?.iter().filter_map(|x| x.parse().ok()).collect();
-            (v.len() == 6).then(|| (w[0].to_string(), v[0], [v[1], v[2], v[3], v[4]], v[5]))
-        })
-        .collect()
-}
-
 /// Seconds per step from LAMMPS's "Loop time of T on P procs for N steps".
 pub fn loop_time_per_step(log: &str) -> Option<f64> {
     let line = log.lines().find(|l| l.starts_with("Loop time of"))?;

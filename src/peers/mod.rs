@@ -238,3 +238,17 @@ pub fn check_equivalent(
         )))),
     }
 }
+
+/// The four states a peer's periodic cell prints (LAMMPS's and YADE's
+/// protocols alike), one `RUBBERDEM_PERIODIC` line each: (state, realised
+/// strain, [σxx, σyy, σzz, σxy] tension positive, largest force).
+pub fn parse_periodic(out: &str) -> Vec<(String, f64, [f64; 4], f64)> {
+    out.lines()
+        .filter_map(|l| l.strip_prefix("RUBBERDEM_PERIODIC "))
+        .filter_map(|l| {
+            let w: Vec<&str> = l.split_whitespace().collect();
+            let v: Vec<f64> = w.get(1..7)?.iter().filter_map(|x| x.parse().ok()).collect();
+            (v.len() == 6).then(|| (w[0].to_string(), v[0], [v[1], v[2], v[3], v[4]], v[5]))
+        })
+        .collect()
+}

@@ -149,3 +149,66 @@ pub fn parse_gripped(out: &str, n: usize) -> Option<GrippedState> {
     }
     (w.len() == 2 && seen == n).then_some(((w[0], w[1]), pos))
 }
+
+/// The periodic cell in YADE (`O.periodic`): bond on the first step, then
+/// four strain states of size `strain` driven by the cell's velocity
+/// gradient over `steps` steps each (YADE's shear is incremental: the cell
+/// must move, not jump), relaxed with local damping at fixed cell, measured
+/// by `utils.getStress()` (Love–Weber), and driven back to the reference.
+/// Prints the same `RUBBERDEM_PERIODIC` lines as the LAMMPS protocol
+/// (state, realised strain, σxx σyy σzz σxy tension positive, max |f|).
+pub fn periodic_script(
+    specimen: &Specimen,
+    law: &dyn BondLaw,
+    strain: f64,
+    steps: usize,
+) -> String {
+    let b = specimen.periodic.expect("a periodic specimen");
+    let mut s = timing_script(specimen, law, 1, 1.0);
+    if let Some(k) = s.find("O.dt=") {
+        s.truncate(k);
+    }
+    s = s.replace(
+        "NewtonIntegrator(damping=0.0)",
+        "NewtonIntegrator(damping=0.7)",
+    );
+    // The cell before the bodies, so that they are wrapped into it.
+    s = s.replace(
+        "import time, math\n",
+        &format!(
+            "import time, math\nO.periodic=True\nO.cell.setBox({:.15e},{:.15e},{:.15e})\n",
+            b.x, b.y, b.z
+        ),
+    );
+    let _ = writeln!(
+        s,
+        "O.dt=0.5*PWaveTimeStep()\nO.step()\nbo.aabbEnlargeFactor=-1\nig.interactionDetectionFactor=-1"
+    );
+    let _ = writeln!(s, "real=[i for i in O.interactions if i.isReal]");
+    let _ = writeln!(s, "print('RUBBERDEM_BONDS', len(real), 'KN', repr(real[0].phys.kn), 'KS', repr(real[0].phys.ks))");
+    let _ = writeln!(s, "h0=Matrix3(O.cell.hSize)\neps={strain:.15e}\nn={steps}");
+    let _ = writeln!(
+        s,
+        r#"def drive(i, j, sign):
+    g=Matrix3.Zero
+    g[i,j]=sign*eps/(n*O.dt)
+    O.cell.velGrad=g
+    O.run(n, True)
+    O.cell.velGrad=Matrix3.Zero
+def state(name, i, j):
+    drive(i, j, 1.0)
+    O.run(n, True)
+    h=O.cell.hSize
+    e=h[i,j]/h0[j,j]-(1.0 if i==j else 0.0)
+    t=utils.getStress()
+    f=max(O.forces.f(b.id).norm() for b in O.bodies)
+    print('RUBBERDEM_PERIODIC', name, repr(e), repr(t[0,0]), repr(t[1,1]), repr(t[2,2]), repr(t[0,1]), repr(f))
+    drive(i, j, -1.0)
+    O.run(n, True)
+state('x', 0, 0)
+state('y', 1, 1)
+state('z', 2, 2)
+state('xy', 0, 1)"#
+    );
+    s
+}
