@@ -29,6 +29,10 @@ pub struct Row {
     pub passed: bool,
     /// "ok", "reference", "theory", "not installed" or the failure.
     pub status: String,
+    /// The peer's final residual: largest force over the bond force of the
+    /// applied strain, kn ε L0 (periodic cells; None where not measured).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unbalanced_ratio: Option<f64>,
 }
 
 /// The whole crosscheck.
@@ -74,6 +78,7 @@ fn compare(
         rel_diff_nu: Some(dn),
         passed: de.abs() <= tol && dn.abs() <= tol,
         status: "ok".into(),
+        unbalanced_ratio: None,
     }
 }
 
@@ -88,6 +93,7 @@ fn missing(code: &str, case: &str, status: String) -> Row {
         rel_diff_nu: None,
         passed: false,
         status,
+        unbalanced_ratio: None,
     }
 }
 
@@ -154,6 +160,7 @@ pub fn run_with_law(
         rel_diff_nu: Some(0.0),
         passed: true,
         status: "reference".into(),
+        unbalanced_ratio: None,
     }];
     let ours_periodic = periodic::run(&exp.specimen, law, 2);
     if let Ok(p) = &ours_periodic {
@@ -167,6 +174,7 @@ pub fn run_with_law(
             rel_diff_nu: Some((p.poisson_ratio - reference.1) / reference.1),
             passed: true,
             status: "theory: an infinite lattice, not the gripped specimen (not compared)".into(),
+            unbalanced_ratio: None,
         });
     }
     rows.extend(periodic_rows(exp, law, &ours_periodic, tolerance, timeout));
@@ -497,6 +505,11 @@ pub fn peer_cells(params: &crate::specimen::SpecimenParams) -> usize {
     ((need / edge).ceil() as usize).max(3)
 }
 
+/// Damped steps per strain state of the peers' periodic cells (LAMMPS:
+/// viscous damping; YADE: local damping 0.7, which relaxes faster).
+pub const LAMMPS_PERIODIC_STEPS: usize = 4000;
+pub const YADE_PERIODIC_STEPS: usize = 2000;
+
 /// Box strain of the peers' periodic cells: small, so that their Cauchy
 /// stress at finite strain differs from the small-strain theory by
 /// O(strain) (2.4e-4 for FCC here), far inside the tolerance.
@@ -518,6 +531,8 @@ fn periodic_rows(
         "{} periodic, {cells} cells, kn/ks {}, box strain {:.0e}",
         exp.specimen.packing, exp.law.kn_over_ks, PERIODIC_STRAIN
     );
+    let l0 = 2.0 * exp.specimen.radius_m;
+    let bond_force = law.physics(exp.specimen.grown_radius(), l0).kn * PERIODIC_STRAIN * l0;
     let mut rows = Vec::new();
     for (name, central, installed, install) in [
         (
@@ -562,15 +577,18 @@ fn periodic_rows(
         rows.push(match (peer, ours) {
             (Err(e), _) => missing(name, &case, e.to_string()),
             (Ok((p, version)), Ok(o)) => match &p.zero_mode {
-                None => compare(
-                    name,
-                    version,
-                    &case,
-                    p.young_modulus_pa,
-                    p.poisson_ratio,
-                    (o.young_modulus_pa, o.poisson_ratio),
-                    tolerance,
-                ),
+                None => Row {
+                    unbalanced_ratio: Some(p.fmax_n / bond_force),
+                    ..compare(
+                        name,
+                        version,
+                        &case,
+                        p.young_modulus_pa,
+                        p.poisson_ratio,
+                        (o.young_modulus_pa, o.poisson_ratio),
+                        tolerance,
+                    )
+                },
                 Some(m) => Row {
                     status: format!("peer finds {m}, rubberdem a stable lattice"),
                     ..missing(name, &case, String::new())
@@ -589,6 +607,7 @@ fn periodic_rows(
                     Some(m) => format!("unstable in both: peer finds {m}; rubberdem: {e}"),
                     None => format!("peer finds a stable lattice, rubberdem: {e}"),
                 },
+                unbalanced_ratio: Some(p.fmax_n / bond_force),
             },
         });
     }
@@ -611,7 +630,7 @@ pub fn yade_periodic(
         path: "temporary folder".into(),
         source,
     })?;
-    let script = peers::yade::periodic_script(&cell, law, strain, 2000);
+    let script = peers::yade::periodic_script(&cell, law, strain, YADE_PERIODIC_STEPS);
     std::fs::write(dir.path().join("periodic.py"), script).map_err(|source| Error::Io {
         path: "periodic.py".into(),
         source,
@@ -643,7 +662,7 @@ pub fn lammps_periodic(
             peers::lammps_central().ok_or_else(|| {
                 Error::Solver("LAMMPS is not installed: apt-get install -y lammps".into())
             })?,
-            peers::lammps::harmonic_periodic_input(&cell, law, strain, 4000),
+            peers::lammps::harmonic_periodic_input(&cell, law, strain, LAMMPS_PERIODIC_STEPS),
         )
     } else {
         (
@@ -652,7 +671,7 @@ pub fn lammps_periodic(
                     "LAMMPS with the BPM package is not installed: {LAMMPS_INSTALL}"
                 ))
             })?,
-            peers::lammps::bpm_periodic_input(&cell, law, strain, 4000),
+            peers::lammps::bpm_periodic_input(&cell, law, strain, LAMMPS_PERIODIC_STEPS),
         )
     };
     let dir = tempfile::tempdir().map_err(|source| Error::Io {
@@ -673,10 +692,18 @@ pub fn lammps_periodic(
     Ok((periodic_from_states(&states)?, lammps_version(&out)))
 }
 
-/// The peer inputs of `exp`'s gripped test, as (file name, text): what
-/// `rubberdem generate` writes to `lammps_inputs/` and `yade_scripts/`.
+/// The peer inputs `rubberdem generate` writes, as (file name, text) per
+/// folder: `lammps_inputs/` and `yade_scripts/`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Generated {
+    pub lammps: Vec<(String, String)>,
+    pub yade: Vec<(String, String)>,
+}
+
+/// The peer inputs of `exp`: its gripped test (`{stem}_gripped.in`, `.py`)
+/// and the periodic cell of its lattice (`{stem}_periodic.in`, `.py`).
 /// Deterministic: the same experiment gives the same bytes.
-pub fn generate(exp: &Experiment, stem: &str) -> Result<(String, String, String, String)> {
+pub fn generate(exp: &Experiment, stem: &str) -> Result<Generated> {
     exp.validate()?;
     let law = law::build(&exp.law)?;
     let specimen = Specimen::build(&exp.specimen)?;
@@ -698,5 +725,31 @@ pub fn generate(exp: &Experiment, stem: &str) -> Result<(String, String, String,
         exp.test.strain,
         steps,
     );
-    Ok((format!("{stem}.in"), lammps, format!("{stem}.py"), yade))
+    let cell = Specimen::build_periodic(&exp.specimen, peer_cells(&exp.specimen))?;
+    Ok(Generated {
+        lammps: vec![
+            (format!("{stem}_gripped.in"), lammps),
+            (
+                format!("{stem}_periodic.in"),
+                peers::lammps::bpm_periodic_input(
+                    &cell,
+                    law.as_ref(),
+                    PERIODIC_STRAIN,
+                    LAMMPS_PERIODIC_STEPS,
+                ),
+            ),
+        ],
+        yade: vec![
+            (format!("{stem}_gripped.py"), yade),
+            (
+                format!("{stem}_periodic.py"),
+                peers::yade::periodic_script(
+                    &cell,
+                    law.as_ref(),
+                    PERIODIC_STRAIN,
+                    YADE_PERIODIC_STEPS,
+                ),
+            ),
+        ],
+    })
 }

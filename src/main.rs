@@ -508,15 +508,19 @@ fn execute(cli: Cli) -> Result<()> {
                 .map_or("paper_bcc".to_string(), |s| {
                     s.to_string_lossy().into_owned()
                 });
-            let (ln, lt, yn, yt) =
-                rubberdem::crosscheck::generate(&exp, &format!("{stem}_gripped"))?;
-            for (dir, name, text) in [(&lammps_dir, ln, lt), (&yade_dir, yn, yt)] {
+            let g = rubberdem::crosscheck::generate(&exp, &stem)?;
+            let files = g
+                .lammps
+                .iter()
+                .map(|f| (&lammps_dir, f))
+                .chain(g.yade.iter().map(|f| (&yade_dir, f)));
+            for (dir, (name, text)) in files {
                 std::fs::create_dir_all(dir).map_err(|source| Error::Io {
                     path: dir.display().to_string(),
                     source,
                 })?;
-                io::write_atomic(&dir.join(&name), text.as_bytes())?;
-                println!("wrote {}", dir.join(&name).display());
+                io::write_atomic(&dir.join(name), text.as_bytes())?;
+                println!("wrote {}", dir.join(name).display());
             }
             Ok(())
         }
@@ -538,19 +542,22 @@ fn execute(cli: Cli) -> Result<()> {
                 tolerance,
                 std::time::Duration::from_secs(timeout_s),
             )?;
-            println!("| code | version | E MPa | nu | rel. diff E | rel. diff nu | result |\n|---|---|---|---|---|---|---|");
+            println!("| code | version | case | E MPa | nu | rel. diff E | rel. diff nu | final unbalanced | result |\n|---|---|---|---|---|---|---|---|---|");
             let f = |v: Option<f64>, k: f64, d: usize| {
                 v.map_or("-".to_string(), |x| format!("{:.*}", d, x * k))
             };
             for r in &table.rows {
                 println!(
-                    "| {} | {} | {} | {} | {} | {} | {} |",
+                    "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                     r.code,
                     r.version,
+                    r.case,
                     f(r.young_modulus_pa, 1e-6, 4),
                     f(r.poisson_ratio, 1.0, 4),
                     f(r.rel_diff_e, 100.0, 3) + " %",
                     f(r.rel_diff_nu, 100.0, 3) + " %",
+                    r.unbalanced_ratio
+                        .map_or("-".to_string(), |u| format!("{u:.1e}")),
                     if r.status == "ok" {
                         if r.passed {
                             "pass".to_string()
@@ -562,7 +569,6 @@ fn execute(cli: Cli) -> Result<()> {
                     }
                 );
             }
-            println!("case: {}", table.rows[0].case);
             write_outputs(json.as_ref(), &io::to_json(&table), None)?;
             if !table.passed {
                 std::process::exit(1);
