@@ -992,7 +992,7 @@ pub fn document(r: &Report) -> (String, Vec<Block>, Vec<(String, String)>) {
         ],
         rows: glance,
     });
-    b.push(Block::Paragraph("The finite specimens' E differs from the infinite lattice's by design: the paper's E is the sphere stress over the grip strain of a clamped cube, which the grips stiffen (Figs. 8, 9). The crosscheck rows compare the same 3 mm specimen in every code, measured with identical definitions (grip reaction / occupied area, eq. 2).".into()));
+    b.push(Block::Paragraph("The finite specimens' E differs from the infinite lattice's by design: the paper's E is the sphere stress over the grip strain of a clamped cube, which the grips stiffen (Figs. 8, 9). The crosscheck rows compare the same 3 mm specimen in every code, measured with identical definitions (grip reaction / occupied area, eq. 2); the periodic rows run the infinite lattice in each peer (four box strains relaxed at fixed box, virial stress, E and nu from the inverted normal block) against rubberdem's periodic cell.".into()));
     b.push(heading(2, "Verification", "verification"));
     b.push(Block::Table {
         id: "table-verification".into(),
