@@ -156,6 +156,27 @@ enum Command {
         report: Option<PathBuf>,
     },
     /// Elastic constants of the infinite (periodic) lattice.
+    /// Calibrate a volumetric bond law to a target E and ν on the periodic
+    /// cell (isotropic: the same ν along [100], [110] and [111]) and print
+    /// the law's parameters, ready for an experiment file's [law] section.
+    Calibrate {
+        /// Packing: sc, bcc, fcc or hcp.
+        #[arg(long, default_value = "bcc")]
+        packing: String,
+        /// "energy" (volumetric_bond, hyperelastic) or "volume-factor"
+        /// (volume_factor_bond, LAMMPS's bpm/spring volume/factor form).
+        #[arg(long, default_value = "energy")]
+        form: String,
+        /// Target Young's modulus [Pa].
+        #[arg(long, default_value_t = 20e6)]
+        young_modulus_pa: f64,
+        /// Target Poisson's ratio, in [0, 0.5).
+        #[arg(long, default_value_t = 0.49)]
+        poisson_ratio: f64,
+        /// Write the calibration as JSON here (atomically).
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
     Periodic {
         /// Packing: sc, bcc, fcc or hcp.
         #[arg(long, default_value = "bcc")]
@@ -636,6 +657,46 @@ fn execute(cli: Cli) -> Result<()> {
                 std::process::exit(1);
             }
             Ok(())
+        }
+        Command::Calibrate {
+            packing,
+            form,
+            young_modulus_pa,
+            poisson_ratio,
+            json,
+        } => {
+            use rubberdem::study::incompressible::{calibrate, VolumetricForm};
+            let packing = Packing::parse(&packing)
+                .ok_or_else(|| Error::invalid("--packing", &packing, "sc, bcc, fcc or hcp"))?;
+            let form = match form.as_str() {
+                "energy" => VolumetricForm::Energy,
+                "volume-factor" => VolumetricForm::VolumeFactor,
+                other => {
+                    return Err(Error::invalid("--form", other, "energy or volume-factor"));
+                }
+            };
+            let c = calibrate(packing, form, young_modulus_pa, poisson_ratio)?;
+            let d = &c.directional;
+            println!(
+                "[law]\nname = \"{}\"\nestar_pa = {:e}\nkn_over_ks = {}\n[law.parameters]",
+                c.law.name, c.law.estar_pa, c.law.kn_over_ks
+            );
+            for (k, v) in &c.law.parameters {
+                println!("{k} = {v:e}");
+            }
+            println!(
+                "# {packing} periodic cell: E [100] {}, [110] {}, [111] {}; nu [100] {:.4}, [110] {:.4} / {:.4}, [111] {:.4}; Zener {:.6}, K/G {:.3}",
+                mpa(d.along_100.young_modulus_pa),
+                mpa(d.along_110.young_modulus_pa),
+                mpa(d.along_111.young_modulus_pa),
+                d.along_100.poisson_ratio_1,
+                d.along_110.poisson_ratio_1,
+                d.along_110.poisson_ratio_2,
+                d.along_111.poisson_ratio_1,
+                d.zener_ratio,
+                d.bulk_over_shear
+            );
+            write_outputs(json.as_ref(), &io::to_json(&c), None)
         }
         Command::Periodic {
             packing,

@@ -298,3 +298,50 @@ fn validate_law_lists_runs_and_reports_json() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("law.name"));
 }
+
+#[test]
+fn calibrate_prints_a_law_section_that_gives_the_target() {
+    let out = rubberdem(&["calibrate", "--packing", "fcc", "--poisson-ratio", "0.495"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    // The printed section is an experiment file's [law]: load it and run
+    // the lattice's closed form (independent of the calibration's cell).
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("cal.toml");
+    std::fs::write(&f, format!("[specimen]\npacking = \"fcc\"\n{text}")).unwrap();
+    let exp = rubberdem::io::Experiment::load(&f).unwrap();
+    let law = rubberdem::law::build(&exp.law).unwrap();
+    let (c, _) =
+        rubberdem::theory::LawConstants::of(law.as_ref(), &exp.specimen).lattice(&exp.specimen);
+    let u = c.uniaxial_x().unwrap();
+    assert!(
+        (u.young_modulus_pa / 20e6 - 1.0).abs() < 1e-6,
+        "{}",
+        u.young_modulus_pa
+    );
+    assert!(
+        (u.poisson_ratio_1 - 0.495).abs() < 1e-6,
+        "{}",
+        u.poisson_ratio_1
+    );
+    // ν = 0.5 is refused, naming the field and the range, nothing written.
+    let json = dir.path().join("out.json");
+    let bad = rubberdem(&[
+        "calibrate",
+        "--poisson-ratio",
+        "0.5",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert_eq!(bad.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        err.contains("target.poisson_ratio") && err.contains("[0, 0.5)"),
+        "{err}"
+    );
+    assert!(!json.exists());
+}
