@@ -206,7 +206,13 @@ pub fn run_with_law(
             "LAMMPS harmonic (central)",
             peers::lammps_central().is_some(),
             "not installed: apt-get install -y lammps",
-            || job.lammps_central(),
+            || {
+                job.lammps(
+                    peers::lammps_central(),
+                    "LAMMPS is not installed: apt-get install -y lammps",
+                    peers::lammps::harmonic_gripped_input,
+                )
+            },
         ));
     }
     if eq.contains(&"lammps_bpm_spring_volume") {
@@ -214,7 +220,13 @@ pub fn run_with_law(
             "LAMMPS bpm/spring volume/factor",
             peers::lammps_bpm().is_some(),
             &format!("not installed: {LAMMPS_INSTALL}"),
-            || job.lammps_bpm_spring_volume(),
+            || {
+                job.lammps(
+                    peers::lammps_bpm(),
+                    &format!("LAMMPS with the BPM package is not installed: {LAMMPS_INSTALL}"),
+                    peers::lammps::bpm_spring_volume_gripped_input,
+                )
+            },
         ));
     }
     if eq.contains(&"yade_cohfrictmat") {
@@ -244,18 +256,11 @@ fn run_lammps_input(
     strain: f64,
     timeout: Duration,
 ) -> Result<(f64, f64, String)> {
-    let dir = tempfile::tempdir().map_err(|source| Error::Io {
-        path: "temporary folder".into(),
-        source,
-    })?;
-    std::fs::write(dir.path().join("in.grip"), input).map_err(|source| Error::Io {
-        path: "in.grip".into(),
-        source,
-    })?;
-    let out = peers::run(
+    let (out, dir) = peers::run_file(
         peer,
+        "in.grip",
+        &input,
         &["-in", "in.grip", "-log", "none"],
-        dir.path(),
         timeout,
     )?;
     let dump = std::fs::read_to_string(dir.path().join("final.dump")).unwrap_or_default();
@@ -347,11 +352,16 @@ impl Job<'_> {
         }
     }
 
-    /// Debian's LAMMPS with central (harmonic) bonds.
-    fn lammps_central(&self) -> Result<(f64, f64, String)> {
-        let peer = peers::lammps_central()
-            .ok_or_else(|| Error::Solver("LAMMPS is not installed".into()))?;
-        let input = peers::lammps::harmonic_gripped_input(
+    /// A generated gripped input run by one LAMMPS (`peer`, or the
+    /// `absent` message when it is not installed).
+    fn lammps(
+        &self,
+        peer: Option<peers::Peer>,
+        absent: &str,
+        input: peers::lammps::GrippedInput,
+    ) -> Result<(f64, f64, String)> {
+        let peer = peer.ok_or_else(|| Error::Solver(absent.to_string()))?;
+        let text = input(
             self.specimen,
             self.law,
             &self.probes.left_grip,
@@ -361,32 +371,7 @@ impl Job<'_> {
         );
         run_lammps_input(
             &peer,
-            input,
-            self.specimen,
-            self.probes,
-            self.strain,
-            self.timeout,
-        )
-    }
-
-    /// LAMMPS 22Jul2025 with bpm/spring's volume/factor term.
-    fn lammps_bpm_spring_volume(&self) -> Result<(f64, f64, String)> {
-        let peer = peers::lammps_bpm().ok_or_else(|| {
-            Error::Solver(format!(
-                "LAMMPS with the BPM package is not installed: {LAMMPS_INSTALL}"
-            ))
-        })?;
-        let input = peers::lammps::bpm_spring_volume_gripped_input(
-            self.specimen,
-            self.law,
-            &self.probes.left_grip,
-            &self.probes.right_grip,
-            self.strain,
-            self.steps,
-        );
-        run_lammps_input(
-            &peer,
-            input,
+            text,
             self.specimen,
             self.probes,
             self.strain,
@@ -397,10 +382,6 @@ impl Job<'_> {
     /// YADE with CohFrictMat.
     fn yade(&self) -> Result<(f64, f64, String)> {
         let peer = peers::yade().ok_or_else(|| Error::Solver("YADE is not installed".into()))?;
-        let dir = tempfile::tempdir().map_err(|source| Error::Io {
-            path: "temporary folder".into(),
-            source,
-        })?;
         let script = peers::yade::gripped_script(
             self.specimen,
             self.law,
@@ -409,14 +390,11 @@ impl Job<'_> {
             self.strain,
             self.steps,
         );
-        std::fs::write(dir.path().join("grip.py"), script).map_err(|source| Error::Io {
-            path: "grip.py".into(),
-            source,
-        })?;
-        let out = peers::run(
+        let (out, _dir) = peers::run_file(
             &peer,
+            "grip.py",
+            &script,
             &["-n", "-x", "-j1", "grip.py"],
-            dir.path(),
             self.timeout,
         )?;
         // YADE's O.forces on a blocked body is the force the bonds exert on
@@ -534,45 +512,60 @@ fn periodic_rows(
     let l0 = 2.0 * exp.specimen.radius_m;
     let bond_force = law.physics(exp.specimen.grown_radius(), l0).kn * PERIODIC_STRAIN * l0;
     let mut rows = Vec::new();
-    for (name, central, installed, install) in [
+    let bpm_absent = format!("not installed: {LAMMPS_INSTALL}");
+    let central_absent = "not installed: apt-get install -y lammps";
+    let yade_absent = "not installed: apt-get install -y yade";
+    // (row, equivalent, peer, message when absent, LAMMPS input or YADE).
+    type Runner = Option<peers::lammps::PeriodicInput>;
+    let codes: [(&str, &str, Option<peers::Peer>, &str, Runner); 4] = [
         (
             "LAMMPS bpm/rotational (periodic)",
-            false,
-            eq.contains(&"lammps_bpm_rotational") && peers::lammps_bpm().is_some(),
-            format!("not installed: {LAMMPS_INSTALL}"),
+            "lammps_bpm_rotational",
+            peers::lammps_bpm(),
+            &bpm_absent,
+            Some(peers::lammps::bpm_periodic_input),
         ),
         (
             "LAMMPS harmonic (periodic, central)",
-            true,
-            eq.contains(&"lammps_harmonic") && peers::lammps_central().is_some(),
-            "not installed: apt-get install -y lammps".to_string(),
+            "lammps_harmonic",
+            peers::lammps_central(),
+            central_absent,
+            Some(peers::lammps::harmonic_periodic_input),
+        ),
+        (
+            "LAMMPS bpm/spring volume/factor (periodic)",
+            "lammps_bpm_spring_volume",
+            peers::lammps_bpm(),
+            &bpm_absent,
+            Some(peers::lammps::bpm_spring_volume_periodic_input),
         ),
         (
             "YADE CohFrictMat (periodic)",
-            false,
-            eq.contains(&"yade_cohfrictmat") && peers::yade().is_some(),
-            "not installed: apt-get install -y yade".to_string(),
+            "yade_cohfrictmat",
+            peers::yade(),
+            yade_absent,
+            None,
         ),
-    ] {
-        let yade = name.starts_with("YADE");
-        let wanted = if yade {
-            eq.contains(&"yade_cohfrictmat")
-        } else if central {
-            eq.contains(&"lammps_harmonic")
-        } else {
-            eq.contains(&"lammps_bpm_rotational")
+    ];
+    for (name, equivalent, peer, absent, input) in codes {
+        if !eq.contains(&equivalent) {
+            continue;
+        }
+        let Some(peer) = peer else {
+            rows.push(missing(name, &case, absent.to_string()));
+            continue;
         };
-        if !wanted {
-            continue;
-        }
-        if !installed {
-            rows.push(missing(name, &case, install));
-            continue;
-        }
-        let peer = if yade {
-            yade_periodic(&exp.specimen, law, cells, PERIODIC_STRAIN, timeout)
-        } else {
-            lammps_periodic(&exp.specimen, law, cells, PERIODIC_STRAIN, central, timeout)
+        let peer = match input {
+            Some(input) => lammps_periodic(
+                &exp.specimen,
+                law,
+                cells,
+                PERIODIC_STRAIN,
+                &peer,
+                input,
+                timeout,
+            ),
+            None => yade_periodic(&exp.specimen, law, cells, PERIODIC_STRAIN, timeout),
         };
         rows.push(match (peer, ours) {
             (Err(e), _) => missing(name, &case, e.to_string()),
@@ -626,66 +619,36 @@ pub fn yade_periodic(
     let cell = Specimen::build_periodic(params, cells)?;
     let peer = peers::yade()
         .ok_or_else(|| Error::Solver("YADE is not installed: apt-get install -y yade".into()))?;
-    let dir = tempfile::tempdir().map_err(|source| Error::Io {
-        path: "temporary folder".into(),
-        source,
-    })?;
     let script = peers::yade::periodic_script(&cell, law, strain, YADE_PERIODIC_STEPS);
-    std::fs::write(dir.path().join("periodic.py"), script).map_err(|source| Error::Io {
-        path: "periodic.py".into(),
-        source,
-    })?;
-    let out = peers::run(
+    let (out, _dir) = peers::run_file(
         &peer,
+        "periodic.py",
+        &script,
         &["-n", "-x", "-j1", "periodic.py"],
-        dir.path(),
         timeout,
     )?;
     let states = peers::parse_periodic(&out);
     Ok((periodic_from_states(&states)?, "YADE 2023.02a".into()))
 }
 
-/// The periodic cell of `cells`³ conventional cells in LAMMPS: BPM
-/// (bpm/rotational) or central (Debian's, harmonic) — which one by
-/// `central` — at box strain `strain`.
+/// The periodic cell of `cells`³ conventional cells in one LAMMPS (`peer`)
+/// from the input writer `input`, at box strain `strain`.
 pub fn lammps_periodic(
     params: &crate::specimen::SpecimenParams,
     law: &dyn BondLaw,
     cells: usize,
     strain: f64,
-    central: bool,
+    peer: &peers::Peer,
+    input: peers::lammps::PeriodicInput,
     timeout: Duration,
 ) -> Result<(PeriodicPeer, String)> {
     let cell = Specimen::build_periodic(params, cells)?;
-    let (peer, input) = if central {
-        (
-            peers::lammps_central().ok_or_else(|| {
-                Error::Solver("LAMMPS is not installed: apt-get install -y lammps".into())
-            })?,
-            peers::lammps::harmonic_periodic_input(&cell, law, strain, LAMMPS_PERIODIC_STEPS),
-        )
-    } else {
-        (
-            peers::lammps_bpm().ok_or_else(|| {
-                Error::Solver(format!(
-                    "LAMMPS with the BPM package is not installed: {LAMMPS_INSTALL}"
-                ))
-            })?,
-            peers::lammps::bpm_periodic_input(&cell, law, strain, LAMMPS_PERIODIC_STEPS),
-        )
-    };
-    let dir = tempfile::tempdir().map_err(|source| Error::Io {
-        path: "temporary folder".into(),
-        source,
-    })?;
-    std::fs::write(dir.path().join("in.periodic"), input).map_err(|source| Error::Io {
-        path: "in.periodic".into(),
-        source,
-    })?;
-    let out = peers::run(
-        &peer,
+    let input = input(&cell, law, strain, LAMMPS_PERIODIC_STEPS);
+    let (out, _dir) = peers::run_file(
+        peer,
+        "in.periodic",
+        &input,
         &["-in", "in.periodic", "-log", "none"],
-        dir.path(),
         timeout,
     )?;
     let states = peers::parse_periodic(&out);

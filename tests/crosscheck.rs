@@ -169,7 +169,8 @@ fn central_bonds_match_debian_lammps_and_bcc_is_refused() {
             law.as_ref(),
             crosscheck::peer_cells(&sp),
             crosscheck::PERIODIC_STRAIN,
-            true,
+            &rubberdem::peers::lammps_central().expect("checked above"),
+            rubberdem::peers::lammps::harmonic_periodic_input,
             Duration::from_secs(600),
         )
         .unwrap();
@@ -211,15 +212,23 @@ fn lammps_volume_factor_matches_volume_factor_bond() {
                 av_over_kn_l0 * kn * 2.0 * e.specimen.radius_m,
             );
             let t = crosscheck::run(&e, 0.01, Duration::from_secs(600)).unwrap();
-            let row = t
+            // The gripped cube and the periodic cell, both in LAMMPS.
+            let rows: Vec<_> = t
                 .rows
                 .iter()
-                .find(|r| r.code.contains("volume/factor"))
-                .expect("a bpm/spring row");
-            assert!(
-                row.passed,
-                "{packing} a_v/(kn L0) {av_over_kn_l0} strain {strain}: {row:?}"
-            );
+                .filter(|r| r.code.contains("volume/factor"))
+                .collect();
+            assert_eq!(rows.len(), 2, "{:#?}", t.rows);
+            for row in &rows {
+                assert!(
+                    row.passed,
+                    "{packing} a_v/(kn L0) {av_over_kn_l0} strain {strain}: {row:?}"
+                );
+            }
+            let row = rows
+                .iter()
+                .find(|r| !r.code.contains("periodic"))
+                .expect("the gripped row");
             // The term is really on: ν differs from the plain central lattice's.
             let plain = rubberdem::experiment::periodic::run(
                 &e.specimen,

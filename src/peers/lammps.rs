@@ -171,6 +171,14 @@ fn write_gripped_protocol(
     );
 }
 
+/// A periodic-cell input writer: (periodic specimen, law, box strain,
+/// relaxation steps per state) → input text.
+pub type PeriodicInput = fn(&Specimen, &dyn BondLaw, f64, usize) -> String;
+
+/// A gripped-test input writer: (specimen, law, left grip, right grip,
+/// strain, relaxation steps) → input text.
+pub type GrippedInput = fn(&Specimen, &dyn BondLaw, &[usize], &[usize], f64, usize) -> String;
+
 /// The gripped uniaxial test in LAMMPS bpm/rotational (see
 /// [`write_gripped_protocol`]).
 pub fn bpm_gripped_input(
@@ -251,6 +259,25 @@ pub fn bpm_spring_volume_gripped_input(
     strain: f64,
     steps: usize,
 ) -> String {
+    let mut s = bpm_spring_volume_specimen(specimen, law);
+    write_gripped_protocol(&mut s, specimen, law, left, right, strain, steps, "nve");
+    s
+}
+
+/// The periodic cell with bpm/spring's volume/factor term.
+pub fn bpm_spring_volume_periodic_input(
+    specimen: &Specimen,
+    law: &dyn BondLaw,
+    strain: f64,
+    steps: usize,
+) -> String {
+    let mut s = bpm_spring_volume_specimen(specimen, law);
+    write_periodic_protocol(&mut s, specimen, law, strain, steps, "nve");
+    s
+}
+
+/// The specimen with bpm/spring bonds and the volume/factor term, ready to run.
+fn bpm_spring_volume_specimen(specimen: &Specimen, law: &dyn BondLaw) -> String {
     let r = specimen.radius();
     let p = &specimen.params;
     let l0 = 2.0 * p.radius_m;
@@ -266,12 +293,12 @@ pub fn bpm_spring_volume_gripped_input(
             * l0
     });
     let mut s = String::new();
-    write_atoms(
-        &mut s,
-        specimen,
-        ", bpm/spring with volume/factor",
-        "bond\nboundary s s s\ncomm_modify vel yes",
-    );
+    let style = if specimen.periodic.is_some() {
+        "bond\nboundary p p p\ncomm_modify vel yes"
+    } else {
+        "bond\nboundary s s s\ncomm_modify vel yes"
+    };
+    write_atoms(&mut s, specimen, ", bpm/spring with volume/factor", style);
     let _ = writeln!(s, "mass 1 {:e}", specimen.particle_mass());
     write_bonding(&mut s, specimen);
     let _ = writeln!(
@@ -280,7 +307,6 @@ pub fn bpm_spring_volume_gripped_input(
     );
     let _ = writeln!(s, "create_bonds many all all 1 0.0 {:e}", p.cutoff());
     let _ = writeln!(s, "neighbor {:e} bin", 0.1 * r);
-    write_gripped_protocol(&mut s, specimen, law, left, right, strain, steps, "nve");
     s
 }
 

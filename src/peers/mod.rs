@@ -252,3 +252,25 @@ pub fn parse_periodic(out: &str) -> Vec<(String, f64, [f64; 4], f64)> {
         })
         .collect()
 }
+
+/// Writes `text` as `file` in a fresh temporary folder and runs `peer` on
+/// it there (`args` name the file), with the time limit: the peer's output
+/// and the folder (for the files it wrote, removed when dropped).
+pub fn run_file(
+    peer: &Peer,
+    file: &str,
+    text: &str,
+    args: &[&str],
+    timeout: Duration,
+) -> Result<(String, tempfile::TempDir)> {
+    let dir = tempfile::tempdir().map_err(|source| Error::Io {
+        path: "temporary folder".into(),
+        source,
+    })?;
+    std::fs::write(dir.path().join(file), text).map_err(|source| Error::Io {
+        path: file.into(),
+        source,
+    })?;
+    let out = run(peer, args, dir.path(), timeout)?;
+    Ok((out, dir))
+}
