@@ -43,6 +43,11 @@ pub struct Table {
     pub tolerance: f64,
 }
 
+/// What a peer's gripped run gives, measured by rubberdem: E [Pa], ν, the
+/// peer's version line, and its final unbalanced ratio (largest force on a
+/// free particle over the bond force of the applied strain, kn ε L0).
+pub type PeerRun = (f64, f64, String, Option<f64>);
+
 /// Relaxation steps for a specimen of `n` particles (damped waves must
 /// cross it many times).
 fn relax_steps(n: usize) -> usize {
@@ -252,10 +257,11 @@ fn run_lammps_input(
     peer: &peers::Peer,
     input: String,
     specimen: &Specimen,
+    law: &dyn BondLaw,
     probes: &Probes,
     strain: f64,
     timeout: Duration,
-) -> Result<(f64, f64, String)> {
+) -> Result<PeerRun> {
     let (out, dir) = peers::run_file(
         peer,
         "in.grip",
@@ -264,19 +270,36 @@ fn run_lammps_input(
         timeout,
     )?;
     let dump = std::fs::read_to_string(dir.path().join("final.dump")).unwrap_or_default();
+    let last = peers::read_result(dir.path())
+        .into_iter()
+        .rev()
+        .find(|r| r.kind == "gripped");
     match (
-        peers::lammps::last_grip_forces(&out),
+        last,
         peers::lammps::read_dump_positions(&dump, specimen.len()),
     ) {
-        (Some((fl, fr)), Some(pos)) => {
-            let (e, nu) = measured(probes, &pos, 0.5 * (fl - fr), strain);
-            Ok((e, nu, lammps_version(&out)))
+        (Some(r), Some(pos)) => {
+            let (e, nu) = measured(probes, &pos, 0.5 * (r.grip_n.0 - r.grip_n.1), strain);
+            Ok((
+                e,
+                nu,
+                lammps_version(&out),
+                Some(unbalanced(specimen, law, strain, r.max_free_force_n)),
+            ))
         }
         _ => Err(Error::Solver(format!(
-            "could not read {}'s grip forces or final positions",
-            peer.name
+            "could not read {}'s result file ({}) or final positions",
+            peer.name,
+            peers::RESULT_FILE
         ))),
     }
+}
+
+/// A peer's largest free-particle force over the bond force of `strain`,
+/// kn |ε| L0: its final unbalanced ratio.
+fn unbalanced(specimen: &Specimen, law: &dyn BondLaw, strain: f64, force: f64) -> f64 {
+    let l0 = 2.0 * specimen.params.radius_m;
+    force / (law.physics(specimen.radius(), l0).kn * strain.abs() * l0)
 }
 
 /// E and ν of the gripped test run by LAMMPS bpm/rotational on `ranks` MPI
@@ -290,7 +313,7 @@ pub fn lammps_gripped(
     steps: usize,
     ranks: usize,
     timeout: Duration,
-) -> Result<(f64, f64, String)> {
+) -> Result<PeerRun> {
     let peer = if ranks > 1 {
         peers::lammps_bpm_mpi(ranks)
     } else {
@@ -309,7 +332,7 @@ pub fn lammps_gripped(
         strain,
         steps,
     );
-    run_lammps_input(&peer, input, specimen, probes, strain, timeout)
+    run_lammps_input(&peer, input, specimen, law, probes, strain, timeout)
 }
 
 /// One gripped case as every peer runs it.
@@ -333,21 +356,24 @@ impl Job<'_> {
         code: &str,
         installed: bool,
         install: &str,
-        run: impl FnOnce() -> Result<(f64, f64, String)>,
+        run: impl FnOnce() -> Result<PeerRun>,
     ) -> Row {
         if !installed {
             return missing(code, self.case, install.to_string());
         }
         match run() {
-            Ok((e, nu, version)) => compare(
-                code,
-                version,
-                self.case,
-                e,
-                nu,
-                self.reference,
-                self.tolerance,
-            ),
+            Ok((e, nu, version, ratio)) => Row {
+                unbalanced_ratio: ratio,
+                ..compare(
+                    code,
+                    version,
+                    self.case,
+                    e,
+                    nu,
+                    self.reference,
+                    self.tolerance,
+                )
+            },
             Err(e) => missing(code, self.case, e.to_string()),
         }
     }
@@ -359,7 +385,7 @@ impl Job<'_> {
         peer: Option<peers::Peer>,
         absent: &str,
         input: peers::lammps::GrippedInput,
-    ) -> Result<(f64, f64, String)> {
+    ) -> Result<PeerRun> {
         let peer = peer.ok_or_else(|| Error::Solver(absent.to_string()))?;
         let text = input(
             self.specimen,
@@ -373,6 +399,7 @@ impl Job<'_> {
             &peer,
             text,
             self.specimen,
+            self.law,
             self.probes,
             self.strain,
             self.timeout,
@@ -380,7 +407,7 @@ impl Job<'_> {
     }
 
     /// YADE with CohFrictMat.
-    fn yade(&self) -> Result<(f64, f64, String)> {
+    fn yade(&self) -> Result<PeerRun> {
         let peer = peers::yade().ok_or_else(|| Error::Solver("YADE is not installed".into()))?;
         let script = peers::yade::gripped_script(
             self.specimen,
@@ -390,7 +417,7 @@ impl Job<'_> {
             self.strain,
             self.steps,
         );
-        let (out, _dir) = peers::run_file(
+        let (out, dir) = peers::run_file(
             &peer,
             "grip.py",
             &script,
@@ -399,12 +426,27 @@ impl Job<'_> {
         )?;
         // YADE's O.forces on a blocked body is the force the bonds exert on
         // it: + on the left grip in tension, − on the right.
-        let ((fl, fr), pos) =
-            peers::yade::parse_gripped(&out, self.specimen.len()).ok_or_else(|| {
-                Error::Solver("could not read YADE's grip forces or final positions".into())
-            })?;
-        let (e, nu) = measured(self.probes, &pos, 0.5 * (fl - fr), self.strain);
-        Ok((e, nu, "YADE 2023.02a".into()))
+        let last = peers::read_result(dir.path())
+            .into_iter()
+            .rev()
+            .find(|r| r.kind == "gripped");
+        let (Some(r), Some(pos)) = (
+            last,
+            peers::yade::parse_positions(&out, self.specimen.len()),
+        ) else {
+            return Err(Error::Solver(format!(
+                "could not read YADE's result file ({}) or final positions",
+                peers::RESULT_FILE
+            )));
+        };
+        let (e, nu) = measured(
+            self.probes,
+            &pos,
+            0.5 * (r.grip_n.0 - r.grip_n.1),
+            self.strain,
+        );
+        let ratio = unbalanced(self.specimen, self.law, self.strain, r.max_free_force_n);
+        Ok((e, nu, "YADE 2023.02a".into(), Some(ratio)))
     }
 }
 
@@ -418,6 +460,16 @@ pub struct PeriodicPeer {
     /// A strain that costs no energy (C11 = C12, or C66 = 0), if any.
     pub zero_mode: Option<String>,
     pub fmax_n: f64,
+}
+
+/// The periodic rows of a peer's result file as (state, strain, stress,
+/// largest force).
+fn periodic_states(dir: &std::path::Path) -> Vec<(String, f64, [f64; 4], f64)> {
+    peers::read_result(dir)
+        .into_iter()
+        .filter(|r| r.kind == "periodic")
+        .map(|r| (r.state, r.strain, r.stress_pa, r.max_free_force_n))
+        .collect()
 }
 
 /// E, ν along x from the four states of the periodic protocol: the 3×3
@@ -505,12 +557,16 @@ fn periodic_rows(
 ) -> Vec<Row> {
     let eq = law.peer_equivalents();
     let cells = peer_cells(&exp.specimen);
+    // The box strain takes the test's sign: a compression case checks the
+    // periodic cell in compression.
+    let strain = PERIODIC_STRAIN.copysign(exp.test.strain);
     let case = format!(
-        "{} periodic, {cells} cells, kn/ks {}, box strain {:.0e}",
-        exp.specimen.packing, exp.law.kn_over_ks, PERIODIC_STRAIN
+        "{} periodic, {cells} cells, kn/ks {}, box strain {strain:.0e}",
+        exp.specimen.packing, exp.law.kn_over_ks
     );
     let l0 = 2.0 * exp.specimen.radius_m;
     let bond_force = law.physics(exp.specimen.grown_radius(), l0).kn * PERIODIC_STRAIN * l0;
+
     let mut rows = Vec::new();
     let bpm_absent = format!("not installed: {LAMMPS_INSTALL}");
     let central_absent = "not installed: apt-get install -y lammps";
@@ -556,16 +612,10 @@ fn periodic_rows(
             continue;
         };
         let peer = match input {
-            Some(input) => lammps_periodic(
-                &exp.specimen,
-                law,
-                cells,
-                PERIODIC_STRAIN,
-                &peer,
-                input,
-                timeout,
-            ),
-            None => yade_periodic(&exp.specimen, law, cells, PERIODIC_STRAIN, timeout),
+            Some(input) => {
+                lammps_periodic(&exp.specimen, law, cells, strain, &peer, input, timeout)
+            }
+            None => yade_periodic(&exp.specimen, law, cells, strain, timeout),
         };
         rows.push(match (peer, ours) {
             (Err(e), _) => missing(name, &case, e.to_string()),
@@ -620,14 +670,14 @@ pub fn yade_periodic(
     let peer = peers::yade()
         .ok_or_else(|| Error::Solver("YADE is not installed: apt-get install -y yade".into()))?;
     let script = peers::yade::periodic_script(&cell, law, strain, YADE_PERIODIC_STEPS);
-    let (out, _dir) = peers::run_file(
+    let (_, dir) = peers::run_file(
         &peer,
         "periodic.py",
         &script,
         &["-n", "-x", "-j1", "periodic.py"],
         timeout,
     )?;
-    let states = peers::parse_periodic(&out);
+    let states = periodic_states(dir.path());
     Ok((periodic_from_states(&states)?, "YADE 2023.02a".into()))
 }
 
@@ -644,14 +694,14 @@ pub fn lammps_periodic(
 ) -> Result<(PeriodicPeer, String)> {
     let cell = Specimen::build_periodic(params, cells)?;
     let input = input(&cell, law, strain, LAMMPS_PERIODIC_STEPS);
-    let (out, _dir) = peers::run_file(
+    let (out, dir) = peers::run_file(
         peer,
         "in.periodic",
         &input,
         &["-in", "in.periodic", "-log", "none"],
         timeout,
     )?;
-    let states = peers::parse_periodic(&out);
+    let states = periodic_states(dir.path());
     Ok((periodic_from_states(&states)?, lammps_version(&out)))
 }
 

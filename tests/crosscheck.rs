@@ -89,9 +89,9 @@ fn mpi_run_equals_the_serial_run() {
     let probes = Probes::new(&specimen, exp.test.measurement_sphere_diameter_m);
     let steps = 200_000;
     let t = Duration::from_secs(900);
-    let (e1, n1, _) =
+    let (e1, n1, _, _) =
         crosscheck::lammps_gripped(&specimen, law.as_ref(), &probes, 1e-3, steps, 1, t).unwrap();
-    let (e2, n2, _) =
+    let (e2, n2, _, _) =
         crosscheck::lammps_gripped(&specimen, law.as_ref(), &probes, 1e-3, steps, 2, t).unwrap();
     assert!((e1 - e2).abs() / e1 < 1e-6, "E serial {e1} vs 2 ranks {e2}");
     assert!((n1 - n2).abs() < 1e-6, "nu serial {n1} vs 2 ranks {n2}");

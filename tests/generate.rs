@@ -30,5 +30,6 @@ fn committed_peer_inputs_equal_a_fresh_generation() {
     let (lp, yp) = (&g.lammps[1].1, &g.yade[1].1);
     assert!(lp.contains("boundary p p p") && yp.contains("O.periodic=True"));
     assert_eq!(lp.matches("create_atoms 1 single").count(), 128);
-    assert_eq!(lp.matches("RUBBERDEM_PERIODIC").count(), 4);
+    assert_eq!(lp.matches("print \"periodic,").count(), 4);
+    assert!(yp.contains(rubberdem::peers::RESULT_HEADER));
 }

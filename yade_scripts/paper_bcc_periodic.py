@@ -144,6 +144,8 @@ print('RUBBERDEM_BONDS', len(real), 'KN', repr(real[0].phys.kn), 'KS', repr(real
 h0=Matrix3(O.cell.hSize)
 eps=1.000000000000000e-4
 n=2000
+out=open('rubberdem_result.csv', 'w')
+out.write('kind,step,state,strain,sxx_pa,syy_pa,szz_pa,sxy_pa,grip_left_n,grip_right_n,max_free_force_n\n')
 def drive(i, j, sign):
     g=Matrix3.Zero
     g[i,j]=sign*eps/(n*O.dt)
@@ -157,10 +159,11 @@ def state(name, i, j):
     e=h[i,j]/h0[j,j]-(1.0 if i==j else 0.0)
     t=utils.getStress()
     f=max(O.forces.f(b.id).norm() for b in O.bodies)
-    print('RUBBERDEM_PERIODIC', name, repr(e), repr(t[0,0]), repr(t[1,1]), repr(t[2,2]), repr(t[0,1]), repr(f))
+    out.write('periodic,nan,%s,%r,%r,%r,%r,%r,nan,nan,%r\n' % (name, e, t[0,0], t[1,1], t[2,2], t[0,1], f))
     drive(i, j, -1.0)
     O.run(n, True)
 state('x', 0, 0)
 state('y', 1, 1)
 state('z', 2, 2)
 state('xy', 0, 1)
+out.close()

@@ -155,14 +155,35 @@ fn write_gripped_protocol(
         s,
         "fix 1 mobile {integrator}\nfix 2 mobile viscous {gamma:e}"
     );
+    if integrator == "nve/bpm/sphere" {
+        // Rotations relax too: undamped, they would ring for ever.
+        let r = specimen.radius();
+        let _ = writeln!(s, "fix 3 mobile viscous/sphere {:e}", gamma * r * r);
+    }
     let _ = writeln!(
         s,
         "compute fl left reduce sum fx\ncompute fr right reduce sum fx"
     );
     let _ = writeln!(
         s,
-        "thermo_style custom step ke c_fl c_fr\nthermo_modify format float %.15e\nthermo {}",
-        (steps / 20).max(1)
+        "variable fm atom sqrt(fx*fx+fy*fy+fz*fz)\ncompute fmob mobile reduce max v_fm"
+    );
+    let every = (steps / 20).max(1);
+    let _ = writeln!(
+        s,
+        "thermo_style custom step ke c_fl c_fr\nthermo_modify format float %.15e\nthermo {every}"
+    );
+    // The load path, one row per output step, in the one result format.
+    let _ = writeln!(
+        s,
+        "print \"{}\" file {} screen no",
+        super::RESULT_HEADER,
+        super::RESULT_FILE
+    );
+    let _ = writeln!(
+        s,
+        "fix out all print {every} \"gripped,$(step),-,{strain:e},nan,nan,nan,nan,$(c_fl:%.15e),$(c_fr:%.15e),$(c_fmob:%.15e)\" append {} screen no",
+        super::RESULT_FILE
     );
     let _ = writeln!(s, "run {steps}");
     let _ = writeln!(
@@ -315,8 +336,9 @@ fn bpm_spring_volume_specimen(specimen: &Specimen, law: &dyn BondLaw) -> String 
 /// remapped affinely (xx, then yy, zz and the xy tilt, each from the
 /// reference), each relaxed by damped dynamics at fixed box (the internal
 /// relaxation HCP needs; Bravais lattices stay affine) and measured by the
-/// virial stress (σ = −p). Prints one `RUBBERDEM_PERIODIC` line per state:
-/// the state, the box strain it realised, σxx σyy σzz σxy, and fmax.
+/// virial stress (σ = −p). Writes one row per state to the result file
+/// (`peers::RESULT_FILE`): the state, the box strain it realised, σxx σyy
+/// σzz σxy, and fmax.
 fn write_periodic_protocol(
     s: &mut String,
     specimen: &Specimen,
@@ -346,11 +368,18 @@ fn write_periodic_protocol(
         "thermo_style custom step pxx pyy pzz pxy fmax\nthermo_modify format float %.15e\nthermo {}",
         steps.max(1)
     );
+    let _ = writeln!(
+        s,
+        "print \"{}\" file {} screen no",
+        super::RESULT_HEADER,
+        super::RESULT_FILE
+    );
     let measure = |s: &mut String, state: &str, realised: &str| {
         let _ = writeln!(s, "run {steps}\nvelocity all set 0 0 0\nrun 0");
         let _ = writeln!(
             s,
-            "print \"RUBBERDEM_PERIODIC {state} {realised} $(-pxx:%.15e) $(-pyy:%.15e) $(-pzz:%.15e) $(-pxy:%.15e) $(fmax:%.15e)\""
+            "print \"periodic,nan,{state},{realised},$(-pxx:%.15e),$(-pyy:%.15e),$(-pzz:%.15e),$(-pxy:%.15e),nan,nan,$(fmax:%.15e)\" append {} screen no",
+            super::RESULT_FILE
         );
     };
     let f = 1.0 + strain;
@@ -421,18 +450,6 @@ pub fn bonds_added(log: &str) -> Option<usize> {
             .strip_prefix("Added ")
             .and_then(|r| r.split_whitespace().next())
             .and_then(|n| n.parse().ok())
-    })
-}
-
-/// The last thermo line's grip reactions (left, right) [N].
-pub fn last_grip_forces(log: &str) -> Option<(f64, f64)> {
-    log.lines().rev().find_map(|l| {
-        let w: Vec<f64> = l
-            .split_whitespace()
-            .map(|t| t.parse::<f64>())
-            .collect::<std::result::Result<_, _>>()
-            .ok()?;
-        (w.len() == 4).then(|| (w[2], w[3]))
     })
 }
 

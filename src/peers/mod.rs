@@ -239,18 +239,64 @@ pub fn check_equivalent(
     }
 }
 
-/// The four states a peer's periodic cell prints (LAMMPS's and YADE's
-/// protocols alike), one `RUBBERDEM_PERIODIC` line each: (state, realised
-/// strain, [σxx, σyy, σzz, σxy] tension positive, largest force).
-pub fn parse_periodic(out: &str) -> Vec<(String, f64, [f64; 4], f64)> {
-    out.lines()
-        .filter_map(|l| l.strip_prefix("RUBBERDEM_PERIODIC "))
+/// The file every generated peer input writes in its working folder:
+/// one CSV, one format, for the gripped test (one row per output step: the
+/// load path) and the periodic cell (one row per strain state).
+pub const RESULT_FILE: &str = "rubberdem_result.csv";
+
+/// Its header. `kind` is `gripped` or `periodic`; unused fields are `nan`
+/// (`state` `-`). Stresses tension positive [Pa]; grip forces are the
+/// bonds' x-force on each grip [N]; `max_free_force_n` is the largest force
+/// on a particle that is free to move: the final unbalanced force.
+pub const RESULT_HEADER: &str =
+    "kind,step,state,strain,sxx_pa,syy_pa,szz_pa,sxy_pa,grip_left_n,grip_right_n,max_free_force_n";
+
+/// One row of [`RESULT_FILE`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResultRow {
+    pub kind: String,
+    pub step: f64,
+    pub state: String,
+    pub strain: f64,
+    pub stress_pa: [f64; 4],
+    pub grip_n: (f64, f64),
+    pub max_free_force_n: f64,
+}
+
+/// The rows of a peer's result file (rows that do not parse are skipped;
+/// the caller checks that what it needs is there).
+pub fn parse_result(text: &str) -> Vec<ResultRow> {
+    text.lines()
+        .filter(|l| !l.starts_with("kind,") && !l.trim().is_empty())
         .filter_map(|l| {
-            let w: Vec<&str> = l.split_whitespace().collect();
-            let v: Vec<f64> = w.get(1..7)?.iter().filter_map(|x| x.parse().ok()).collect();
-            (v.len() == 6).then(|| (w[0].to_string(), v[0], [v[1], v[2], v[3], v[4]], v[5]))
+            let w: Vec<&str> = l.split(',').map(str::trim).collect();
+            if w.len() != 11 {
+                return None;
+            }
+            let v: Vec<f64> = w
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| *k != 0 && *k != 2)
+                .map(|(_, x)| x.parse::<f64>().ok())
+                .collect::<Option<_>>()?;
+            Some(ResultRow {
+                kind: w[0].to_string(),
+                step: v[0],
+                state: w[2].to_string(),
+                strain: v[1],
+                stress_pa: [v[2], v[3], v[4], v[5]],
+                grip_n: (v[6], v[7]),
+                max_free_force_n: v[8],
+            })
         })
         .collect()
+}
+
+/// The result file a peer left in `dir` (empty if none).
+pub fn read_result(dir: &Path) -> Vec<ResultRow> {
+    std::fs::read_to_string(dir.join(RESULT_FILE))
+        .map(|t| parse_result(&t))
+        .unwrap_or_default()
 }
 
 /// Writes `text` as `file` in a fresh temporary folder and runs `peer` on

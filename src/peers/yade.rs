@@ -113,27 +113,31 @@ pub fn gripped_script(
         s,
         "for i in left+right: O.bodies[i].state.vel=Vector3(0,0,0)"
     );
-    let _ = writeln!(s, "O.run({steps}, True)");
+    // The relaxation's load path, one row per 1/20 of it, in the one
+    // result format (grip reactions and the largest force on a free body).
+    let every = (steps / 20).max(1);
     let _ = writeln!(
         s,
-        "fl=sum(O.forces.f(i)[0] for i in left); fr=sum(O.forces.f(i)[0] for i in right)"
+        "grips=set(left+right)\nout=open('{}', 'w')\nout.write('{}\\n')",
+        super::RESULT_FILE,
+        super::RESULT_HEADER
     );
-    let _ = writeln!(s, "print('RUBBERDEM_GRIPS', repr(fl), repr(fr))");
+    let _ = writeln!(
+        s,
+        r#"for k in range({}):
+    O.run({every}, True)
+    fl=sum(O.forces.f(i)[0] for i in left); fr=sum(O.forces.f(i)[0] for i in right)
+    fm=max(O.forces.f(b.id).norm() for b in O.bodies if b.id not in grips)
+    out.write('gripped,%d,-,%r,nan,nan,nan,nan,%r,%r,%r\n' % (O.iter, eps, fl, fr, fm))
+out.close()"#,
+        steps / every
+    );
     let _ = writeln!(s, "for b in O.bodies: print('RUBBERDEM_POS', b.id, repr(b.state.pos[0]), repr(b.state.pos[1]), repr(b.state.pos[2]))");
     s
 }
 
-/// Grip reactions (left, right) [N] and final positions of a peer's run.
-pub type GrippedState = ((f64, f64), Vec<nalgebra::Vector3<f64>>);
-
-/// Grip reactions and positions from the gripped script's output.
-pub fn parse_gripped(out: &str, n: usize) -> Option<GrippedState> {
-    let g = out.lines().find(|l| l.starts_with("RUBBERDEM_GRIPS"))?;
-    let w: Vec<f64> = g
-        .split_whitespace()
-        .skip(1)
-        .filter_map(|t| t.parse().ok())
-        .collect();
+/// The final positions from the gripped script's output.
+pub fn parse_positions(out: &str, n: usize) -> Option<Vec<nalgebra::Vector3<f64>>> {
     let mut pos = vec![nalgebra::Vector3::zeros(); n];
     let mut seen = 0;
     for l in out.lines().filter(|l| l.starts_with("RUBBERDEM_POS")) {
@@ -147,7 +151,7 @@ pub fn parse_gripped(out: &str, n: usize) -> Option<GrippedState> {
             seen += 1;
         }
     }
-    (w.len() == 2 && seen == n).then_some(((w[0], w[1]), pos))
+    (seen == n).then_some(pos)
 }
 
 /// The periodic cell in YADE (`O.periodic`): bond on the first step, then
@@ -155,8 +159,8 @@ pub fn parse_gripped(out: &str, n: usize) -> Option<GrippedState> {
 /// gradient over `steps` steps each (YADE's shear is incremental: the cell
 /// must move, not jump), relaxed with local damping at fixed cell, measured
 /// by `utils.getStress()` (Love–Weber), and driven back to the reference.
-/// Prints the same `RUBBERDEM_PERIODIC` lines as the LAMMPS protocol
-/// (state, realised strain, σxx σyy σzz σxy tension positive, max |f|).
+/// Writes the same rows to the result file as the LAMMPS protocol (state,
+/// realised strain, σxx σyy σzz σxy tension positive, max |f|).
 pub fn periodic_script(
     specimen: &Specimen,
     law: &dyn BondLaw,
@@ -189,6 +193,12 @@ pub fn periodic_script(
     let _ = writeln!(s, "h0=Matrix3(O.cell.hSize)\neps={strain:.15e}\nn={steps}");
     let _ = writeln!(
         s,
+        "out=open('{}', 'w')\nout.write('{}\\n')",
+        super::RESULT_FILE,
+        super::RESULT_HEADER
+    );
+    let _ = writeln!(
+        s,
         r#"def drive(i, j, sign):
     g=Matrix3.Zero
     g[i,j]=sign*eps/(n*O.dt)
@@ -202,13 +212,14 @@ def state(name, i, j):
     e=h[i,j]/h0[j,j]-(1.0 if i==j else 0.0)
     t=utils.getStress()
     f=max(O.forces.f(b.id).norm() for b in O.bodies)
-    print('RUBBERDEM_PERIODIC', name, repr(e), repr(t[0,0]), repr(t[1,1]), repr(t[2,2]), repr(t[0,1]), repr(f))
+    out.write('periodic,nan,%s,%r,%r,%r,%r,%r,nan,nan,%r\n' % (name, e, t[0,0], t[1,1], t[2,2], t[0,1], f))
     drive(i, j, -1.0)
     O.run(n, True)
 state('x', 0, 0)
 state('y', 1, 1)
 state('z', 2, 2)
-state('xy', 0, 1)"#
+state('xy', 0, 1)
+out.close()"#
     );
     s
 }
