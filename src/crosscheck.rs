@@ -284,7 +284,12 @@ fn run_lammps_input(
                 e,
                 nu,
                 lammps_version(&out),
-                Some(unbalanced(specimen, law, strain, r.max_free_force_n)),
+                Some(unbalanced(
+                    &specimen.params,
+                    law,
+                    strain,
+                    r.max_free_force_n,
+                )),
             ))
         }
         _ => Err(Error::Solver(format!(
@@ -297,9 +302,14 @@ fn run_lammps_input(
 
 /// A peer's largest free-particle force over the bond force of `strain`,
 /// kn |ε| L0: its final unbalanced ratio.
-fn unbalanced(specimen: &Specimen, law: &dyn BondLaw, strain: f64, force: f64) -> f64 {
-    let l0 = 2.0 * specimen.params.radius_m;
-    force / (law.physics(specimen.radius(), l0).kn * strain.abs() * l0)
+fn unbalanced(
+    params: &crate::specimen::SpecimenParams,
+    law: &dyn BondLaw,
+    strain: f64,
+    force: f64,
+) -> f64 {
+    let l0 = 2.0 * params.radius_m;
+    force / (law.physics(params.grown_radius(), l0).kn * strain.abs() * l0)
 }
 
 /// E and ν of the gripped test run by LAMMPS bpm/rotational on `ranks` MPI
@@ -445,7 +455,12 @@ impl Job<'_> {
             0.5 * (r.grip_n.0 - r.grip_n.1),
             self.strain,
         );
-        let ratio = unbalanced(self.specimen, self.law, self.strain, r.max_free_force_n);
+        let ratio = unbalanced(
+            &self.specimen.params,
+            self.law,
+            self.strain,
+            r.max_free_force_n,
+        );
         Ok((e, nu, "YADE 2023.02a".into(), Some(ratio)))
     }
 }
@@ -564,9 +579,7 @@ fn periodic_rows(
         "{} periodic, {cells} cells, kn/ks {}, box strain {strain:.0e}",
         exp.specimen.packing, exp.law.kn_over_ks
     );
-    let l0 = 2.0 * exp.specimen.radius_m;
-    let bond_force = law.physics(exp.specimen.grown_radius(), l0).kn * PERIODIC_STRAIN * l0;
-
+    let ratio = |p: &PeriodicPeer| Some(unbalanced(&exp.specimen, law, strain, p.fmax_n));
     let mut rows = Vec::new();
     let bpm_absent = format!("not installed: {LAMMPS_INSTALL}");
     let central_absent = "not installed: apt-get install -y lammps";
@@ -621,7 +634,7 @@ fn periodic_rows(
             (Err(e), _) => missing(name, &case, e.to_string()),
             (Ok((p, version)), Ok(o)) => match &p.zero_mode {
                 None => Row {
-                    unbalanced_ratio: Some(p.fmax_n / bond_force),
+                    unbalanced_ratio: ratio(&p),
                     ..compare(
                         name,
                         version,
@@ -650,7 +663,7 @@ fn periodic_rows(
                     Some(m) => format!("unstable in both: peer finds {m}; rubberdem: {e}"),
                     None => format!("peer finds a stable lattice, rubberdem: {e}"),
                 },
-                unbalanced_ratio: Some(p.fmax_n / bond_force),
+                unbalanced_ratio: ratio(&p),
             },
         });
     }
