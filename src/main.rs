@@ -173,6 +173,9 @@ enum Command {
         /// Target Poisson's ratio, in [0, 0.5).
         #[arg(long, default_value_t = 0.49)]
         poisson_ratio: f64,
+        /// Particle radius [m] (the volume-factor form's a_v scales with R²).
+        #[arg(long, default_value_t = 3e-4)]
+        radius_m: f64,
         /// Write the calibration as JSON here (atomically).
         #[arg(long)]
         json: Option<PathBuf>,
@@ -663,9 +666,10 @@ fn execute(cli: Cli) -> Result<()> {
             form,
             young_modulus_pa,
             poisson_ratio,
+            radius_m,
             json,
         } => {
-            use rubberdem::study::incompressible::{calibrate, VolumetricForm};
+            use rubberdem::study::incompressible::{calibrate_specimen, VolumetricForm};
             let packing = Packing::parse(&packing)
                 .ok_or_else(|| Error::invalid("--packing", &packing, "sc, bcc, fcc or hcp"))?;
             let form = match form.as_str() {
@@ -675,7 +679,13 @@ fn execute(cli: Cli) -> Result<()> {
                     return Err(Error::invalid("--form", other, "energy or volume-factor"));
                 }
             };
-            let c = calibrate(packing, form, young_modulus_pa, poisson_ratio)?;
+            let spec = SpecimenParams {
+                packing,
+                radius_m,
+                ..SpecimenParams::default()
+            };
+            spec.validate_lattice()?;
+            let c = calibrate_specimen(&spec, form, young_modulus_pa, poisson_ratio)?;
             let d = &c.directional;
             println!(
                 "[law]\nname = \"{}\"\nestar_pa = {:e}\nkn_over_ks = {}\n[law.parameters]",
@@ -685,7 +695,7 @@ fn execute(cli: Cli) -> Result<()> {
                 println!("{k} = {v:e}");
             }
             println!(
-                "# {packing} periodic cell: E [100] {}, [110] {}, [111] {}; nu [100] {:.4}, [110] {:.4} / {:.4}, [111] {:.4}; Zener {:.6}, K/G {:.3}",
+                "# {packing} periodic cell, R = {radius_m:e} m: E [100] {}, [110] {}, [111] {}; nu [100] {:.4}, [110] {:.4} / {:.4}, [111] {:.4}; Zener {:.6}, K/G {:.3}",
                 mpa(d.along_100.young_modulus_pa),
                 mpa(d.along_110.young_modulus_pa),
                 mpa(d.along_111.young_modulus_pa),

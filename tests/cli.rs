@@ -328,6 +328,32 @@ fn calibrate_prints_a_law_section_that_gives_the_target() {
         "{}",
         u.poisson_ratio_1
     );
+    // The volume-factor form's a_v [N] is calibrated for a radius: used on
+    // spheres of that radius it gives the target too.
+    let out = rubberdem(&["calibrate", "--form", "volume-factor", "--radius-m", "5e-4"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    std::fs::write(&f, format!("[specimen]\nradius_m = 5e-4\n{text}")).unwrap();
+    let exp = rubberdem::io::Experiment::load(&f).unwrap();
+    assert_eq!(exp.law.name, "volume_factor_bond");
+    let law = rubberdem::law::build(&exp.law).unwrap();
+    let (c, _) =
+        rubberdem::theory::LawConstants::of(law.as_ref(), &exp.specimen).lattice(&exp.specimen);
+    let u = c.uniaxial_x().unwrap();
+    assert!(
+        (u.young_modulus_pa / 20e6 - 1.0).abs() < 1e-6,
+        "{}",
+        u.young_modulus_pa
+    );
+    assert!(
+        (u.poisson_ratio_1 - 0.49).abs() < 1e-6,
+        "{}",
+        u.poisson_ratio_1
+    );
     // ν = 0.5 is refused, naming the field and the range, nothing written.
     let json = dir.path().join("out.json");
     let bad = rubberdem(&[

@@ -47,6 +47,8 @@ impl VolumetricForm {
 #[derive(Debug, Clone, Serialize)]
 pub struct Calibration {
     pub packing: Packing,
+    /// Particle radius of the lattice calibrated for [m].
+    pub radius_m: f64,
     pub form: VolumetricForm,
     pub target_young_modulus_pa: f64,
     pub target_poisson_ratio: f64,
@@ -66,10 +68,9 @@ fn spec(packing: Packing) -> SpecimenParams {
     }
 }
 
-fn periodic_voigt(packing: Packing, law: &LawParams) -> Result<nalgebra::Matrix6<f64>> {
-    let s = spec(packing);
+fn periodic_voigt(s: &SpecimenParams, law: &LawParams) -> Result<nalgebra::Matrix6<f64>> {
     let l = law::build(law)?;
-    Ok(periodic::run(&s, l.as_ref(), periodic::periodic_cells(&s))?
+    Ok(periodic::run(s, l.as_ref(), periodic::periodic_cells(s))?
         .stiffness
         .voigt)
 }
@@ -89,15 +90,29 @@ fn with(form: VolumetricForm, estar: f64, kn_over_ks: f64, value: f64) -> LawPar
     p
 }
 
-/// Finds the law of `form` on `packing` whose periodic cell has Young's
-/// modulus `young_modulus_pa` and Poisson's ratio `poisson_ratio` in every
-/// direction (isotropic), and runs it.
+/// Finds the law of `form` on `packing` (the default specimen's spheres,
+/// R = 0.3 mm) whose periodic cell has Young's modulus `young_modulus_pa`
+/// and Poisson's ratio `poisson_ratio` in every direction (isotropic), and
+/// runs it.
 pub fn calibrate(
     packing: Packing,
     form: VolumetricForm,
     young_modulus_pa: f64,
     poisson_ratio: f64,
 ) -> Result<Calibration> {
+    calibrate_specimen(&spec(packing), form, young_modulus_pa, poisson_ratio)
+}
+
+/// [`calibrate`] for the lattice of `specimen` (packing, radius, overlap).
+/// E*, kn/ks and K do not depend on the radius; the LAMMPS form's a_v [N]
+/// does (a_v = −(kn − ks) L0 ∝ R²), so it is calibrated for this one.
+pub fn calibrate_specimen(
+    specimen: &SpecimenParams,
+    form: VolumetricForm,
+    young_modulus_pa: f64,
+    poisson_ratio: f64,
+) -> Result<Calibration> {
+    let packing = specimen.packing;
     if !(young_modulus_pa.is_finite() && young_modulus_pa > 0.0) {
         return Err(Error::invalid(
             "target.young_modulus_pa",
@@ -116,10 +131,10 @@ pub fn calibrate(
     let lambda = 2.0 * mu * poisson_ratio / (1.0 - 2.0 * poisson_ratio);
     // kn = ks springs at a unit E*: shear modulus and λ per unit E*.
     let unit = 1e6;
-    let c1 = periodic_voigt(packing, &with(form, unit, 1.0, 0.0))?;
+    let c1 = periodic_voigt(specimen, &with(form, unit, 1.0, 0.0))?;
     let estar_s = unit * mu / c1[(3, 3)];
     let lambda_springs = c1[(0, 1)] * estar_s / unit;
-    let s = spec(packing);
+    let s = specimen;
     let law = match form {
         VolumetricForm::Energy => with(form, estar_s, 1.0, lambda - lambda_springs),
         VolumetricForm::VolumeFactor => {
@@ -129,17 +144,18 @@ pub fn calibrate(
                 .physics(s.grown_radius(), 2.0 * s.radius_m)
                 .kn;
             let l0 = 2.0 * s.radius_m;
-            let c2 = periodic_voigt(packing, &with(form, 2.0 * estar_s, 2.0, -ks * l0))?;
+            let c2 = periodic_voigt(specimen, &with(form, 2.0 * estar_s, 2.0, -ks * l0))?;
             let slope = (c2[(0, 1)] - lambda_springs) / ks;
             let delta = (lambda - lambda_springs) / slope;
             let kn = ks + delta;
             with(form, estar_s * kn / ks, kn / ks, -delta * l0)
         }
     };
-    let voigt = periodic_voigt(packing, &law)?;
+    let voigt = periodic_voigt(specimen, &law)?;
     let directional = crate::theory::Stiffness { voigt }.directional()?;
     Ok(Calibration {
         packing,
+        radius_m: specimen.radius_m,
         form,
         target_young_modulus_pa: young_modulus_pa,
         target_poisson_ratio: poisson_ratio,
@@ -286,7 +302,10 @@ pub fn study(options: &super::StudyOptions) -> Result<IncompressibleStudy> {
     }
     for c in &calibrations {
         // The closed form of the calibrated law, independent of the cell.
-        let sp = spec(c.packing);
+        let sp = SpecimenParams {
+            radius_m: c.radius_m,
+            ..spec(c.packing)
+        };
         let l = law::build(&c.law)?;
         let (stiff, _) = crate::theory::LawConstants::of(l.as_ref(), &sp).lattice(&sp);
         let u = stiff.uniaxial_x()?;
