@@ -1,27 +1,21 @@
-//! Geometric nested dissection of the bond graph: a fill-reducing
+//! Geometric nested dissection of the particles' coupling graph: a fill-reducing
 //! elimination order for the sparse Cholesky factor. A lattice specimen is
 //! a regular 3-D grid, for which nested dissection keeps the factor at
 //! O(N^{4/3}) nonzeros where minimum degree grows much faster.
 
-use crate::specimen::Bond;
 use nalgebra::Vector3;
 
 /// Parts smaller than this are ordered as they come.
 const LEAF: usize = 48;
 
-/// Particle elimination order (new position → particle index): each part
-/// is split at the median plane normal to its longest extent; the particles
-/// of the upper half bonded to the lower half form the separator, which is
-/// eliminated after both halves.
-pub fn nested_dissection(positions: &[Vector3<f64>], bonds: &[Bond]) -> Vec<usize> {
-    let edges: Vec<(usize, usize)> = bonds.iter().map(|b| (b.i.index(), b.j.index())).collect();
-    nested_dissection_of(positions, &edges)
-}
-
-/// The same for any coupling graph given by its edges (a multibody term
-/// couples a particle's neighbours with each other: the separator must cut
-/// those couplings too, or it is no separator and the factor fills in).
-pub fn nested_dissection_of(positions: &[Vector3<f64>], edges: &[(usize, usize)]) -> Vec<usize> {
+/// Particle elimination order (new position → particle index) for the
+/// coupling graph given by its `edges` (the bonds, and with a multibody
+/// term every pair of a particle's neighbours: the separator must cut
+/// those couplings too, or it is no separator and the factor fills in):
+/// each part is split at the median plane normal to its longest extent;
+/// the particles of the upper half coupled to the lower half form the
+/// separator, which is eliminated after both halves.
+pub fn nested_dissection(positions: &[Vector3<f64>], edges: &[(usize, usize)]) -> Vec<usize> {
     let n = positions.len();
     let mut start = vec![0usize; n + 1];
     for &(i, j) in edges {

@@ -141,7 +141,7 @@ impl StaticSolver {
         // Elimination order: nested dissection of the particles, each
         // particle's free unknowns together.
         let mut order = Vec::with_capacity(nfree);
-        for p in super::ordering::nested_dissection_of(&system.specimen.positions, &couplings) {
+        for p in super::ordering::nested_dissection(&system.specimen.positions, &couplings) {
             order.extend(
                 (0..6)
                     .map(|a| free_index[6 * p + a])
