@@ -284,11 +284,7 @@ impl<'a> System<'a> {
         let branch: Vec<Vector3<f64>> = (0..self.specimen.bonds.len())
             .into_par_iter()
             .with_min_len(4096)
-            .map(|b| {
-                let bond = &self.specimen.bonds[b];
-                let r0 = bond.r0;
-                r0 + state.box_gradient * r0 + state.u[bond.j.index()] - state.u[bond.i.index()]
-            })
+            .map(|b| self.branch(state, b))
             .collect();
         let lengths: Vec<f64> = branch.iter().map(|r| r.norm()).collect();
         let directions = branch.iter().zip(&lengths).map(|(r, l)| r / *l).collect();
@@ -391,12 +387,19 @@ impl<'a> System<'a> {
         &self.history[b * m..(b + 1) * m]
     }
 
+    /// Branch vector x_j − x_i of bond `b` in `state` (with the periodic
+    /// box's affine part).
+    fn branch(&self, state: &State, b: usize) -> Vector3<f64> {
+        let bond = &self.specimen.bonds[b];
+        let r0 = bond.r0;
+        r0 + state.box_gradient * r0 + state.u[bond.j.index()] - state.u[bond.i.index()]
+    }
+
     /// Kinematics of bond `b` in `state`.
     pub fn kinematics(&self, state: &State, b: usize) -> BondKinematics {
         let bond = &self.specimen.bonds[b];
         let (i, j) = (bond.i.index(), bond.j.index());
-        let r0 = bond.r0;
-        let r = r0 + state.box_gradient * r0 + state.u[j] - state.u[i];
+        let r = self.branch(state, b);
         BondKinematics {
             dt: self.step_duration_s,
             ..BondKinematics::from_branch(&self.directions[b], r, &state.q[i], &state.q[j])
