@@ -12,7 +12,9 @@ use std::fmt::Write;
 
 /// Header, box and one `create_atoms` per sphere of `specimen`, in order
 /// (LAMMPS id = rubberdem index + 1).
-fn write_atoms(s: &mut String, specimen: &Specimen, what: &str, style: &str) {
+/// `atom_style`, then the boundary the specimen needs (periodic or shrink-
+/// wrapped), then `extra` settings lines.
+fn write_atoms(s: &mut String, specimen: &Specimen, what: &str, style: &str, extra: &str) {
     let p = &specimen.params;
     let _ = writeln!(
         s,
@@ -21,7 +23,15 @@ fn write_atoms(s: &mut String, specimen: &Specimen, what: &str, style: &str) {
         p.packing,
         specimen.len()
     );
-    let _ = writeln!(s, "units si\natom_style {style}");
+    let boundary = if specimen.periodic.is_some() {
+        "p p p"
+    } else {
+        "s s s"
+    };
+    let _ = writeln!(s, "units si\natom_style {style}\nboundary {boundary}");
+    if !extra.is_empty() {
+        let _ = writeln!(s, "{extra}");
+    }
     match specimen.periodic {
         // A periodic cell: a (zero-tilt) triclinic box, so that a shear
         // strain can be applied by its tilt.
@@ -85,11 +95,8 @@ fn bpm_specimen(specimen: &Specimen, law: &dyn BondLaw) -> String {
         &mut s,
         specimen,
         "",
-        if specimen.periodic.is_some() {
-            "bpm/sphere\nboundary p p p\nnewton on off\ncomm_modify vel yes"
-        } else {
-            "bpm/sphere\nboundary s s s\nnewton on off\ncomm_modify vel yes"
-        },
+        "bpm/sphere",
+        "newton on off\ncomm_modify vel yes",
     );
     let _ = writeln!(
         s,
@@ -247,12 +254,7 @@ fn harmonic_specimen(specimen: &Specimen, law: &dyn BondLaw) -> String {
     let (kn, _) = law.small_strain_stiffness(&phys);
     let p = &specimen.params;
     let mut s = String::new();
-    let style = if specimen.periodic.is_some() {
-        "bond\nboundary p p p"
-    } else {
-        "bond\nboundary s s s"
-    };
-    write_atoms(&mut s, specimen, ", central bonds", style);
+    write_atoms(&mut s, specimen, ", central bonds", "bond", "");
     let _ = writeln!(s, "mass 1 {:e}", specimen.particle_mass());
     write_bonding(&mut s, specimen);
     let _ = writeln!(
@@ -314,12 +316,13 @@ fn bpm_spring_volume_specimen(specimen: &Specimen, law: &dyn BondLaw) -> String 
             * l0
     });
     let mut s = String::new();
-    let style = if specimen.periodic.is_some() {
-        "bond\nboundary p p p\ncomm_modify vel yes"
-    } else {
-        "bond\nboundary s s s\ncomm_modify vel yes"
-    };
-    write_atoms(&mut s, specimen, ", bpm/spring with volume/factor", style);
+    write_atoms(
+        &mut s,
+        specimen,
+        ", bpm/spring with volume/factor",
+        "bond",
+        "comm_modify vel yes",
+    );
     let _ = writeln!(s, "mass 1 {:e}", specimen.particle_mass());
     write_bonding(&mut s, specimen);
     let _ = writeln!(
