@@ -45,6 +45,29 @@ impl Error {
         }
     }
 
+    /// Renames the field of an [`Error::InvalidInput`] to the flag the user
+    /// typed (`law.estar_pa` → `--estar-pa`), keeping the field in brackets.
+    pub fn with_field_alias(self, aliases: &[(&str, &str)]) -> Self {
+        match self {
+            Error::InvalidInput {
+                field,
+                value,
+                allowed,
+            } => {
+                let field = match aliases.iter().find(|(f, _)| *f == field) {
+                    Some((f, flag)) => format!("{flag} ({f})"),
+                    None => field,
+                };
+                Error::InvalidInput {
+                    field,
+                    value,
+                    allowed,
+                }
+            }
+            other => other,
+        }
+    }
+
     /// Exit code for the CLI: 2 for input the user must change, 1 otherwise.
     pub fn exit_code(&self) -> i32 {
         match self {
@@ -58,3 +81,24 @@ impl Error {
 }
 
 pub type Result<T> = std::result::Result<T, Error>;
+
+/// Refuses `v` unless it is finite and in `[lo, hi]`, naming the field and
+/// the range with its `unit` (e.g. "m"). The ranges are physical: they keep
+/// every quantity the solvers form (kn = π R E*/2, energies, time steps)
+/// far from overflow and from denormal numbers.
+pub fn check_range(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<()> {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(())
+    } else {
+        let unit = if unit.is_empty() {
+            String::new()
+        } else {
+            format!(" [{unit}]")
+        };
+        Err(Error::invalid(
+            field,
+            v,
+            &format!("a number from {lo:e} to {hi:e}{unit}"),
+        ))
+    }
+}

@@ -2,7 +2,7 @@
 
 use clap::{Parser, Subcommand};
 use rubberdem::experiment::periodic;
-use rubberdem::io::{self, Experiment};
+use rubberdem::io::{self, Experiment, Outputs};
 use rubberdem::law::{self, LawParams};
 use rubberdem::specimen::{Packing, SpecimenParams};
 use rubberdem::{summary, Error, Result};
@@ -24,6 +24,7 @@ enum Command {
     /// Uniaxial test of an experiment file (TOML; every field defaults to the
     /// paper's 10 mm BCC cube, Table 1, 1 % tension). Prints E and ν of the
     /// finite specimen beside the infinite lattice's exact values.
+    #[command(allow_negative_numbers = true)]
     Run {
         /// Experiment file; omitted = the embedded defaults (the paper's test).
         file: Option<PathBuf>,
@@ -46,6 +47,7 @@ enum Command {
     },
     /// Time and peak memory of E and ν of BCC cubes at 1 % strain (the
     /// paper's cube is 14 cells); each size runs in its own child process.
+    #[command(allow_negative_numbers = true)]
     Bench {
         /// Cells per cube edge, comma separated.
         #[arg(long, value_delimiter = ',', default_value = "14,20,27")]
@@ -74,6 +76,7 @@ enum Command {
     /// Run the validation suite on a registered bond law (balance,
     /// objectivity, energy, tangent, patch test, two-particle dynamics,
     /// static vs explicit, peers). Exits 1 if any check fails.
+    #[command(allow_negative_numbers = true)]
     ValidateLaw {
         /// Registered law name (see --list).
         name: Option<String>,
@@ -91,6 +94,7 @@ enum Command {
     /// Run the experiment's gripped test (clamped) in rubberdem, LAMMPS
     /// (bpm/rotational) and YADE (CohFrictMat), measure all three with
     /// rubberdem's definitions and print the table. Exits 1 on disagreement.
+    #[command(allow_negative_numbers = true)]
     Crosscheck {
         /// Experiment file; omitted = the embedded defaults.
         file: Option<PathBuf>,
@@ -106,6 +110,7 @@ enum Command {
     },
     /// Write the LAMMPS input and the YADE script of an experiment's gripped
     /// test (the committed ones: `rubberdem generate examples/paper_bcc.toml`).
+    #[command(allow_negative_numbers = true)]
     Generate {
         /// Experiment file; omitted = the embedded defaults.
         file: Option<PathBuf>,
@@ -119,6 +124,7 @@ enum Command {
     /// Reproduce the paper's whole study (Figs. 2-11, Table 2) and write the
     /// code-verification report: index.html (self-contained), report.md,
     /// report.json and the SVG plots. Exits 1 if a verification check fails.
+    #[command(allow_negative_numbers = true)]
     Report {
         /// Output folder.
         #[arg(long, default_value = "report")]
@@ -141,6 +147,7 @@ enum Command {
     /// strain_rate_per_s, test]): fit the paper's model, analyse what it
     /// misses, fit each bond-law extension and name the cause with the
     /// largest held-out gain (or none).
+    #[command(allow_negative_numbers = true)]
     Diagnose {
         /// Measured data, CSV with a header row; `#` lines are comments.
         data: PathBuf,
@@ -159,6 +166,7 @@ enum Command {
     /// Calibrate a volumetric bond law to a target E and ν on the periodic
     /// cell (isotropic: the same ν along [100], [110] and [111]) and print
     /// the law's parameters, ready for an experiment file's [law] section.
+    #[command(allow_negative_numbers = true)]
     Calibrate {
         /// Packing: sc, bcc, fcc or hcp.
         #[arg(long, default_value = "bcc")]
@@ -180,6 +188,7 @@ enum Command {
         #[arg(long)]
         json: Option<PathBuf>,
     },
+    #[command(allow_negative_numbers = true)]
     Periodic {
         /// Packing: sc, bcc, fcc or hcp.
         #[arg(long, default_value = "bcc")]
@@ -196,28 +205,36 @@ enum Command {
         /// Overlap by eq. 3, as a fraction in [0, 0.3).
         #[arg(long, default_value_t = 0.0)]
         overlap: f64,
-        /// Conventional cells per edge of the periodic box.
-        #[arg(long, default_value_t = 2)]
-        cells: usize,
+        /// Conventional cells per edge of the periodic box, 1 to 8. The
+        /// infinite lattice's stiffness under a homogeneous strain does not
+        /// depend on it (translation symmetry); more cells only cost time
+        /// (8 HCP cells: 2,048 particles, 3 s).
+        #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u16).range(1..=8))]
+        cells: u16,
         /// Write the JSON result here (atomically).
         #[arg(long)]
         json: Option<PathBuf>,
     },
 }
 
-fn write_outputs(
-    json: Option<&PathBuf>,
-    json_text: &str,
-    csv: Option<(&PathBuf, String)>,
+/// Declares the optional file output `path` of flag `field`.
+fn plan_file(out: &mut Outputs, field: &str, path: Option<&PathBuf>) -> Result<()> {
+    match path {
+        Some(p) => out.file(field, p),
+        None => Ok(()),
+    }
+}
+
+/// Stages `value` as JSON at `path`, if given.
+fn stage_json<T: serde::Serialize>(
+    out: &mut Outputs,
+    path: Option<&PathBuf>,
+    value: &T,
 ) -> Result<()> {
-    // Both documents exist in memory before either file is touched.
-    if let Some(p) = json {
-        io::write_atomic(p, json_text.as_bytes())?;
+    match path {
+        Some(p) => out.stage_json(p, value),
+        None => Ok(()),
     }
-    if let Some((p, text)) = csv {
-        io::write_atomic(p, text.as_bytes())?;
-    }
-    Ok(())
 }
 
 fn mpa(pa: f64) -> String {
@@ -232,26 +249,28 @@ fn execute(cli: Cli) -> Result<()> {
             json,
             report,
         } => {
+            let mut out = Outputs::new();
+            plan_file(&mut out, "--json", json.as_ref())?;
+            if let Some(dir) = &report {
+                out.dir("--report", dir)?;
+            }
             let exp = match &experiment {
                 Some(f) => Experiment::load(f)?,
                 None => Experiment::default(),
             };
-            let text = std::fs::read_to_string(&data).map_err(|source| Error::Io {
-                path: data.display().to_string(),
-                source,
-            })?;
-            let dataset = rubberdem::diagnose::data::Dataset::parse(&text)?;
+            let dataset = rubberdem::diagnose::data::Dataset::load(&data)?;
             let d = rubberdem::diagnose::diagnose(&dataset, &exp.specimen, &exp.law)?;
+            io::check_finite(&d)?;
             println!("cause: {} (gain {:.3})", d.cause.name(), d.gain);
             println!("{}", d.summary);
             println!("ranking: {}", d.confidence);
-            if let Some(p) = &json {
-                io::write_atomic(p, io::to_json(&d).as_bytes())?;
-            }
+            stage_json(&mut out, json.as_ref(), &d)?;
             if let Some(dir) = &report {
-                rubberdem::diagnose::report::write(&d, &dataset, dir)?;
+                for (name, text) in rubberdem::diagnose::report::files(&d, &dataset) {
+                    out.stage(&dir.join(name), text.as_bytes())?;
+                }
             }
-            Ok(())
+            out.commit()
         }
         Command::Report {
             out,
@@ -261,6 +280,9 @@ fn execute(cli: Cli) -> Result<()> {
             threads,
         } => {
             use rubberdem::report::{self, ReportOptions};
+            let mut outputs = Outputs::new();
+            outputs.dir("--out", &out)?;
+            check_timeout("--timeout-s", timeout_s)?;
             let opts = ReportOptions {
                 fidelity: if full {
                     rubberdem::study::Fidelity::Full
@@ -277,7 +299,10 @@ fn execute(cli: Cli) -> Result<()> {
             bar.enable_steady_tick(std::time::Duration::from_millis(200));
             let r = rubberdem::solver::with_threads(threads, || report::build(&opts, &bar))?;
             bar.finish_and_clear();
-            report::write(&r, &out)?;
+            for (name, text) in report::files(&r)? {
+                outputs.stage(&out.join(name), text.as_bytes())?;
+            }
+            outputs.commit()?;
             let failed: Vec<_> = r.checks.iter().filter(|c| !c.passed).collect();
             println!(
                 "report written to {}/index.html ({} checks, {} failed; {:.1} s)",
@@ -323,8 +348,20 @@ fn execute(cli: Cli) -> Result<()> {
                     other => return Err(Error::invalid("--solver", other, "static or explicit")),
                 };
             }
+            let mut out = Outputs::new();
+            let json_field = if json.is_some() {
+                "--json"
+            } else {
+                "output.json"
+            };
+            let csv_field = if csv.is_some() { "--csv" } else { "output.csv" };
             let json = json.or(exp.output.json.clone().map(PathBuf::from));
             let csv = csv.or(exp.output.csv.clone().map(PathBuf::from));
+            plan_file(&mut out, json_field, json.as_ref())?;
+            plan_file(&mut out, csv_field, csv.as_ref())?;
+            if let Some(dir) = &vtk {
+                out.dir("--vtk", dir)?;
+            }
             let mut frames: Vec<(f64, String, String)> = Vec::new();
             let s = if vtk.is_some() {
                 summary::run_observed(&exp, &mut |v| {
@@ -339,6 +376,7 @@ fn execute(cli: Cli) -> Result<()> {
             } else {
                 summary::run(&exp)?
             };
+            io::check_finite(&s)?;
             let sp = &exp.specimen;
             println!(
                 "specimen: {} {:.4} x {:.4} x {:.4} m, R = {:.3e} m, overlap {:.2} %: {} particles, {} bonds, coordination {:.3}",
@@ -402,28 +440,23 @@ fn execute(cli: Cli) -> Result<()> {
                     s.specimen.newton_iterations, s.specimen.factorizations, last.unbalanced_ratio, s.wall_time_s
                 ),
             }
-            write_outputs(
-                json.as_ref(),
-                &io::to_json(&s),
-                csv.as_ref().map(|p| (p, io::path_csv(&s.specimen.path))),
-            )?;
-            if let Some(dir) = vtk {
-                std::fs::create_dir_all(&dir).map_err(|source| Error::Io {
-                    path: dir.display().to_string(),
-                    source,
-                })?;
+            stage_json(&mut out, json.as_ref(), &s)?;
+            if let Some(p) = &csv {
+                out.stage(p, io::path_csv(&s.specimen.path).as_bytes())?;
+            }
+            if let Some(dir) = &vtk {
                 for (_, name, text) in &frames {
-                    io::write_atomic(&dir.join(name), text.as_bytes())?;
+                    out.stage(&dir.join(name), text.as_bytes())?;
                 }
                 // The "time" of each frame is its axial strain.
                 let entries: Vec<(f64, String)> =
                     frames.iter().map(|(t, n, _)| (*t, n.clone())).collect();
-                io::write_atomic(
+                out.stage(
                     &dir.join("steps.pvd"),
                     io::vtk::collection(&entries).as_bytes(),
                 )?;
             }
-            Ok(())
+            out.commit()
         }
         Command::Bench {
             cells,
@@ -532,19 +565,24 @@ fn execute(cli: Cli) -> Result<()> {
                 .map_or("paper_bcc".to_string(), |s| {
                     s.to_string_lossy().into_owned()
                 });
+            let mut out = Outputs::new();
+            out.dir("--lammps-dir", &lammps_dir)?;
+            out.dir("--yade-dir", &yade_dir)?;
             let g = rubberdem::crosscheck::generate(&exp, &stem)?;
-            let files = g
+            let files: Vec<PathBuf> = g
                 .lammps
                 .iter()
-                .map(|f| (&lammps_dir, f))
-                .chain(g.yade.iter().map(|f| (&yade_dir, f)));
-            for (dir, (name, text)) in files {
-                std::fs::create_dir_all(dir).map_err(|source| Error::Io {
-                    path: dir.display().to_string(),
-                    source,
-                })?;
-                io::write_atomic(&dir.join(name), text.as_bytes())?;
-                println!("wrote {}", dir.join(name).display());
+                .map(|(name, text)| (lammps_dir.join(name), text))
+                .chain(
+                    g.yade
+                        .iter()
+                        .map(|(name, text)| (yade_dir.join(name), text)),
+                )
+                .map(|(path, text)| out.stage(&path, text.as_bytes()).map(|()| path))
+                .collect::<Result<_>>()?;
+            out.commit()?;
+            for f in files {
+                println!("wrote {}", f.display());
             }
             Ok(())
         }
@@ -558,14 +596,16 @@ fn execute(cli: Cli) -> Result<()> {
                 Some(f) => Experiment::load(f)?,
                 None => Experiment::default(),
             };
-            if !(tolerance.is_finite() && tolerance > 0.0) {
-                return Err(Error::invalid("--tolerance", tolerance, "> 0"));
-            }
+            let mut out = Outputs::new();
+            plan_file(&mut out, "--json", json.as_ref())?;
+            rubberdem::error::check_range("--tolerance", tolerance, 1e-9, 1.0, "relative")?;
+            check_timeout("--timeout-s", timeout_s)?;
             let table = rubberdem::crosscheck::run(
                 &exp,
                 tolerance,
                 std::time::Duration::from_secs(timeout_s),
             )?;
+            io::check_finite(&table)?;
             println!("| code | version | case | E MPa | nu | rel. diff E | rel. diff nu | final unbalanced | result |\n|---|---|---|---|---|---|---|---|---|");
             let f = |v: Option<f64>, k: f64, d: usize| {
                 v.map_or("-".to_string(), |x| format!("{:.*}", d, x * k))
@@ -593,7 +633,8 @@ fn execute(cli: Cli) -> Result<()> {
                     }
                 );
             }
-            write_outputs(json.as_ref(), &io::to_json(&table), None)?;
+            stage_json(&mut out, json.as_ref(), &table)?;
+            out.commit()?;
             if !table.passed {
                 std::process::exit(1);
             }
@@ -611,6 +652,8 @@ fn execute(cli: Cli) -> Result<()> {
                 }
                 return Ok(());
             }
+            let mut out = Outputs::new();
+            plan_file(&mut out, "--json", json.as_ref())?;
             let name = name.ok_or_else(|| {
                 Error::invalid(
                     "NAME",
@@ -655,7 +698,8 @@ fn execute(cli: Cli) -> Result<()> {
                 report.law,
                 if report.passed { "passed" } else { "FAILED" }
             );
-            write_outputs(json.as_ref(), &io::to_json(&report), None)?;
+            stage_json(&mut out, json.as_ref(), &report)?;
+            out.commit()?;
             if !report.passed {
                 std::process::exit(1);
             }
@@ -670,6 +714,8 @@ fn execute(cli: Cli) -> Result<()> {
             json,
         } => {
             use rubberdem::study::incompressible::{calibrate_specimen, VolumetricForm};
+            let mut out = Outputs::new();
+            plan_file(&mut out, "--json", json.as_ref())?;
             let packing = Packing::parse(&packing)
                 .ok_or_else(|| Error::invalid("--packing", &packing, "sc, bcc, fcc or hcp"))?;
             let form = match form.as_str() {
@@ -686,6 +732,7 @@ fn execute(cli: Cli) -> Result<()> {
             };
             spec.validate_lattice()?;
             let c = calibrate_specimen(&spec, form, young_modulus_pa, poisson_ratio)?;
+            io::check_finite(&c)?;
             let d = &c.directional;
             println!(
                 "[law]\nname = \"{}\"\nestar_pa = {:e}\nkn_over_ks = {}\n[law.parameters]",
@@ -706,7 +753,8 @@ fn execute(cli: Cli) -> Result<()> {
                 d.zener_ratio,
                 d.bulk_over_shear
             );
-            write_outputs(json.as_ref(), &io::to_json(&c), None)
+            stage_json(&mut out, json.as_ref(), &c)?;
+            out.commit()
         }
         Command::Periodic {
             packing,
@@ -717,6 +765,8 @@ fn execute(cli: Cli) -> Result<()> {
             cells,
             json,
         } => {
+            let mut out = Outputs::new();
+            plan_file(&mut out, "--json", json.as_ref())?;
             let packing = Packing::parse(&packing)
                 .ok_or_else(|| Error::invalid("--packing", &packing, "sc, bcc, fcc or hcp"))?;
             let sp = SpecimenParams {
@@ -730,8 +780,20 @@ fn execute(cli: Cli) -> Result<()> {
                 kn_over_ks,
                 ..LawParams::default()
             };
-            let law = law::build(&lp)?;
-            let r = periodic::run(&sp, law.as_ref(), cells)?;
+            let law = law::build(&lp).map_err(|e| {
+                e.with_field_alias(&[
+                    ("law.estar_pa", "--estar-pa"),
+                    ("law.kn_over_ks", "--kn-over-ks"),
+                ])
+            })?;
+            sp.validate_lattice().map_err(|e| {
+                e.with_field_alias(&[
+                    ("specimen.radius_m", "--radius-m"),
+                    ("specimen.overlap", "--overlap"),
+                ])
+            })?;
+            let r = periodic::run(&sp, law.as_ref(), cells as usize)?;
+            io::check_finite(&r)?;
             println!(
                 "{packing} periodic cell ({} particles, {} bonds, coordination {:.3}): E = {}, nu = {:.4} (y {:.4}, z {:.4})",
                 r.particles,
@@ -749,17 +811,37 @@ fn execute(cli: Cli) -> Result<()> {
                 specimen: SpecimenParams,
                 law: LawParams,
             }
-            let text = io::to_json(&Out {
-                result: &r,
-                specimen: sp,
-                law: lp,
-            });
-            write_outputs(json.as_ref(), &text, None)
+            stage_json(
+                &mut out,
+                json.as_ref(),
+                &Out {
+                    result: &r,
+                    specimen: sp,
+                    law: lp,
+                },
+            )?;
+            out.commit()
         }
     }
 }
 
+/// A peer time limit: 1 s to one day.
+fn check_timeout(field: &str, seconds: u64) -> Result<()> {
+    if (1..=86_400).contains(&seconds) {
+        Ok(())
+    } else {
+        Err(Error::invalid(field, seconds, "1 to 86400 [s]"))
+    }
+}
+
 fn main() {
+    // An interrupt removes every staged output before the process ends:
+    // nothing half-written, no temporary file left behind.
+    let _ = ctrlc::set_handler(|| {
+        io::outputs::remove_pending();
+        eprintln!("interrupted: no output written");
+        std::process::exit(130);
+    });
     let cli = Cli::parse();
     if let Err(e) = execute(cli) {
         eprintln!("error: {e}");

@@ -36,6 +36,45 @@ fn bad(line: usize, column: &str, value: &str, allowed: &str) -> Error {
 }
 
 impl Dataset {
+    /// Reads and checks a data file. Every fault of the file is an input
+    /// fault (exit 2) naming it: missing, a folder, not UTF-8 (with the
+    /// row), or a bad row.
+    pub fn load(path: &std::path::Path) -> Result<Dataset> {
+        let name = path.display().to_string();
+        if path.is_dir() {
+            return Err(Error::Parse {
+                path: name,
+                message: "is a folder, not a CSV file".into(),
+            });
+        }
+        let bytes = std::fs::read(path).map_err(|source| Error::ReadFile {
+            path: name.clone(),
+            source,
+        })?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            let at = e.utf8_error().valid_up_to();
+            let row = 1 + e.as_bytes()[..at].iter().filter(|&&b| b == b'\n').count();
+            Error::Parse {
+                path: name.clone(),
+                message: format!(
+                    "row {row}: byte 0x{:02x} is not UTF-8 (save the file as UTF-8)",
+                    e.as_bytes()[at]
+                ),
+            }
+        })?;
+        Self::parse(&text).map_err(|e| match e {
+            Error::InvalidInput {
+                field,
+                value,
+                allowed,
+            } => Error::Parse {
+                path: name,
+                message: format!("invalid value for `{field}`: {value} (allowed: {allowed})"),
+            },
+            other => other,
+        })
+    }
+
     /// Parses and checks the CSV text.
     pub fn parse(text: &str) -> Result<Dataset> {
         let mut reader = csv::ReaderBuilder::new()

@@ -29,11 +29,9 @@ fn model(f: &Fit) -> Vec<f64> {
     f.predicted.iter().map(|p| p.0).collect()
 }
 
-pub fn write(d: &Diagnosis, data: &Dataset, dir: &Path) -> Result<()> {
-    std::fs::create_dir_all(dir).map_err(|source| crate::Error::Io {
-        path: dir.display().to_string(),
-        source,
-    })?;
+/// The readable folder's files, named relative to it: `index.html`,
+/// `summary.md` and the SVG panels.
+pub fn files(d: &Diagnosis, data: &Dataset) -> Vec<(String, String)> {
     let measured: Vec<f64> = data.rows().map(|r| r.stress_pa).collect();
     let chosen = d
         .fits
@@ -158,16 +156,21 @@ pub fn write(d: &Diagnosis, data: &Dataset, dir: &Path) -> Result<()> {
         },
     ];
     let title = format!("rubberdem diagnosis: {}", d.cause.name());
-    for (name, svg) in &panels {
-        io::write_atomic(&dir.join(format!("{name}.svg")), svg.as_bytes())?;
+    let mut out: Vec<(String, String)> = panels
+        .into_iter()
+        .map(|(name, svg)| (format!("{name}.svg"), svg))
+        .collect();
+    out.push(("summary.md".into(), doc::markdown(&title, &blocks)));
+    out.push(("index.html".into(), doc::html(&title, &blocks)));
+    out
+}
+
+/// Writes the [`files`] into `dir`, all or nothing.
+pub fn write(d: &Diagnosis, data: &Dataset, dir: &Path) -> Result<()> {
+    let mut out = io::Outputs::new();
+    out.dir("--report", dir)?;
+    for (name, text) in files(d, data) {
+        out.stage(&dir.join(name), text.as_bytes())?;
     }
-    io::write_atomic(
-        &dir.join("summary.md"),
-        doc::markdown(&title, &blocks).as_bytes(),
-    )?;
-    io::write_atomic(
-        &dir.join("index.html"),
-        doc::html(&title, &blocks).as_bytes(),
-    )?;
-    Ok(())
+    out.commit()
 }

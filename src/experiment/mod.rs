@@ -9,6 +9,13 @@ pub mod uniaxial;
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
+/// The smallest |test.strain| accepted. A bond's stretch is the difference
+/// of two lengths of order 2R, each rounded to ε_mach = 2.2e-16 relative,
+/// so the forces a strain ε makes carry a relative round-off of about
+/// ε_mach/ε: 2e-7 at 1e-9, while at 1e-12 and below it reaches per cent and
+/// the sign of E becomes noise.
+pub const MIN_STRAIN: f64 = 1e-9;
+
 /// How the end layers are held.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
@@ -71,31 +78,31 @@ impl TestParams {
         if !(self.strain.is_finite()
             && self.strain > -0.5
             && self.strain < 1.0
-            && self.strain != 0.0)
+            && self.strain.abs() >= MIN_STRAIN)
         {
             return Err(Error::invalid(
                 "test.strain",
                 self.strain,
-                "(-0.5, 1.0), not 0 (a fraction: 0.01 = 1 %)",
+                &format!(
+                    "(-0.5, 1.0) with |strain| >= {MIN_STRAIN:e} (a fraction: 0.01 = 1 %; below {MIN_STRAIN:e} double precision cannot resolve the bond stretch)"
+                ),
             ));
         }
         if self.steps == 0 || self.steps > 100_000 {
             return Err(Error::invalid("test.steps", self.steps, "1 to 100000"));
         }
-        if !(self.measurement_sphere_diameter_m.is_finite()
-            && self.measurement_sphere_diameter_m > 0.0)
-        {
-            return Err(Error::invalid(
-                "test.measurement_sphere_diameter_m",
-                self.measurement_sphere_diameter_m,
-                "a finite number > 0 [m]",
-            ));
-        }
-        if !(self.strain_rate_per_s.is_finite() && self.strain_rate_per_s >= 0.0) {
+        crate::error::check_range(
+            "test.measurement_sphere_diameter_m",
+            self.measurement_sphere_diameter_m,
+            1e-7,
+            1e3,
+            "m",
+        )?;
+        if !(self.strain_rate_per_s.is_finite() && (0.0..=1e9).contains(&self.strain_rate_per_s)) {
             return Err(Error::invalid(
                 "test.strain_rate_per_s",
                 self.strain_rate_per_s,
-                "a finite number >= 0 [1/s] (0 = no clock)",
+                "0 to 1e9 [1/s] (0 = no clock)",
             ));
         }
         for (k, &b) in self.breakpoints.iter().enumerate() {

@@ -9,7 +9,7 @@ use crate::error::{Error, Result};
 use crate::law::BondLaw;
 use crate::solver::{State, System};
 use crate::specimen::{Specimen, SpecimenParams};
-use crate::theory::{self, pseudo_inverse, Stiffness, Uniaxial};
+use crate::theory::{self, Stiffness, Uniaxial};
 use nalgebra::{DMatrix, SMatrix};
 use serde::Serialize;
 
@@ -60,7 +60,7 @@ pub fn run(params: &SpecimenParams, law: &dyn BondLaw, cells: usize) -> Result<P
     let responses = system.responses(&state, true);
     let ell = specimen.radius();
     let nq = 6 * n;
-    let mut k = DMatrix::<f64>::zeros(nq + 6, nq + 6);
+    let mut k = Assembly::new(nq);
     for (bond, resp) in specimen.bonds.iter().zip(&responses) {
         let (i, j) = (bond.i.index(), bond.j.index());
         let d = bond.r0;
@@ -87,7 +87,7 @@ pub fn run(params: &SpecimenParams, law: &dyn BondLaw, cells: usize) -> Result<P
         };
         for a in 0..18 {
             for c in 0..18 {
-                k[(global(a), global(c))] += local[(a, c)];
+                k.add(global(a), global(c), local[(a, c)]);
             }
         }
     }
@@ -111,8 +111,8 @@ pub fn run(params: &SpecimenParams, law: &dyn BondLaw, cells: usize) -> Result<P
             }
             for &(a, ua) in &u {
                 for &(c, wc) in &w {
-                    k[(a, c)] += 0.5 * ua * wc;
-                    k[(c, a)] += 0.5 * ua * wc;
+                    k.add(a, c, 0.5 * ua * wc);
+                    k.add(c, a, 0.5 * ua * wc);
                 }
             }
         }
@@ -121,10 +121,8 @@ pub fn run(params: &SpecimenParams, law: &dyn BondLaw, cells: usize) -> Result<P
         let s = specimen.periodic.expect("periodic specimen");
         s.x * s.y * s.z
     };
-    let kqq = k.view((0, 0), (nq, nq)).into_owned();
-    let kqe = k.view((0, nq), (nq, 6)).into_owned();
-    let kee = k.view((nq, nq), (6, 6)).into_owned();
-    let c = (kee - kqe.transpose() * pseudo_inverse(&kqq) * kqe) / volume;
+    let x = k.relaxation()?;
+    let c = (&k.kee - k.kqe.transpose() * x) / volume;
     let voigt = SMatrix::<f64, 6, 6>::from_iterator(c.iter().cloned());
     let stiffness = Stiffness {
         voigt: 0.5 * (voigt + voigt.transpose()),
@@ -158,6 +156,89 @@ pub fn run(params: &SpecimenParams, law: &dyn BondLaw, cells: usize) -> Result<P
         cells,
         stiffness,
     })
+}
+
+/// The cell's Hessian in (q, ε): K_qq sparse (its lower triangle as
+/// triplets), K_qε and K_εε dense (6 columns).
+struct Assembly {
+    nq: usize,
+    triplets: Vec<(usize, usize, f64)>,
+    kqe: DMatrix<f64>,
+    kee: DMatrix<f64>,
+}
+
+impl Assembly {
+    fn new(nq: usize) -> Self {
+        Assembly {
+            nq,
+            triplets: Vec::new(),
+            kqe: DMatrix::zeros(nq, 6),
+            kee: DMatrix::zeros(6, 6),
+        }
+    }
+
+    /// K[(a, c)] += v, for every (a, c) of the full symmetric matrix.
+    fn add(&mut self, a: usize, c: usize, v: f64) {
+        let nq = self.nq;
+        match (a < nq, c < nq) {
+            (true, true) if a >= c => self.triplets.push((a, c, v)),
+            (true, true) => {}
+            (true, false) => self.kqe[(a, c - nq)] += v,
+            (false, true) => {}
+            (false, false) => self.kee[(a - nq, c - nq)] += v,
+        }
+    }
+
+    /// The internal relaxation X = K_qq⁺ K_qε (6 columns), by a sparse
+    /// Cholesky factor of K_qq + σI (σ = 1e-10 × max diagonal) and
+    /// iterative refinement against K_qq itself. K_qq is singular (rigid
+    /// translations, BCC/SC gear rotations, HCP's sub-lattice slides at
+    /// ks = 0), but K_qε's columns lie in its range (the whole K is
+    /// positive semi-definite), so each refinement step removes a factor
+    /// σ/(λ + σ) of the error in every stiff mode and leaves the null space
+    /// unexcited: the pseudo-inverse solution to round-off, in O(nnz) memory
+    /// instead of a dense eigen-decomposition (O((6n)³): a minute at 432
+    /// particles).
+    fn relaxation(&mut self) -> Result<DMatrix<f64>> {
+        use crate::solver::sparse::{Factorizer, LowerPattern};
+        let n = self.nq;
+        // Sum the duplicates in a fixed order (sorted by column, row, then
+        // the order of addition): the same bits for any thread count.
+        self.triplets.sort_by_key(|&(r, c, _)| (c, r));
+        let mut summed: Vec<(usize, usize, f64)> = Vec::with_capacity(self.triplets.len() / 4);
+        for &(r, c, v) in &self.triplets {
+            match summed.last_mut() {
+                Some(last) if last.0 == r && last.1 == c => last.2 += v,
+                _ => summed.push((r, c, v)),
+            }
+        }
+        let entries: Vec<(usize, usize)> = summed
+            .iter()
+            .map(|&(r, c, _)| (r, c))
+            .chain((0..n).map(|d| (d, d)))
+            .collect();
+        let pattern = LowerPattern::from_entries(n, entries);
+        let mut values = vec![0.0; pattern.nnz()];
+        for &(r, c, v) in &summed {
+            values[pattern.slot(r, c)] = v;
+        }
+        let factorizer = Factorizer::new(&pattern, None, faer::Par::Seq)?;
+        let factor = factorizer.factor(&pattern, &values, 1e-10)?;
+        let mut x = DMatrix::<f64>::zeros(n, self.kqe.ncols());
+        let mut ax = vec![0.0; n];
+        for col in 0..self.kqe.ncols() {
+            let b: Vec<f64> = self.kqe.column(col).iter().copied().collect();
+            let mut xc = vec![0.0; n];
+            for _ in 0..4 {
+                pattern.sym_matvec(&values, 0.0, &xc, &mut ax);
+                let mut r: Vec<f64> = b.iter().zip(&ax).map(|(b, a)| b - a).collect();
+                factorizer.solve_in_place(&factor, &mut r);
+                xc.iter_mut().zip(&r).for_each(|(x, d)| *x += d);
+            }
+            x.column_mut(col).copy_from_slice(&xc);
+        }
+        Ok(x)
+    }
 }
 
 /// The displacement of a bond's end j by the six macroscopic strains

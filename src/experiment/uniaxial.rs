@@ -134,7 +134,7 @@ fn move_grips(
     let start = dynamic.steps;
     let dt = dynamic.dt;
     let speed = dynamic.options().grip_velocity_m_per_s;
-    let pause = 100.0 * dynamic.options().tolerance;
+    let pause = 100.0 * dynamic.tolerance();
     // Each grip moves by half the change of the grip distance.
     let mut remaining = 0.5 * dstrain.abs() * probes.grip_length0;
     let sign = dstrain.signum();
@@ -157,7 +157,7 @@ fn move_grips(
         {
             dynamic.prescribed_v[p].x = s * sign * v;
         }
-        dynamic.step(system, state);
+        dynamic.advance(system, state)?;
         dynamic.report_progress("loading");
         if dynamic.steps - start > max_steps {
             return Err(Error::Solver(format!(

@@ -2,7 +2,11 @@
 //! file in the target folder and renamed into place, so a failed or
 //! interrupted run never leaves a half-written file.
 
+pub mod finite;
+pub mod outputs;
 pub mod vtk;
+
+pub use outputs::Outputs;
 
 use crate::error::{Error, Result};
 use crate::experiment::uniaxial::PathPoint;
@@ -11,7 +15,6 @@ use crate::law::LawParams;
 use crate::solver::SolverOptions;
 use crate::specimen::SpecimenParams;
 use serde::{Deserialize, Serialize};
-use std::io::Write;
 use std::path::Path;
 
 /// An experiment file: specimen, law, test, solver and output sections.
@@ -65,34 +68,31 @@ impl Experiment {
     }
 }
 
-/// Writes `bytes` to `path` atomically (temporary file + rename).
+/// Writes `bytes` to `path` atomically (temporary file + rename): a
+/// one-file [`Outputs`] transaction.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let io_err = |source| Error::Io {
-        path: path.display().to_string(),
-        source,
-    };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(io_err)?;
-    tmp.write_all(bytes).map_err(io_err)?;
-    tmp.as_file().sync_all().map_err(io_err)?;
-    // Outputs are ordinary files (tempfile creates them private).
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        tmp.as_file()
-            .set_permissions(std::fs::Permissions::from_mode(0o644))
-            .map_err(io_err)?;
-    }
-    tmp.persist(path).map_err(|e| io_err(e.error))?;
-    Ok(())
+    let mut out = Outputs::new();
+    out.file("output", path)?;
+    out.stage(path, bytes)?;
+    out.commit()
 }
 
-/// Serialises `value` as pretty JSON.
-pub fn to_json<T: Serialize>(value: &T) -> String {
-    serde_json::to_string_pretty(value).expect("serialisable") + "\n"
+/// Serialises `value` as pretty JSON, refusing a non-finite number in it
+/// (serde_json would write `null`): a NaN result is a failed run.
+pub fn to_json<T: Serialize>(value: &T) -> Result<String> {
+    check_finite(value)?;
+    Ok(serde_json::to_string_pretty(value).expect("serialisable") + "\n")
+}
+
+/// Fails naming the first non-finite number in `value` (its path in the
+/// document). Every command runs its result through this before printing.
+pub fn check_finite<T: Serialize + ?Sized>(value: &T) -> Result<()> {
+    match finite::first_non_finite(value) {
+        None => Ok(()),
+        Some((path, v)) => Err(Error::Solver(format!(
+            "the result is not finite: `{path}` = {v} (the run diverged or a measurement had no particles; nothing was written)"
+        ))),
+    }
 }
 
 /// The load path as CSV, one row per converged step.

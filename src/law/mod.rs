@@ -78,23 +78,18 @@ impl Default for LawParams {
 impl LawParams {
     /// Checks the fields every law shares.
     pub fn validate(&self) -> Result<()> {
-        if !(self.estar_pa.is_finite() && self.estar_pa > 0.0) {
-            return Err(Error::invalid(
-                "law.estar_pa",
-                self.estar_pa,
-                "a finite number > 0 [Pa]",
-            ));
-        }
-        if self.kn_over_ks.is_nan() || self.kn_over_ks <= 0.0 {
+        // 1 kPa (a soft gel) to 1 TPa (diamond).
+        crate::error::check_range("law.estar_pa", self.estar_pa, 1e3, 1e12, "Pa")?;
+        if self.kn_over_ks != f64::INFINITY
+            && !(self.kn_over_ks.is_finite() && (1e-2..=1e6).contains(&self.kn_over_ks))
+        {
             return Err(Error::invalid(
                 "law.kn_over_ks",
                 self.kn_over_ks,
-                "> 0, or inf for ks = 0",
+                "a number from 1e-2 to 1e6, or inf for ks = 0",
             ));
         }
-        if !(self.friction.is_finite() && self.friction >= 0.0) {
-            return Err(Error::invalid("law.friction", self.friction, ">= 0"));
-        }
+        crate::error::check_range("law.friction", self.friction, 0.0, 10.0, "")?;
         Ok(())
     }
 
@@ -129,13 +124,18 @@ impl LawParams {
         allowed: &str,
     ) -> Result<f64> {
         let v = self.parameters.get(name).copied().unwrap_or(default);
-        if valid(v) {
+        // Whatever the law allows, a finite value stays within ±1e12 and
+        // is 0 or at least 1e-12 in magnitude (no overflow, no denormals
+        // in the forces it makes); +inf only where the law gives it a
+        // meaning (`valid` accepts it).
+        let tame = v.is_infinite() || v == 0.0 || (1e-12..=1e12).contains(&v.abs());
+        if tame && valid(v) {
             Ok(v)
         } else {
             Err(Error::invalid(
                 &format!("law.parameters.{name}"),
                 v,
-                allowed,
+                &format!("{allowed}; finite values 0 or of magnitude 1e-12 to 1e12"),
             ))
         }
     }

@@ -1283,21 +1283,28 @@ pub fn document(r: &Report) -> (String, Vec<Block>, Vec<(String, String)>) {
     (title, b, panels)
 }
 
-/// Writes `index.html`, `report.md`, `report.json` and the SVG panels to
-/// `dir`, each atomically.
-pub fn write(r: &Report, dir: &Path) -> Result<()> {
-    std::fs::create_dir_all(dir).map_err(|source| crate::Error::Io {
-        path: dir.display().to_string(),
-        source,
-    })?;
+/// The report's files, named relative to its folder: `index.html`,
+/// `report.md`, `report.json` and the SVG panels. Fails on a non-finite
+/// number in the report's data.
+pub fn files(r: &Report) -> Result<Vec<(String, String)>> {
+    let json = io::to_json(r)?;
     let (title, blocks, panels) = document(r);
-    let html = doc::html(&title, &blocks);
-    let md = doc::markdown(&title, &blocks);
-    for (name, svg) in &panels {
-        io::write_atomic(&dir.join(format!("{name}.svg")), svg.as_bytes())?;
+    let mut out: Vec<(String, String)> = panels
+        .into_iter()
+        .map(|(name, svg)| (format!("{name}.svg"), svg))
+        .collect();
+    out.push(("report.json".into(), json));
+    out.push(("report.md".into(), doc::markdown(&title, &blocks)));
+    out.push(("index.html".into(), doc::html(&title, &blocks)));
+    Ok(out)
+}
+
+/// Writes the report's [`files`] into `dir`, all or nothing.
+pub fn write(r: &Report, dir: &Path) -> Result<()> {
+    let mut out = io::Outputs::new();
+    out.dir("--out", dir)?;
+    for (name, text) in files(r)? {
+        out.stage(&dir.join(name), text.as_bytes())?;
     }
-    io::write_atomic(&dir.join("report.json"), io::to_json(r).as_bytes())?;
-    io::write_atomic(&dir.join("report.md"), md.as_bytes())?;
-    io::write_atomic(&dir.join("index.html"), html.as_bytes())?;
-    Ok(())
+    out.commit()
 }

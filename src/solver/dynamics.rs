@@ -81,40 +81,54 @@ impl DynamicsOptions {
                 Err(Error::invalid(f, v, "[0, 1)"))
             }
         };
-        unit("dynamics.local_damping", self.local_damping)?;
-        unit("dynamics.viscous_damping", self.viscous_damping)?;
-        unit("dynamics.bond_damping", self.bond_damping)?;
+        unit("solver.dynamics.local_damping", self.local_damping)?;
+        unit("solver.dynamics.viscous_damping", self.viscous_damping)?;
+        unit("solver.dynamics.bond_damping", self.bond_damping)?;
         if !(self.safety_factor > 0.0 && self.safety_factor <= 1.0) {
             return Err(Error::invalid(
-                "dynamics.safety_factor",
+                "solver.dynamics.safety_factor",
                 self.safety_factor,
                 "(0, 1]",
             ));
         }
         if !(self.time_step_s.is_finite() && self.time_step_s >= 0.0) {
             return Err(Error::invalid(
-                "dynamics.time_step_s",
+                "solver.dynamics.time_step_s",
                 self.time_step_s,
                 ">= 0 (0 = automatic)",
             ));
         }
         if !(self.grip_velocity_m_per_s.is_finite() && self.grip_velocity_m_per_s > 0.0) {
             return Err(Error::invalid(
-                "dynamics.grip_velocity_m_per_s",
+                "solver.dynamics.grip_velocity_m_per_s",
                 self.grip_velocity_m_per_s,
                 "> 0",
             ));
         }
         if !(self.tolerance > 0.0 && self.tolerance < 1.0) {
             return Err(Error::invalid(
-                "dynamics.tolerance",
+                "solver.dynamics.tolerance",
                 self.tolerance,
                 "(0, 1)",
             ));
         }
+        if self.max_steps == 0 || self.max_steps > 10_000_000_000 {
+            return Err(Error::invalid(
+                "solver.dynamics.max_steps",
+                self.max_steps,
+                "1 to 1e10 steps per load step",
+            ));
+        }
+        if !(self.tolerance.is_finite() && self.tolerance >= 1e-14) {
+            return Err(Error::invalid(
+                "solver.dynamics.tolerance",
+                self.tolerance,
+                "[1e-14, 1) (below 1e-14 round-off dominates the ratio)",
+            ));
+        }
         if !(self.density_scaling.is_finite() && self.density_scaling >= 1.0) {
             return Err(Error::invalid(
-                "dynamics.density_scaling",
+                "solver.dynamics.density_scaling",
                 self.density_scaling,
                 ">= 1",
             ));
@@ -185,6 +199,8 @@ pub struct Explicit {
     pub steps: usize,
     loads: Vec<(Vector3<f64>, Vector3<f64>)>,
     pub ratio: f64,
+    /// The ratio round-off alone leaves (`System::round_off_ratio`).
+    round_off: f64,
     /// Largest eigenvalue bound of M⁻¹K (Gershgorin) [1/s²].
     lambda_max: f64,
     progress: Progress,
@@ -238,6 +254,61 @@ pub fn gershgorin_bound(system: &System, mass: f64, inertia: f64) -> f64 {
     rows.into_iter().fold(0.0, f64::max)
 }
 
+/// Upper bound of the largest eigenvalue of M⁻¹C for the bond dashpots
+/// (Gershgorin row sums of |M^{-1/2} C M^{-1/2}|) [1/s]: per bond
+/// C = Gᵀ D G, with G the map from the two particles' velocities to the
+/// relative velocity at the contact point, v_c = v_j − v_i + h × (ω_i + ω_j)
+/// (h = r/2), and D = c_n n nᵀ + c_s (I − n nᵀ), c = 2 ζ √(m/2 · k).
+pub fn dashpot_bound(system: &System, mass: f64, inertia: f64, zeta: f64) -> f64 {
+    use nalgebra::{Matrix3, SMatrix};
+    let n = system.specimen.len();
+    let state = State::reference(n);
+    let mut rows = vec![0.0f64; 6 * n];
+    let m_red = 0.5 * mass;
+    let scale = |k: usize| {
+        if k % 6 < 3 {
+            1.0 / mass.sqrt()
+        } else {
+            1.0 / inertia.sqrt()
+        }
+    };
+    for (b, bond) in system.specimen.bonds.iter().enumerate() {
+        let r = system.kinematics(&state, b).r;
+        let dir = r.normalize();
+        let h = 0.5 * r;
+        let phys = &system.physics[b];
+        let (cn, cs) = (
+            2.0 * zeta * (m_red * phys.kn).sqrt(),
+            2.0 * zeta * (m_red * phys.ks).sqrt(),
+        );
+        let nn = dir * dir.transpose();
+        let d = cn * nn + cs * (Matrix3::identity() - nn);
+        let hx = h.cross_matrix();
+        let mut g = SMatrix::<f64, 3, 12>::zeros();
+        g.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(-Matrix3::identity()));
+        g.fixed_view_mut::<3, 3>(0, 3).copy_from(&hx);
+        g.fixed_view_mut::<3, 3>(0, 6)
+            .copy_from(&Matrix3::identity());
+        g.fixed_view_mut::<3, 3>(0, 9).copy_from(&hx);
+        let c = g.transpose() * d * g;
+        let idx = |k: usize| {
+            if k < 6 {
+                6 * bond.i.index() + k
+            } else {
+                6 * bond.j.index() + k - 6
+            }
+        };
+        for a in 0..12 {
+            let s: f64 = (0..12)
+                .map(|k| (c[(a, k)] * scale(a) * scale(k)).abs())
+                .sum();
+            rows[idx(a)] += s;
+        }
+    }
+    rows.into_iter().fold(0.0, f64::max)
+}
+
 impl Explicit {
     /// Sets up masses and the time step; refuses a user time step above the
     /// critical one.
@@ -248,18 +319,29 @@ impl Explicit {
         let r = system.specimen.radius();
         let inertia = 0.4 * mass * r * r;
         let lambda_max = gershgorin_bound(system, mass, inertia);
-        // A dashpot of damping ratio ζ on the stiffest mode lowers the
-        // stability limit of the explicit scheme to (2/ω)(√(1 + ζ²) − ζ).
-        let zeta = match options.damping {
-            DampingKind::Viscous => options.viscous_damping,
-            DampingKind::Bond => options.bond_damping,
-            _ => 0.0,
+        // Velocity-proportional damping C lowers the stability limit of the
+        // explicit scheme: for a mode of frequency ω and damping rate
+        // γ = c/m, dt < (√(4ω² + γ²) − γ)/ω² (= (2/ω)(√(1 + ζ²) − ζ),
+        // ζ = γ/2ω), decreasing in both, so the bounds ω²_max (Gershgorin
+        // of M⁻¹K) and γ_max (Gershgorin of M⁻¹C) give a safe step. Bond
+        // dashpots act on rotations too, where the inertia is 0.4 m R², so
+        // their γ_max is far above 2ζω of the translations alone.
+        let gamma_max = match options.damping {
+            DampingKind::Viscous => 2.0 * options.viscous_damping * lambda_max.sqrt(),
+            DampingKind::Bond => dashpot_bound(system, mass, inertia, options.bond_damping),
+            DampingKind::Local | DampingKind::None => 0.0,
         };
-        let dt_critical = 2.0 / lambda_max.sqrt() * ((1.0 + zeta * zeta).sqrt() - zeta);
+        let dt_critical =
+            ((4.0 * lambda_max + gamma_max * gamma_max).sqrt() - gamma_max) / lambda_max;
+        if !(dt_critical.is_finite() && dt_critical > 0.0) {
+            return Err(Error::UnstableLattice(format!(
+                "the explicit time step cannot be bounded: largest eigenvalue bound of M^-1 K = {lambda_max:e} 1/s^2 (a bond law with no stiffness, or a non-finite one)"
+            )));
+        }
         let dt = if options.time_step_s > 0.0 {
             if options.time_step_s > dt_critical {
                 return Err(Error::invalid(
-                    "dynamics.time_step_s",
+                    "solver.dynamics.time_step_s",
                     options.time_step_s,
                     &format!("<= the critical time step {dt_critical:.4e} s"),
                 ));
@@ -281,6 +363,7 @@ impl Explicit {
             steps: 0,
             loads: Vec::new(),
             ratio: f64::INFINITY,
+            round_off: 0.0,
             lambda_max,
             progress: Progress::new(),
         })
@@ -299,6 +382,7 @@ impl Explicit {
         self.loads = system.particle_loads(&resp);
         let ell = system.specimen.radius();
         self.ratio = system.unbalanced_ratio(&self.loads, &resp, &self.fixed, ell);
+        self.round_off = system.round_off_ratio(&resp);
     }
 
     /// Bond dashpots: forces on i and j from the relative velocity at the
@@ -418,6 +502,66 @@ impl Explicit {
         self.steps += 1;
     }
 
+    /// One step as the drivers take it: [`step`](Self::step), then a check
+    /// that the run is still a run. The ratio is a sum over every particle,
+    /// so a non-finite force anywhere shows in it at once; every 64 steps
+    /// the velocities are checked too, and no particle may have moved
+    /// further than the specimen is long (a quasi-static test never does).
+    pub fn advance(&mut self, system: &mut System, state: &mut State) -> Result<()> {
+        self.step(system, state);
+        let blown = if !self.ratio.is_finite() {
+            Some(format!("the unbalanced-force ratio is {}", self.ratio))
+        } else if self.steps.is_multiple_of(64) {
+            let size = system.specimen.extent();
+            let bad_v = self
+                .v
+                .iter()
+                .chain(&self.w)
+                .any(|v| !(v.x.is_finite() && v.y.is_finite() && v.z.is_finite()));
+            let far = state.u.iter().map(|u| u.norm()).fold(0.0, f64::max);
+            if bad_v {
+                Some("a particle velocity is not finite".to_string())
+            } else if !(far <= size) {
+                Some(format!(
+                    "a particle moved {far:.3e} m, more than the specimen's size {size:.3e} m"
+                ))
+            } else {
+                None
+            }
+        } else {
+            None
+        };
+        match blown {
+            None => Ok(()),
+            Some(what) => Err(self.diverged(&what)),
+        }
+    }
+
+    /// The error of a run that blew up: where, with which step, and why it
+    /// probably did.
+    fn diverged(&self, what: &str) -> Error {
+        let o = &self.options;
+        let cause = if o.time_step_s > 0.0 {
+            "the time step dynamics.time_step_s is too close to the limit for this law's stiffness at the current strain: lower it".to_string()
+        } else {
+            match o.damping {
+                DampingKind::Bond => format!(
+                    "bond dashpots (dynamics.bond_damping = {}) with a stiffness that grew beyond the reference tangent: lower dynamics.safety_factor or the damping ratio, or use damping = \"local\"",
+                    o.bond_damping
+                ),
+                DampingKind::Viscous => format!(
+                    "viscous damping (dynamics.viscous_damping = {}) with a stiffness that grew beyond the reference tangent: lower dynamics.safety_factor",
+                    o.viscous_damping
+                ),
+                _ => "the bond law stiffened beyond its reference tangent (large strain, or a law whose tangent is not positive): lower dynamics.safety_factor".to_string(),
+            }
+        };
+        Error::Solver(format!(
+            "the explicit run diverged at step {} (time step {:.4e} s, critical {:.4e} s, safety factor {}): {what}; probable cause: {cause}",
+            self.steps, self.dt, self.dt_critical, o.safety_factor
+        ))
+    }
+
     /// Kinetic energy [J] (full-step velocities).
     pub fn kinetic_energy(&self) -> f64 {
         0.5 * self.mass * self.v.iter().map(|v| v.norm_squared()).sum::<f64>()
@@ -432,14 +576,15 @@ impl Explicit {
             .for_each(|v| *v = Vector3::zeros());
         self.refresh_loads(system, state);
         let start = self.steps;
-        while self.ratio > self.options.tolerance {
+        // `!(ratio <= tol)`: a NaN ratio is not converged.
+        while !(self.ratio <= self.tolerance()) {
             if self.steps - start > self.options.max_steps {
                 return Err(Error::Solver(format!(
                     "explicit relaxation did not reach the unbalanced-force ratio {:.1e} in {} steps (at {:.3e})",
                     self.options.tolerance, self.options.max_steps, self.ratio
                 )));
             }
-            self.step(system, state);
+            self.advance(system, state)?;
             self.progress.tick(self.steps, self.ratio, "relaxing");
         }
         Ok(())
@@ -448,6 +593,12 @@ impl Explicit {
     /// Updates the progress display (loading phase).
     pub fn report_progress(&mut self, phase: &str) {
         self.progress.tick(self.steps, self.ratio, phase);
+    }
+
+    /// The ratio a relaxation must reach: the tolerance, or the round-off
+    /// floor of the current forces if that is higher (tiny strains).
+    pub fn tolerance(&self) -> f64 {
+        self.options.tolerance.max(self.round_off)
     }
 
     pub fn options(&self) -> &DynamicsOptions {

@@ -551,6 +551,23 @@ impl<'a> System<'a> {
         }
     }
 
+    /// The unbalanced-force ratio that round-off alone leaves in a state of
+    /// exact equilibrium. A bond force kn (L − L0) is the difference of two
+    /// lengths of order L0, each rounded to ε_mach relative, so its absolute
+    /// error is about ε_mach kn L0 whatever the strain, and a particle sums
+    /// a dozen of them: the ratio cannot fall below ~ε_mach kn L0 / (mean
+    /// bond force), 2e-11 at 1e-5 strain. Convergence tests use
+    /// max(tolerance, this), so a tolerance stays meaningful at tiny strains
+    /// (64 is a dozen bonds with headroom; at 1 % strain the floor is 1e-12,
+    /// below the default tolerance, so ordinary runs are unchanged).
+    pub fn round_off_ratio<T: BondForces>(&self, responses: &[T]) -> f64 {
+        let nb = responses.len().max(1) as f64;
+        let kl = self.physics.iter().map(|p| p.kn * p.length0).sum::<f64>() / nb;
+        let bond_mean =
+            (responses.iter().map(|r| r.force_j().norm()).sum::<f64>() / nb).max(1e-6 * kl);
+        64.0 * f64::EPSILON * kl / bond_mean
+    }
+
     /// The whole tangent ∂²E/∂q² as a dense 6n × 6n matrix (q = (u, ω) per
     /// particle, rotations unscaled), for checks on small specimens: the
     /// bonds' blocks plus the star coupling Σ_p U_p W_pᵀ, which is `exact`

@@ -436,7 +436,17 @@ impl StaticSolver {
             let mut responses = system.responses(state, need_tangent);
             let ratio = self.unbalanced_ratio(system, &responses);
             stats.unbalanced_ratio = ratio;
-            if globalise && ratio > self.options.tolerance && ratio > prev_ratio && halvings < 8 {
+            if !ratio.is_finite() {
+                return Err(Error::Solver(format!(
+                    "Newton iteration {}: the unbalanced force is not finite ({ratio}): the bond law returned a non-finite force, or the iteration diverged",
+                    stats.iterations
+                )));
+            }
+            let tolerance = self
+                .options
+                .tolerance
+                .max(system.round_off_ratio(&responses));
+            if globalise && ratio > tolerance && ratio > prev_ratio && halvings < 8 {
                 if let Some((before, step)) = &last_step {
                     halvings += 1;
                     *state = before.clone();
@@ -447,7 +457,7 @@ impl StaticSolver {
                 }
             }
             halvings = 0;
-            if ratio <= self.options.tolerance {
+            if ratio <= tolerance {
                 if indefinite {
                     // The iteration met an indefinite tangent: the
                     // equilibrium itself must be stable up to the tolerance.
@@ -465,8 +475,8 @@ impl StaticSolver {
             best = best.min(ratio);
             if stats.iterations >= self.options.max_iterations || ratio > 1e6 * best {
                 return Err(Error::Solver(format!(
-                    "no equilibrium after {} Newton iterations: unbalanced-force ratio {ratio:.3e} > tolerance {:.1e}",
-                    stats.iterations, self.options.tolerance
+                    "no equilibrium after {} Newton iterations: unbalanced-force ratio {ratio:.3e} > tolerance {tolerance:.1e}",
+                    stats.iterations
                 )));
             }
             if self.factorizer.is_none() {

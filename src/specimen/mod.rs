@@ -6,7 +6,7 @@ pub mod lattice;
 
 pub use lattice::Packing;
 
-use crate::error::{Error, Result};
+use crate::error::{check_range, Error, Result};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -80,14 +80,6 @@ impl Default for SpecimenParams {
     }
 }
 
-fn check_positive(field: &str, v: f64) -> Result<()> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(Error::invalid(field, v, "a finite number > 0"))
-    }
-}
-
 impl SpecimenParams {
     /// Refuses any field outside its allowed range, naming it.
     pub fn validate(&self) -> Result<()> {
@@ -97,8 +89,14 @@ impl SpecimenParams {
 
     /// The fields that define the lattice (all but the box size).
     pub fn validate_lattice(&self) -> Result<()> {
-        check_positive("specimen.radius_m", self.radius_m)?;
-        check_positive("specimen.density_kg_m3", self.density_kg_m3)?;
+        check_range("specimen.radius_m", self.radius_m, 1e-6, 1.0, "m")?;
+        check_range(
+            "specimen.density_kg_m3",
+            self.density_kg_m3,
+            1.0,
+            1e5,
+            "kg/m3",
+        )?;
         if !(self.overlap.is_finite() && (0.0..0.3).contains(&self.overlap)) {
             return Err(Error::invalid(
                 "specimen.overlap",
@@ -119,8 +117,11 @@ impl SpecimenParams {
     /// The box must hold at least two cells in every direction.
     pub fn validate_box(&self) -> Result<()> {
         let cell = self.packing.cell(self.radius_m);
-        check_positive("specimen.length_m", self.length_m)?;
-        check_positive("specimen.width_m", self.width_m)?;
+        // At most 10^5 radii per edge: beyond that the particle count alone
+        // overflows any machine (the memory estimate refuses far sooner).
+        let max = 1e5 * self.radius_m;
+        check_range("specimen.length_m", self.length_m, 0.0, max, "m")?;
+        check_range("specimen.width_m", self.width_m, 0.0, max, "m")?;
         let min_len = 2.0 * cell.x + 2.0 * self.radius_m;
         if self.length_m < min_len {
             return Err(Error::invalid(
@@ -223,6 +224,23 @@ impl Specimen {
 
     pub fn is_empty(&self) -> bool {
         self.positions.is_empty()
+    }
+
+    /// The largest edge of the specimen's bounding box (of the periodic
+    /// box for a cell) [m]: no particle of a quasi-static test moves this far.
+    pub fn extent(&self) -> f64 {
+        if let Some(b) = self.periodic {
+            return b.max();
+        }
+        let (mut lo, mut hi) = (
+            Vector3::repeat(f64::INFINITY),
+            Vector3::repeat(f64::NEG_INFINITY),
+        );
+        for p in &self.positions {
+            lo = lo.inf(p);
+            hi = hi.sup(p);
+        }
+        (hi - lo).max().max(2.0 * self.radius())
     }
 
     /// Grown particle radius R [m].
