@@ -11,6 +11,7 @@ pub mod error;
 pub mod experiment;
 pub mod io;
 pub mod law;
+pub mod machine;
 pub mod peers;
 pub mod render;
 pub mod report;

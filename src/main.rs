@@ -266,7 +266,7 @@ fn execute(cli: Cli) -> Result<()> {
             println!("ranking: {}", d.confidence);
             stage_json(&mut out, json.as_ref(), &d)?;
             if let Some(dir) = &report {
-                for (name, text) in rubberdem::diagnose::report::files(&d, &dataset) {
+                for (name, text) in rubberdem::diagnose::report::files(&d) {
                     out.stage(&dir.join(name), text.as_bytes())?;
                 }
             }
@@ -679,20 +679,24 @@ fn execute(cli: Cli) -> Result<()> {
                 },
             };
             let law = law::build(&lp)?;
-            let report = rubberdem::validate::validate_law(
+            let report = rubberdem::validate::validate_law_observed(
                 law.as_ref(),
                 &rubberdem::validate::ValidateOptions::default(),
+                &mut |c| {
+                    println!(
+                        "{:<28} {:<6} value {:>10}  tolerance {:>8.1e}  {}",
+                        c.name,
+                        if c.passed { "pass" } else { "FAIL" },
+                        if c.value.is_finite() {
+                            format!("{:.3e}", c.value)
+                        } else {
+                            "not finite".to_string()
+                        },
+                        c.tolerance,
+                        c.note
+                    )
+                },
             );
-            for c in &report.checks {
-                println!(
-                    "{:<28} {:<6} value {:>10.3e}  tolerance {:>8.1e}  {}",
-                    c.name,
-                    if c.passed { "pass" } else { "FAIL" },
-                    c.value,
-                    c.tolerance,
-                    c.note
-                );
-            }
             println!(
                 "law {}: {}",
                 report.law,
@@ -730,7 +734,10 @@ fn execute(cli: Cli) -> Result<()> {
                 radius_m,
                 ..SpecimenParams::default()
             };
-            spec.validate_lattice()?;
+            spec.validate_lattice()
+                .and_then(|()| spec.check_si())
+                .map_err(|e| e.with_field_alias(&[("specimen.radius_m", "--radius-m")]))?;
+            rubberdem::error::check_range("--young-modulus-pa", young_modulus_pa, 1e3, 1e12, "Pa")?;
             let c = calibrate_specimen(&spec, form, young_modulus_pa, poisson_ratio)?;
             io::check_finite(&c)?;
             let d = &c.directional;
@@ -786,12 +793,14 @@ fn execute(cli: Cli) -> Result<()> {
                     ("law.kn_over_ks", "--kn-over-ks"),
                 ])
             })?;
-            sp.validate_lattice().map_err(|e| {
-                e.with_field_alias(&[
-                    ("specimen.radius_m", "--radius-m"),
-                    ("specimen.overlap", "--overlap"),
-                ])
-            })?;
+            sp.validate_lattice()
+                .and_then(|()| sp.check_si())
+                .map_err(|e| {
+                    e.with_field_alias(&[
+                        ("specimen.radius_m", "--radius-m"),
+                        ("specimen.overlap", "--overlap"),
+                    ])
+                })?;
             let r = periodic::run(&sp, law.as_ref(), cells as usize)?;
             io::check_finite(&r)?;
             println!(

@@ -87,6 +87,7 @@ pub fn run_observed(
     exp.validate()?;
     let start = Instant::now();
     let law = law::build(&exp.law)?;
+    crate::solver::memory::check(&exp.specimen, &exp.solver, law.star_term().is_some())?;
     with_threads(exp.solver.threads, || {
         let specimen = Specimen::build(&exp.specimen)?;
         let periodic = periodic::run(&exp.specimen, law.as_ref(), 2)?;

@@ -18,10 +18,24 @@ pub struct Row {
 }
 
 /// The rows grouped by test, each in time order.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct Dataset {
     pub tests: Vec<(String, Vec<Row>)>,
 }
+
+/// The most stations a diagnosis drives through the engine. Each costs a
+/// periodic-cell solve per candidate and optimiser step, so beyond this the
+/// data are thinned (see [`Dataset::thinned`]) and the cost no longer grows
+/// with the row count (200 stations take about 20 s on 2 cores).
+pub const MAX_STATIONS: usize = 400;
+
+/// The largest |stress| accepted [Pa] (10 GPa: stiffer than any rubber by
+/// a factor 100, and far from overflow in squared residuals).
+pub const MAX_STRESS_PA: f64 = 1e10;
+
+/// The smallest strain range that carries a stiffness: below it double
+/// precision cannot resolve the stretch of a bond (see `MIN_STRAIN`).
+pub const MIN_STRAIN_RANGE: f64 = 1e-6;
 
 const COLUMNS: [&str; 5] = [
     "strain",
@@ -151,6 +165,14 @@ impl Dataset {
                 test: ti.and_then(|i| rec.get(i)).unwrap_or("").to_string(),
                 line,
             };
+            if row.stress_pa.abs() > MAX_STRESS_PA {
+                return Err(bad(
+                    line,
+                    "stress_pa",
+                    &row.stress_pa.to_string(),
+                    &format!("within ±{MAX_STRESS_PA:e} [Pa] (nominal stress, tension positive)"),
+                ));
+            }
             if row.strain.abs() >= 1.0 {
                 return Err(bad(
                     line,
@@ -180,7 +202,97 @@ impl Dataset {
                 "on every row or on none",
             ));
         }
-        Ok(Dataset { tests })
+        let d = Dataset { tests };
+        d.check_signal()?;
+        Ok(d)
+    }
+
+    /// Refuses data that carry no measurable stiffness, saying what is
+    /// missing: no strain range, no stress signal, or stress falling as
+    /// strain grows (a negative modulus no bond law has).
+    fn check_signal(&self) -> Result<()> {
+        let (lo, hi) = self
+            .rows()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| {
+                (a.min(r.strain), b.max(r.strain))
+            });
+        if hi - lo < MIN_STRAIN_RANGE {
+            return Err(Error::invalid(
+                "column strain",
+                format!("all values in [{lo:e}, {hi:e}]"),
+                &format!("a strain range of at least {MIN_STRAIN_RANGE:e}: the data carry no stiffness without one"),
+            ));
+        }
+        let peak = self.rows().map(|r| r.stress_pa.abs()).fold(0.0, f64::max);
+        if peak == 0.0 || self.stress_range() <= 1e-9 * peak {
+            return Err(Error::invalid(
+                "column stress_pa",
+                format!(
+                    "every value is {}",
+                    self.rows().next().map_or(0.0, |r| r.stress_pa)
+                ),
+                "a stress that changes with strain (no stress signal in the data)",
+            ));
+        }
+        // The secant through the origin, Σσε/Σε²: a material pulled in
+        // tension and pushed in compression stiffens positively.
+        let (se, ee) = self.rows().fold((0.0, 0.0), |(a, b), r| {
+            (a + r.stress_pa * r.strain, b + r.strain * r.strain)
+        });
+        if se <= 0.0 {
+            return Err(Error::invalid(
+                "column stress_pa",
+                format!("modulus through the origin {:.4e} Pa", se / ee),
+                "stress that grows with strain (tension positive in both columns): this one falls",
+            ));
+        }
+        Ok(())
+    }
+
+    /// At most `max` rows: every k-th row of each test (k the smallest
+    /// stride that fits), always keeping each test's first and last rows
+    /// and its strain reversals (turning points), so that loops, unloading
+    /// and the end of each test survive. The rows kept are raw points, so
+    /// the noise read from them (second differences) is the noise of one
+    /// point, as the residual statistics assume. Returns the data unchanged
+    /// (and None) when they fit, else with the rule applied as text.
+    pub fn thinned(&self, max: usize) -> (Dataset, Option<String>) {
+        let n = self.len();
+        if n <= max {
+            return (self.clone(), None);
+        }
+        let mut stride = n.div_ceil(max);
+        loop {
+            let tests: Vec<(String, Vec<Row>)> = self
+                .tests
+                .iter()
+                .map(|(name, rows)| {
+                    let keep: Vec<Row> = rows
+                        .iter()
+                        .enumerate()
+                        .filter(|&(k, _)| {
+                            let turning = k > 0
+                                && k + 1 < rows.len()
+                                && (rows[k].strain - rows[k - 1].strain)
+                                    * (rows[k + 1].strain - rows[k].strain)
+                                    < 0.0;
+                            k % stride == 0 || k + 1 == rows.len() || turning
+                        })
+                        .map(|(_, r)| r.clone())
+                        .collect();
+                    (name.clone(), keep)
+                })
+                .collect();
+            let d = Dataset { tests };
+            if d.len() <= max || stride >= n {
+                let rule = format!(
+                    "{} of {n} rows used: every {stride}th row of each test, with its first and last rows and its strain reversals (at most {max} stations)",
+                    d.len()
+                );
+                return (d, Some(rule));
+            }
+            stride += 1;
+        }
     }
 
     pub fn len(&self) -> usize {

@@ -225,6 +225,13 @@ pub struct Diagnosis {
     pub not_identifiable: Vec<Unidentifiable>,
     /// How the baseline matches the lateral strain (with lateral data).
     pub anisotropy: Option<Anisotropy>,
+    /// Rows of the data file, and the rule that thinned them to `points`
+    /// stations (None: every row was used).
+    pub rows_read: usize,
+    pub thinning: Option<String>,
+    /// The stations the diagnosis used (the data, thinned).
+    #[serde(skip)]
+    pub data: Dataset,
 }
 
 /// The baseline lattice that matches the measured lateral strain: how
@@ -513,6 +520,15 @@ fn fit_candidate(
     });
     let (theta, ratio) = full.split(&best);
     let lp = law_params(c, &theta, ratio, estar);
+    // A fit is a law the engine accepts, or no fit: the optimiser may not
+    // wander outside the law's own valid range (E* > 0, ranges of its
+    // parameters), where `run` would refuse the same numbers.
+    crate::law::build(&lp).map_err(|e| {
+        Error::Solver(format!(
+            "the {} fit left the law's valid range ({e})",
+            c.law
+        ))
+    })?;
     let mut parameters: BTreeMap<String, f64> = lp.parameters.clone();
     parameters.insert("estar_pa".into(), estar);
     parameters.insert("kn_over_ks".into(), ratio);
@@ -634,6 +650,9 @@ pub const NOISE_THRESHOLD: f64 = 1.5;
 /// Diagnoses `data` against the packing and law of `specimen` / `law`
 /// (kn/ks the starting value, fitted when the data has lateral strain).
 pub fn diagnose(data: &Dataset, specimen: &SpecimenParams, law: &LawParams) -> Result<Diagnosis> {
+    let rows_read = data.len();
+    let (thinned, thinning) = data.thinned(data::MAX_STATIONS);
+    let data = &thinned;
     let ns = noise(data, |r| Some(r.stress_pa));
     let nl = if data.has_lateral() {
         noise(data, |r| r.lateral_strain)
@@ -668,7 +687,7 @@ pub fn diagnose(data: &Dataset, specimen: &SpecimenParams, law: &LawParams) -> R
             provisional
         }
     };
-    let not_identifiable: Vec<Unidentifiable> = CANDIDATES
+    let mut not_identifiable: Vec<Unidentifiable> = CANDIDATES
         .iter()
         .filter_map(|c| {
             identifiable(data, c.cause)
@@ -684,7 +703,24 @@ pub fn diagnose(data: &Dataset, specimen: &SpecimenParams, law: &LawParams) -> R
         .filter(|c| identifiable(data, c.cause).is_ok())
         .map(|c| fit_candidate(data, specimen, c, law.kn_over_ks, (ns, nl)))
         .collect();
-    let mut fits: Vec<Fit> = fits.into_iter().collect::<Result<_>>()?;
+    // The baseline must fit; an extension whose fit failed is listed with
+    // the reason, not named.
+    let mut kept: Vec<Fit> = Vec::new();
+    for (c, f) in CANDIDATES
+        .iter()
+        .filter(|c| identifiable(data, c.cause).is_ok())
+        .zip(fits)
+    {
+        match f {
+            Ok(f) => kept.push(f),
+            Err(e) if c.cause != Cause::None => not_identifiable.push(Unidentifiable {
+                cause: c.cause,
+                reason: e.to_string(),
+            }),
+            Err(e) => return Err(e),
+        }
+    }
+    let mut fits = kept;
     let base = fits
         .iter()
         .find(|f| f.cause == Cause::None)
@@ -776,7 +812,7 @@ pub fn diagnose(data: &Dataset, specimen: &SpecimenParams, law: &LawParams) -> R
                     .join(", "),
                 1e-6 * v.heldout_rmse_pa,
                 1e-6 * base.heldout_rmse_pa,
-                v.heldout_rmse_lateral.unwrap_or(f64::NAN) / nl
+                v.heldout_rmse_lateral.unwrap_or(0.0) / nl
             );
         }
     }
@@ -804,6 +840,9 @@ pub fn diagnose(data: &Dataset, specimen: &SpecimenParams, law: &LawParams) -> R
         finite_confirmation,
         summary,
         points: data.len(),
+        rows_read,
+        thinning,
+        data: thinned.clone(),
         not_identifiable,
         anisotropy: anis,
     })

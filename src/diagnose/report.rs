@@ -31,7 +31,8 @@ fn model(f: &Fit) -> Vec<f64> {
 
 /// The readable folder's files, named relative to it: `index.html`,
 /// `summary.md` and the SVG panels.
-pub fn files(d: &Diagnosis, data: &Dataset) -> Vec<(String, String)> {
+pub fn files(d: &Diagnosis) -> Vec<(String, String)> {
+    let data = &d.data;
     let measured: Vec<f64> = data.rows().map(|r| r.stress_pa).collect();
     let chosen = d
         .fits
@@ -166,10 +167,10 @@ pub fn files(d: &Diagnosis, data: &Dataset) -> Vec<(String, String)> {
 }
 
 /// Writes the [`files`] into `dir`, all or nothing.
-pub fn write(d: &Diagnosis, data: &Dataset, dir: &Path) -> Result<()> {
+pub fn write(d: &Diagnosis, dir: &Path) -> Result<()> {
     let mut out = io::Outputs::new();
     out.dir("--report", dir)?;
-    for (name, text) in files(d, data) {
+    for (name, text) in files(d) {
         out.stage(&dir.join(name), text.as_bytes())?;
     }
     out.commit()

@@ -62,7 +62,9 @@ impl Experiment {
 
     pub fn validate(&self) -> Result<()> {
         self.specimen.validate()?;
+        self.specimen.check_si()?;
         self.law.validate()?;
+        self.law.check_si()?;
         self.test.validate()?;
         self.solver.validate()
     }

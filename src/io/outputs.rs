@@ -39,6 +39,27 @@ fn forget(path: &Path) {
     pending().retain(|p| p != path);
 }
 
+/// The last gate of text outputs (documents, tables, inputs): no `NaN`
+/// anywhere (it is never a value), and in CSV tables no `inf` either (in
+/// prose `kn/ks = inf` is an input's name for central bonds). JSON is
+/// checked before it is made ([`super::to_json`]).
+fn check_text(target: &Path, bytes: &[u8]) -> Result<()> {
+    let Ok(text) = std::str::from_utf8(bytes) else {
+        return Ok(());
+    };
+    let csv = target.extension().is_some_and(|e| e == "csv");
+    let bad = text
+        .split(|c: char| !(c.is_ascii_alphanumeric() || c == '.'))
+        .find(|t| *t == "NaN" || (csv && (*t == "inf" || *t == "infinity")));
+    match bad {
+        None => Ok(()),
+        Some(t) => Err(Error::Solver(format!(
+            "`{}` would contain the non-finite value `{t}`: a result did not converge or had nothing to measure; nothing was written",
+            target.display()
+        ))),
+    }
+}
+
 /// One file a command will write.
 struct Staged {
     tmp: tempfile::TempPath,
@@ -178,6 +199,7 @@ impl Outputs {
     /// declared folder) as a temporary file beside it.
     pub fn stage(&mut self, target: &Path, bytes: &[u8]) -> Result<()> {
         debug_assert!(self.declared(target), "undeclared output {target:?}");
+        check_text(target, bytes)?;
         let io_err = |source| Error::Io {
             path: target.display().to_string(),
             source,

@@ -78,8 +78,8 @@ impl Default for LawParams {
 impl LawParams {
     /// Checks the fields every law shares.
     pub fn validate(&self) -> Result<()> {
-        // 1 kPa (a soft gel) to 1 TPa (diamond).
-        crate::error::check_range("law.estar_pa", self.estar_pa, 1e3, 1e12, "Pa")?;
+        // Any consistent unit system here (see `check_si` for SI inputs).
+        crate::error::check_range("law.estar_pa", self.estar_pa, 1e-30, 1e30, "Pa")?;
         if self.kn_over_ks != f64::INFINITY
             && !(self.kn_over_ks.is_finite() && (1e-2..=1e6).contains(&self.kn_over_ks))
         {
@@ -91,6 +91,12 @@ impl LawParams {
         }
         crate::error::check_range("law.friction", self.friction, 0.0, 10.0, "")?;
         Ok(())
+    }
+
+    /// The physical range of SI inputs (experiment files, CLI flags): E*
+    /// from 1 kPa (a soft gel) to 1 TPa (diamond).
+    pub fn check_si(&self) -> Result<()> {
+        crate::error::check_range("law.estar_pa", self.estar_pa, 1e3, 1e12, "Pa")
     }
 
     /// kn and ks of a bond between spheres of radius `radius`: the

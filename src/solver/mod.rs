@@ -3,6 +3,7 @@
 //! method on the energy, with the sparse factorisation of [`sparse`].
 
 pub mod dynamics;
+pub mod memory;
 pub mod ordering;
 pub mod sparse;
 pub mod statics;

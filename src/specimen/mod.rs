@@ -89,12 +89,15 @@ impl SpecimenParams {
 
     /// The fields that define the lattice (all but the box size).
     pub fn validate_lattice(&self) -> Result<()> {
-        check_range("specimen.radius_m", self.radius_m, 1e-6, 1.0, "m")?;
+        // Any consistent unit system (the library is unit-free; tested):
+        // magnitudes that keep every derived quantity far from overflow
+        // and denormals. Experiment files are SI: see `check_si`.
+        check_range("specimen.radius_m", self.radius_m, 1e-30, 1e30, "m")?;
         check_range(
             "specimen.density_kg_m3",
             self.density_kg_m3,
-            1.0,
-            1e5,
+            1e-30,
+            1e30,
             "kg/m3",
         )?;
         if !(self.overlap.is_finite() && (0.0..0.3).contains(&self.overlap)) {
@@ -112,6 +115,19 @@ impl SpecimenParams {
             ));
         }
         Ok(())
+    }
+
+    /// The physical ranges of SI inputs (experiment files, CLI flags):
+    /// R from 1 µm to 1 m, density from 1 to 1e5 kg/m³.
+    pub fn check_si(&self) -> Result<()> {
+        check_range("specimen.radius_m", self.radius_m, 1e-6, 1.0, "m")?;
+        check_range(
+            "specimen.density_kg_m3",
+            self.density_kg_m3,
+            1.0,
+            1e5,
+            "kg/m3",
+        )
     }
 
     /// The box must hold at least two cells in every direction.
@@ -147,6 +163,17 @@ impl SpecimenParams {
         Ok(())
     }
 
+    /// Particles and bonds of the finite specimen, before it is built: box
+    /// volume over the volume per site (an upper bound: sites must also
+    /// fit one radius in from each face) and half the coordination per
+    /// particle (BCC's second neighbours bond beyond 13.4 % overlap).
+    pub fn estimated_counts(&self) -> (usize, usize) {
+        let v = self.length_m * self.width_m * self.width_m;
+        let n = (v / self.packing.volume_per_site(self.radius_m)).ceil();
+        let z = self.packing.coordination() as f64 * if self.overlap > 0.13 { 1.75 } else { 1.0 };
+        (n as usize, (0.5 * z * n) as usize)
+    }
+
     /// Radius after growth for the requested overlap (eq. 3 with δ = 2R).
     pub fn grown_radius(&self) -> f64 {
         self.radius_m / (1.0 - self.overlap)
@@ -174,6 +201,24 @@ impl Specimen {
     /// The finite specimen: the box L0 × D0 × D0 filled with the packing.
     pub fn build(params: &SpecimenParams) -> Result<Specimen> {
         params.validate()?;
+        // The specimen alone (centres, bonds, the cell grid of the search:
+        // ~150 bytes per particle and bond) must fit; the solvers check
+        // their own, larger needs (solver::memory) before they start.
+        let (n, b) = params.estimated_counts();
+        let need = 150.0 * (n + b) as f64;
+        if let Some(avail) = crate::machine::available_memory_bytes() {
+            if need > 0.5 * avail {
+                return Err(Error::invalid(
+                    "specimen (length_m, width_m, radius_m)",
+                    format!("about {n} particles and {b} bonds"),
+                    &format!(
+                        "a specimen that fits in memory: building it alone needs about {}, the machine has {} available",
+                        crate::machine::gib(need),
+                        crate::machine::gib(avail)
+                    ),
+                ));
+            }
+        }
         let size = Vector3::new(params.length_m, params.width_m, params.width_m);
         let positions = lattice::fill_box(params.packing, params.radius_m, size);
         let bonds = bonds::detect(&positions, params.cutoff());

@@ -508,6 +508,9 @@ pub fn solver_agreement(law: &dyn BondLaw) -> Check {
         method: SolverMethod::Explicit,
         dynamics: DynamicsOptions {
             grip_velocity_m_per_s: 0.05,
+            // The budget of this case: a sound law relaxes the 3 mm cube in
+            // ~5e4 steps; 20× that is a failed check, not an hour's wait.
+            max_steps: 1_000_000,
             ..DynamicsOptions::default()
         },
         ..SolverOptions::default()
@@ -609,25 +612,88 @@ fn peers(law: &dyn BondLaw) -> Vec<Check> {
 
 /// Runs the suite on `law`.
 pub fn validate_law(law: &dyn BondLaw, options: &ValidateOptions) -> ValidationReport {
+    validate_law_observed(law, options, &mut |_| {})
+}
+
+/// [`validate_law`], calling `observer` with each check as it completes
+/// (the CLI prints them: progress on a law under development). The cheap
+/// per-bond checks run first; if the reference configuration is not in
+/// equilibrium or the bond's stiffness is not positive, the checks that
+/// drive the engine (which could not converge, or would run to their step
+/// budget) are skipped naming that failure, so a verdict always comes in
+/// seconds. Every engine check has a step budget derived from its case.
+pub fn validate_law_observed(
+    law: &dyn BondLaw,
+    options: &ValidateOptions,
+    observer: &mut dyn FnMut(&Check),
+) -> ValidationReport {
     let mut g = Lcg(options.seed);
-    let mut checks = vec![
+    let mut checks: Vec<Check> = Vec::new();
+    let mut add = |c: Check, checks: &mut Vec<Check>| {
+        observer(&c);
+        checks.push(c);
+    };
+    for c in [
+        reference_equilibrium(law, &mut g, options.cases),
+        positive_stiffness(law, &mut g, options.cases),
         balance(law, &mut g, options.cases),
         objectivity(law, &mut g, options.cases),
+    ] {
+        add(c, &mut checks);
+    }
+    for c in energy(law, &mut g, options.cases) {
+        add(c, &mut checks);
+    }
+    add(tangent(law, &mut g, options.cases), &mut checks);
+    add(history_restarts(law, &mut g, options.cases), &mut checks);
+    let gate: Vec<String> = checks
+        .iter()
+        .filter(|c| {
+            !c.passed && ["reference_equilibrium", "positive_stiffness"].contains(&c.name.as_str())
+        })
+        .map(|c| format!("{} failed: {}", c.name, c.note))
+        .collect();
+    let engine: [(&str, &dyn Fn() -> Vec<Check>); 5] = [
+        ("network", &|| {
+            network::checks(law, &mut Lcg(options.seed ^ 0x9e37))
+        }),
+        ("patch", &|| vec![patch(law)]),
+        ("dynamics", &|| dynamics(law)),
+        ("solver_agreement", &|| {
+            vec![if options.solver_agreement {
+                solver_agreement(law)
+            } else {
+                skipped("solver_agreement", "left out by the options")
+            }]
+        }),
+        ("peers", &|| {
+            if options.peers {
+                peers(law)
+            } else {
+                vec![skipped("peers", "left out by the options")]
+            }
+        }),
     ];
-    checks.extend(energy(law, &mut g, options.cases));
-    checks.push(tangent(law, &mut g, options.cases));
-    checks.extend(network::checks(law, &mut g));
-    checks.push(patch(law));
-    checks.extend(dynamics(law));
-    checks.push(if options.solver_agreement {
-        solver_agreement(law)
-    } else {
-        skipped("solver_agreement", "left out by the options")
-    });
-    if options.peers {
-        checks.extend(peers(law));
-    } else {
-        checks.push(skipped("peers", "left out by the options"));
+    for (name, run) in engine {
+        if gate.is_empty() {
+            for c in run() {
+                add(c, &mut checks);
+            }
+        } else {
+            add(
+                Check {
+                    name: name.into(),
+                    passed: false,
+                    value: 0.0,
+                    tolerance: 0.0,
+                    note: format!(
+                        "not run: the engine cannot test a law whose per-bond checks fail ({})",
+                        gate.join("; ")
+                    ),
+                },
+                &mut checks,
+            );
+        }
     }
     let passed = checks.iter().all(|c| c.passed);
     ValidationReport {
@@ -635,4 +701,112 @@ pub fn validate_law(law: &dyn BondLaw, options: &ValidateOptions) -> ValidationR
         passed,
         checks,
     }
+}
+
+/// The reference configuration (r = r0, no rotation) of a bond in any
+/// direction must carry no force or torque: a specimen built at rest must
+/// be in equilibrium. Value: the largest generalised force over kn L0.
+fn reference_equilibrium(law: &dyn BondLaw, g: &mut Lcg, cases: usize) -> Check {
+    let mut worst = 0.0f64;
+    let mut largest = 0.0f64;
+    for _ in 0..cases {
+        let r0 = g.vec(1.0).normalize() * 2.0 * R;
+        let c = Case {
+            r0,
+            xi: Vector3::zeros(),
+            xj: r0,
+            qi: UnitQuaternion::identity(),
+            qj: UnitQuaternion::identity(),
+        };
+        let phys = law.physics(R, r0.norm());
+        let f = c.response(law, false).grad;
+        let m = (0..12)
+            .map(|k| (f[k] * if k % 6 < 3 { 1.0 } else { 1.0 / R }).abs())
+            .fold(0.0, f64::max);
+        largest = largest.max(m);
+        worst = worst.max(m / (phys.kn * phys.length0));
+    }
+    check(
+        "reference_equilibrium",
+        if worst.is_finite() { worst } else { f64::INFINITY },
+        1e-12,
+        format!("largest force of a bond at its reference state {largest:.3e} N (it must be 0: the specimen is built at rest)"),
+    )
+}
+
+/// The bond's stiffness at the reference state (its 12 × 12 tangent,
+/// symmetric part) must have no negative eigenvalue: else the lattice is
+/// unstable and no equilibrium exists to converge to. Value: the most
+/// negative eigenvalue over the largest, as a fraction.
+fn positive_stiffness(law: &dyn BondLaw, g: &mut Lcg, cases: usize) -> Check {
+    let mut worst = 0.0f64;
+    let mut lowest = 0.0f64;
+    for _ in 0..cases {
+        let r0 = g.vec(1.0).normalize() * 2.0 * R;
+        let c = Case {
+            r0,
+            xi: Vector3::zeros(),
+            xj: r0,
+            qi: UnitQuaternion::identity(),
+            qj: UnitQuaternion::identity(),
+        };
+        let h = c.response(law, true).hess;
+        let mut m = nalgebra::DMatrix::<f64>::zeros(12, 12);
+        for a in 0..12 {
+            for b in 0..12 {
+                m[(a, b)] = 0.5 * (h[(a, b)] + h[(b, a)]) * scale(a) * scale(b);
+            }
+        }
+        if m.iter().any(|v| !v.is_finite()) {
+            worst = f64::INFINITY;
+            continue;
+        }
+        let eig = m.symmetric_eigen().eigenvalues;
+        let max = eig.iter().map(|v| v.abs()).fold(0.0, f64::max).max(1e-300);
+        let min = eig.iter().copied().fold(f64::INFINITY, f64::min);
+        lowest = lowest.min(min / (R * R));
+        worst = worst.max(-min / max);
+    }
+    check(
+        "positive_stiffness",
+        worst.max(0.0),
+        1e-9,
+        format!("lowest eigenvalue of the reference tangent {lowest:.3e} N/m (the bond's stiffness must not be negative)"),
+    )
+}
+
+/// A law with history: committing a converged state must not change its
+/// force (the next step restarts from what was committed), and committing
+/// it again must change nothing. Value: the largest relative change.
+fn history_restarts(law: &dyn BondLaw, g: &mut Lcg, cases: usize) -> Check {
+    if law.state_len() == 0 {
+        return skipped("history_restarts", "the law keeps no history");
+    }
+    let mut worst = 0.0f64;
+    for _ in 0..cases {
+        let c = Case::random(g, 0.05, 0.3);
+        let kin = BondKinematics::new(&c.r0, &c.xi, &c.xj, &c.qi, &c.qj);
+        let phys = law.physics(R, c.r0.norm());
+        let mut h = vec![0.0; law.state_len()];
+        let before = law.particle_response(&phys, &kin, &h, false).grad;
+        law.commit(&phys, &kin, &mut h);
+        let after = law.particle_response(&phys, &kin, &h, false).grad;
+        let mut h2 = h.clone();
+        law.commit(&phys, &kin, &mut h2);
+        let again = law.particle_response(&phys, &kin, &h2, false).grad;
+        let norm = before.norm().max(phys.kn * phys.length0 * 1e-9);
+        worst = worst
+            .max((after - before).norm() / norm)
+            .max((again - after).norm() / norm);
+    }
+    check(
+        "history_restarts",
+        if worst.is_finite() {
+            worst
+        } else {
+            f64::INFINITY
+        },
+        1e-8,
+        "force of a converged state before and after its commit (and a second commit)",
+    )
 }

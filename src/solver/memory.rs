@@ -1,0 +1,116 @@
+//! What a run will need, known before it is built: the particle and bond
+//! counts from the box and the packing, the memory of the path the solver
+//! will take, and the machine's available memory. A run that cannot fit is
+//! refused (exit 2) with the numbers and what to do instead, rather than
+//! aborting half-way in an allocation.
+
+use super::{LinearSolver, SolverMethod, SolverOptions};
+use crate::error::{Error, Result};
+use crate::specimen::SpecimenParams;
+
+/// Bytes per bond the solvers keep: reference data, physics, and one
+/// response with its 12 × 12 Hessian (1,152 bytes), which every path forms
+/// (the explicit path for its time-step bound).
+const BYTES_PER_BOND: f64 = 1_400.0;
+/// Bytes per particle: positions, displacements, rotations, velocities,
+/// loads, incidence and measurement data.
+const BYTES_PER_PARTICLE: f64 = 600.0;
+/// Bytes per nonzero of a sparse factor or matrix (value and index).
+const BYTES_PER_NONZERO: f64 = 12.0;
+
+/// The estimate of one run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    pub particles: usize,
+    pub bonds: usize,
+    pub bytes: f64,
+    /// The bytes of the iterative path, where the direct one was estimated.
+    pub iterative_bytes: Option<f64>,
+}
+
+/// Memory of the static, direct path: the factor of the tangent, whose
+/// nonzeros grow as N^{4/3} for these 3-D lattices (nested dissection),
+/// ~200 N^{4/3} for BCC's 4 bonds per particle (measured: 155 at 5,488
+/// particles, 178 at 39,366), in proportion to the bonds per particle, and
+/// 2.4× for star terms (their two-hop couplings).
+fn direct_bytes(particles: f64, bonds: f64, star: bool) -> f64 {
+    let per = bonds / particles.max(1.0) / 4.0;
+    let nnz = 200.0 * per * particles.powf(4.0 / 3.0) * if star { 2.4 } else { 1.0 };
+    nnz * BYTES_PER_NONZERO + bonds * BYTES_PER_BOND + particles * BYTES_PER_PARTICLE
+}
+
+/// Memory of the iterative path: the assembled tangent (36 entries per
+/// bond block pair, 21 per particle block) and a dozen vectors.
+fn iterative_bytes(particles: f64, bonds: f64, star: bool) -> f64 {
+    let nnz = (72.0 * bonds + 21.0 * particles) * if star { 3.0 } else { 1.0 };
+    nnz * BYTES_PER_NONZERO
+        + bonds * BYTES_PER_BOND
+        + particles * (BYTES_PER_PARTICLE + 12.0 * 6.0 * 8.0)
+}
+
+/// The estimate for a run of `params` with `options` (`star`: the law has
+/// a star term).
+pub fn estimate(params: &SpecimenParams, options: &SolverOptions, star: bool) -> Estimate {
+    let (n, b) = params.estimated_counts();
+    let (nf, bf) = (n as f64, b as f64);
+    let explicit = nf * BYTES_PER_PARTICLE + bf * BYTES_PER_BOND;
+    let direct = match options.linear {
+        LinearSolver::Direct => true,
+        LinearSolver::Cg => false,
+        LinearSolver::Auto => 6 * n <= options.direct_limit_dofs,
+    };
+    let (bytes, iterative) = match options.method {
+        SolverMethod::Explicit => (explicit, None),
+        SolverMethod::Static if direct => (
+            direct_bytes(nf, bf, star),
+            Some(iterative_bytes(nf, bf, star)),
+        ),
+        SolverMethod::Static => (iterative_bytes(nf, bf, star), None),
+    };
+    Estimate {
+        particles: n,
+        bonds: b,
+        bytes,
+        iterative_bytes: iterative,
+    }
+}
+
+use crate::machine::{available_memory_bytes, gib};
+
+/// Refuses a run whose estimate exceeds 90 % of the available memory,
+/// naming the particle count, the estimate and the memory, and the way
+/// out: the iterative solver where it would fit, else LAMMPS under MPI
+/// from the generated input.
+pub fn check(params: &SpecimenParams, options: &SolverOptions, star: bool) -> Result<Estimate> {
+    let e = estimate(params, options, star);
+    let Some(avail) = available_memory_bytes() else {
+        return Ok(e);
+    };
+    if e.bytes <= 0.9 * avail {
+        return Ok(e);
+    }
+    let advice = match e.iterative_bytes {
+        Some(it) if it <= 0.9 * avail => format!(
+            "the iterative solver would need about {}: set `linear = \"cg\"` in [solver]",
+            gib(it)
+        ),
+        _ => "a smaller box (specimen.length_m, specimen.width_m) or a larger radius, or LAMMPS under MPI on a cluster from the generated input (`rubberdem generate FILE`, README: Peers)".to_string(),
+    };
+    Err(Error::invalid(
+        "specimen (length_m, width_m, radius_m)",
+        format!(
+            "about {} particles and {} bonds",
+            e.particles, e.bonds
+        ),
+        &format!(
+            "a run that fits in memory: this one needs about {} with the {} solver, the machine has {} available; {advice}",
+            gib(e.bytes),
+            match options.method {
+                SolverMethod::Explicit => "explicit",
+                SolverMethod::Static if e.iterative_bytes.is_some() => "direct static",
+                SolverMethod::Static => "iterative static",
+            },
+            gib(avail)
+        ),
+    ))
+}
