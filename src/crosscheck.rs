@@ -251,7 +251,7 @@ pub fn run_with_law(
     })
 }
 
-pub const LAMMPS_INSTALL: &str = "python3 -m venv ~/.cache/rubberdem-venv && ~/.cache/rubberdem-venv/bin/pip install lammps==2025.7.22.4.0 mpich";
+pub const LAMMPS_INSTALL: &str = "python3 -m venv ~/.cache/rubberdem-venv && ~/.cache/rubberdem-venv/bin/pip install lammps==2025.7.22.4.0 mpich (or run `cargo test --release --features crosscheck`, which installs it)";
 
 /// Runs a generated LAMMPS gripped input and measures its final state.
 fn run_lammps_input(

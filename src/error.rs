@@ -97,8 +97,18 @@ pub fn check_range(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<
         };
         Err(Error::invalid(
             field,
-            v,
+            num(v),
             &format!("a number from {lo:e} to {hi:e}{unit}"),
         ))
+    }
+}
+
+/// A number for a message: plain where that is short, else in scientific
+/// notation (1.7e308 rather than 309 digits).
+pub fn num(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e6).contains(&v.abs()) {
+        v.to_string()
+    } else {
+        format!("{v:e}")
     }
 }

@@ -283,6 +283,12 @@ fn execute(cli: Cli) -> Result<()> {
             let mut outputs = Outputs::new();
             outputs.dir("--out", &out)?;
             check_timeout("--timeout-s", timeout_s)?;
+            if !no_peers {
+                // The main job sets up what it needs on a fresh machine.
+                if let Err(e) = rubberdem::peers::provision::provision(&mut |m| eprintln!("{m}")) {
+                    eprintln!("the peers are not installed ({e}); the report runs without them");
+                }
+            }
             let opts = ReportOptions {
                 fidelity: if full {
                     rubberdem::study::Fidelity::Full
@@ -433,11 +439,11 @@ fn execute(cli: Cli) -> Result<()> {
             match (s.specimen.time_step_s, s.specimen.critical_time_step_s, s.specimen.explicit_steps) {
                 (Some(dt), Some(dc), Some(n)) => println!(
                     "solver: explicit, dt = {dt:.4e} s (critical {dc:.4e} s), {n} steps, final unbalanced-force ratio {:.2e}; {:.3} s",
-                    last.unbalanced_ratio, s.wall_time_s
+                    last.unbalanced_ratio, s.metadata.wall_time_s
                 ),
                 _ => println!(
                     "solver: {} Newton iterations, {} factorisations, final unbalanced-force ratio {:.2e}; {:.3} s",
-                    s.specimen.newton_iterations, s.specimen.factorizations, last.unbalanced_ratio, s.wall_time_s
+                    s.specimen.newton_iterations, s.specimen.factorizations, last.unbalanced_ratio, s.metadata.wall_time_s
                 ),
             }
             stage_json(&mut out, json.as_ref(), &s)?;

@@ -47,8 +47,38 @@ pub struct RunSummary {
     pub specimen: UniaxialResult,
     pub conventions: Conventions,
     pub inputs: Experiment,
+    /// How this run was made (threads, wall time, version, machine): the
+    /// one part that differs between runs of the same input. Everything
+    /// else is the physics, bit-identical for any thread count (tested).
+    pub metadata: RunMetadata,
+}
+
+/// The run's circumstances, kept apart from its results.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunMetadata {
+    /// Worker threads the run used (`solver.threads`, 0 = all cores).
+    pub threads: usize,
     pub wall_time_s: f64,
     pub version: &'static str,
+    /// Operating system, architecture and logical cores of the machine.
+    pub machine: String,
+}
+
+impl RunMetadata {
+    /// The metadata of a run that started at `start`, measured now.
+    pub fn now(start: Instant) -> Self {
+        RunMetadata {
+            threads: rayon::current_num_threads(),
+            wall_time_s: start.elapsed().as_secs_f64(),
+            version: env!("CARGO_PKG_VERSION"),
+            machine: format!(
+                "{} {}, {} logical cores",
+                std::env::consts::OS,
+                std::env::consts::ARCH,
+                std::thread::available_parallelism().map_or(0, |n| n.get())
+            ),
+        }
+    }
 }
 
 /// The measurement conventions, stated in every summary (they move E by
@@ -129,8 +159,7 @@ pub fn run_observed(
             specimen: run.result,
             conventions: CONVENTIONS,
             inputs: exp.clone(),
-            wall_time_s: start.elapsed().as_secs_f64(),
-            version: env!("CARGO_PKG_VERSION"),
+            metadata: RunMetadata::now(start),
         })
     })
 }

@@ -29,7 +29,18 @@ fn experiment(packing: Packing, kn_over_ks: f64, strain: f64) -> Experiment {
     e
 }
 
+/// Installs the peers on a fresh machine (once per process; the README's
+/// test command does all its set-up), then insists they are there.
 fn require_peers() {
+    static PROVISIONED: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();
+    let done = PROVISIONED.get_or_init(|| {
+        rubberdem::peers::provision::provision(&mut |m| eprintln!("{m}"))
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    });
+    if let Err(e) = done {
+        panic!("the peers could not be installed: {e}");
+    }
     assert!(
         rubberdem::peers::lammps_bpm().is_some(),
         "LAMMPS with the BPM package is missing: {}",

@@ -82,7 +82,7 @@ impl TestParams {
         {
             return Err(Error::invalid(
                 "test.strain",
-                self.strain,
+                crate::error::num(self.strain),
                 &format!(
                     "(-0.5, 1.0) with |strain| >= {MIN_STRAIN:e} (a fraction: 0.01 = 1 %; below {MIN_STRAIN:e} double precision cannot resolve the bond stretch)"
                 ),

@@ -61,10 +61,10 @@ impl Experiment {
     }
 
     pub fn validate(&self) -> Result<()> {
-        self.specimen.validate()?;
         self.specimen.check_si()?;
-        self.law.validate()?;
+        self.specimen.validate()?;
         self.law.check_si()?;
+        self.law.validate()?;
         self.test.validate()?;
         self.solver.validate()
     }

@@ -85,7 +85,7 @@ impl LawParams {
         {
             return Err(Error::invalid(
                 "law.kn_over_ks",
-                self.kn_over_ks,
+                crate::error::num(self.kn_over_ks),
                 "a number from 1e-2 to 1e6, or inf for ks = 0",
             ));
         }
@@ -140,7 +140,7 @@ impl LawParams {
         } else {
             Err(Error::invalid(
                 &format!("law.parameters.{name}"),
-                v,
+                crate::error::num(v),
                 &format!("{allowed}; finite values 0 or of magnitude 1e-12 to 1e12"),
             ))
         }

@@ -4,6 +4,7 @@
 //! issue; this module starts with what the benchmark needs.)
 
 pub mod lammps;
+pub mod provision;
 pub mod yade;
 
 use crate::error::{Error, Result};

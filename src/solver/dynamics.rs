@@ -521,7 +521,7 @@ impl Explicit {
             let far = state.u.iter().map(|u| u.norm()).fold(0.0, f64::max);
             if bad_v {
                 Some("a particle velocity is not finite".to_string())
-            } else if !(far <= size) {
+            } else if far.is_nan() || far > size {
                 Some(format!(
                     "a particle moved {far:.3e} m, more than the specimen's size {size:.3e} m"
                 ))
@@ -576,8 +576,8 @@ impl Explicit {
             .for_each(|v| *v = Vector3::zeros());
         self.refresh_loads(system, state);
         let start = self.steps;
-        // `!(ratio <= tol)`: a NaN ratio is not converged.
-        while !(self.ratio <= self.tolerance()) {
+        // A NaN ratio is not converged (and `advance` stops on it).
+        while self.ratio.is_nan() || self.ratio > self.tolerance() {
             if self.steps - start > self.options.max_steps {
                 return Err(Error::Solver(format!(
                     "explicit relaxation did not reach the unbalanced-force ratio {:.1e} in {} steps (at {:.3e})",

@@ -60,7 +60,10 @@ pub struct SolverOptions {
     /// Length that scales rotations into the unknowns (ψ = ℓ θ) so that the
     /// tangent is well conditioned in any unit system [m]; 0 = particle radius.
     pub rotation_scale_m: f64,
-    /// Worker threads (0 = all cores). Results do not depend on it.
+    /// Worker threads (0 = all cores). Results do not depend on it, so it
+    /// is not echoed with the inputs: a run's JSON states the threads it
+    /// used under `metadata`.
+    #[serde(skip_serializing)]
     pub threads: usize,
     /// Diagonal shift σ/max(diag K) that lets the tangent of a specimen with
     /// floppy (zero-energy) modes be factorised; Newton removes its effect.
@@ -92,6 +95,9 @@ impl Default for SolverOptions {
 
 impl SolverOptions {
     pub fn validate(&self) -> crate::Result<()> {
+        // Every section is checked whichever solver runs: a bad field is a
+        // bad field even where this run would not read it.
+        self.dynamics.validate()?;
         if !(self.tolerance.is_finite() && self.tolerance > 0.0 && self.tolerance < 1.0) {
             return Err(crate::Error::invalid(
                 "solver.tolerance",
