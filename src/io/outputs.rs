@@ -281,3 +281,74 @@ impl Drop for Outputs {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn nothing_lands_unless_everything_is_committed() {
+        let d = tempfile::tempdir().unwrap();
+        let (a, sub) = (d.path().join("a.json"), d.path().join("sub/deeper"));
+        let mut out = Outputs::new();
+        out.file("--json", &a).unwrap();
+        out.dir("--vtk", &sub).unwrap();
+        out.stage(&a, b"{}").unwrap();
+        out.stage(&sub.join("f.vtp"), b"x").unwrap();
+        assert_eq!(
+            names(d.path()).len(),
+            2,
+            "staged: a temporary file and the made folder"
+        );
+        drop(out);
+        assert!(names(d.path()).is_empty(), "{:?}", names(d.path()));
+        let mut out = Outputs::new();
+        out.file("--json", &a).unwrap();
+        out.dir("--vtk", &sub).unwrap();
+        out.stage(&a, b"{}").unwrap();
+        out.stage(&sub.join("f.vtp"), b"x").unwrap();
+        out.commit().unwrap();
+        assert_eq!(names(d.path()), ["a.json", "sub"]);
+        assert_eq!(names(&sub), ["f.vtp"]);
+        // In the same test: `remove_pending` is process-wide.
+        interrupt_removes_what_is_staged();
+    }
+
+    fn interrupt_removes_what_is_staged() {
+        let d = tempfile::tempdir().unwrap();
+        let target = d.path().join("new/report.json");
+        let mut out = Outputs::new();
+        out.dir("--out", &d.path().join("new")).unwrap();
+        out.stage(&target, b"{}").unwrap();
+        // What the SIGINT handler runs, before the process exits.
+        remove_pending();
+        assert!(names(d.path()).is_empty(), "{:?}", names(d.path()));
+        std::mem::forget(out);
+    }
+
+    #[test]
+    fn bad_targets_are_refused_before_any_work_and_non_finite_text_is_not_staged() {
+        let d = tempfile::tempdir().unwrap();
+        let mut out = Outputs::new();
+        let e = out
+            .file("--csv", Path::new("/proc/none/x.csv"))
+            .unwrap_err();
+        assert!(e.to_string().contains("--csv"), "{e}");
+        assert!(out.file("--json", d.path()).is_err());
+        std::fs::write(d.path().join("f"), b"").unwrap();
+        assert!(out.dir("--out", &d.path().join("f")).is_err());
+        let mut text = Outputs::new();
+        let t = d.path().join("t.csv");
+        text.file("--csv", &t).unwrap();
+        assert!(text.stage(&t, b"strain\ninf\n").is_err());
+    }
+}
