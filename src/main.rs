@@ -217,6 +217,56 @@ enum Command {
     },
 }
 
+/// The CLI's picture of the library's progress: an indicatif spinner on
+/// standard error (drawn only on a terminal, and for explicit runs only
+/// after the first second).
+struct Spinner {
+    bar: indicatif::ProgressBar,
+    start: std::time::Instant,
+    at_once: bool,
+}
+
+impl Spinner {
+    fn new(template: &str, at_once: bool) -> Self {
+        let bar = indicatif::ProgressBar::new_spinner()
+            .with_style(indicatif::ProgressStyle::with_template(template).expect("valid template"));
+        if at_once {
+            bar.enable_steady_tick(std::time::Duration::from_millis(200));
+        } else {
+            bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+        }
+        Spinner {
+            bar,
+            start: std::time::Instant::now(),
+            at_once,
+        }
+    }
+}
+
+impl rubberdem::progress::Progress for Spinner {
+    fn advance(&self, n: u64) {
+        self.bar.inc(n);
+    }
+    fn status(&self, line: &str) {
+        if !self.at_once && self.bar.is_hidden() && self.start.elapsed().as_secs_f64() > 1.0 {
+            self.bar
+                .set_draw_target(indicatif::ProgressDrawTarget::stderr());
+        }
+        self.bar.set_message(line.to_string());
+        self.bar.tick();
+    }
+    fn part_done(&self, part: &str, seconds: f64) {
+        self.bar
+            .suspend(|| eprintln!("report: {part} finished in {seconds:.1} s"));
+    }
+}
+
+impl Drop for Spinner {
+    fn drop(&mut self) {
+        self.bar.finish_and_clear();
+    }
+}
+
 /// Declares the optional file output `path` of flag `field`.
 fn plan_file(out: &mut Outputs, field: &str, path: Option<&PathBuf>) -> Result<()> {
     match path {
@@ -298,13 +348,9 @@ fn execute(cli: Cli) -> Result<()> {
                 peers: !no_peers,
                 peer_timeout: std::time::Duration::from_secs(timeout_s),
             };
-            let bar = indicatif::ProgressBar::new_spinner().with_style(
-                indicatif::ProgressStyle::with_template("{spinner} report: {pos} runs, {elapsed}")
-                    .expect("valid template"),
-            );
-            bar.enable_steady_tick(std::time::Duration::from_millis(200));
+            let bar = Spinner::new("{spinner} report: {pos} runs, {elapsed} {msg}", true);
             let r = rubberdem::solver::with_threads(threads, || report::build(&opts, &bar))?;
-            bar.finish_and_clear();
+            drop(bar);
             for (name, text) in report::files(&r)? {
                 outputs.stage(&out.join(name), text.as_bytes())?;
             }
@@ -347,6 +393,9 @@ fn execute(cli: Cli) -> Result<()> {
             if let Some(t) = threads {
                 exp.solver.threads = t;
             }
+            let spinner = std::sync::Arc::new(Spinner::new("{spinner} {elapsed} {msg}", false));
+            exp.solver.dynamics.progress =
+                rubberdem::progress::ProgressHandle::new(spinner.clone());
             if let Some(m) = solver {
                 exp.solver.method = match m.as_str() {
                     "static" => rubberdem::solver::SolverMethod::Static,

@@ -10,8 +10,8 @@ use rubberdem::specimen::{Packing, Specimen, SpecimenParams};
 use rubberdem::study::{self, design, reference, tyre, Fidelity, StudyOptions};
 use std::process::Command;
 
-fn quiet() -> indicatif::ProgressBar {
-    indicatif::ProgressBar::hidden()
+fn quiet() -> rubberdem::progress::Silent {
+    rubberdem::progress::Silent
 }
 
 /// Pairs closer than the bond cutoff, by checking every pair (minimum

@@ -10,6 +10,7 @@ use crate::experiment::periodic::check_lattice_stable;
 use crate::io::{self, Experiment};
 use crate::law::{self, LawParams};
 use crate::peers;
+use crate::progress::Progress;
 use crate::render::doc::{self, Block};
 use crate::render::plot::{self, short, Quantity};
 use crate::specimen::{Packing, SpecimenParams};
@@ -17,7 +18,6 @@ use crate::study::design::{self, Design, InverseRow};
 use crate::study::tyre::{self, TyreStudy};
 use crate::study::{self, reference, Check, Fidelity, MidPlane, SeriesKind, StudyOptions, Sweep};
 use crate::theory::{self, Directional};
-use indicatif::ProgressBar;
 use serde::Serialize;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -158,11 +158,16 @@ fn machine() -> String {
     )
 }
 
-fn timed<T>(part: &str, timings: &mut Vec<Timing>, f: impl FnOnce() -> T) -> T {
+fn timed<T>(
+    part: &str,
+    timings: &mut Vec<Timing>,
+    progress: &dyn Progress,
+    f: impl FnOnce() -> T,
+) -> T {
     let t = Instant::now();
     let out = f();
     let seconds = t.elapsed().as_secs_f64();
-    eprintln!("report: {part} finished in {seconds:.1} s");
+    progress.part_done(part, seconds);
     timings.push(Timing {
         part: part.into(),
         seconds,
@@ -260,47 +265,53 @@ fn explicit_check() -> Check {
 }
 
 /// Runs the whole study. `progress` ticks once per finite run.
-pub fn build(opts: &ReportOptions, progress: &ProgressBar) -> Result<Report> {
+pub fn build(opts: &ReportOptions, progress: &dyn Progress) -> Result<Report> {
     let start = Instant::now();
     let so = StudyOptions {
         fidelity: opts.fidelity,
     };
     let mut t = Vec::new();
     let mut sweeps = Vec::new();
-    sweeps.push(timed("fig2 strain path", &mut t, || {
+    sweeps.push(timed("fig2 strain path", &mut t, progress, || {
         study::fig2_strain(&so, progress)
     })?);
-    sweeps.push(timed("fig3 E*", &mut t, || {
+    sweeps.push(timed("fig3 E*", &mut t, progress, || {
         study::fig3_estar(&so, progress)
     })?);
-    sweeps.push(timed("fig4 kn/ks", &mut t, || {
+    sweeps.push(timed("fig4 kn/ks", &mut t, progress, || {
         study::fig4_kn_over_ks(&so, progress)
     })?);
-    sweeps.push(timed("fig5 overlap", &mut t, || {
+    sweeps.push(timed("fig5 overlap", &mut t, progress, || {
         study::fig5_overlap(&so, progress)
     })?);
-    let (fig6, midplane) = timed("fig6-7 tension/compression", &mut t, || {
+    let (fig6, midplane) = timed("fig6-7 tension/compression", &mut t, progress, || {
         study::fig6_tension_compression(&so, progress)
     })?;
     sweeps.push(fig6);
-    sweeps.push(timed("fig8 D0/R", &mut t, || {
+    sweeps.push(timed("fig8 D0/R", &mut t, progress, || {
         study::fig8_particle_size(&so, progress)
     })?);
-    sweeps.push(timed("fig9 L0/D0", &mut t, || {
+    sweeps.push(timed("fig9 L0/D0", &mut t, progress, || {
         study::fig9_aspect_ratio(&so, progress)
     })?);
-    let tyre = timed("fig10 tyre", &mut t, || tyre::fig10_tyre(&so, progress))?;
-    let tyre_diagnosis = timed("fig10 diagnosis", &mut t, || {
+    let tyre = timed("fig10 tyre", &mut t, progress, || {
+        tyre::fig10_tyre(&so, progress)
+    })?;
+    let tyre_diagnosis = timed("fig10 diagnosis", &mut t, progress, || {
         diagnose_tyre(&tyre::reconstructed_curve()?)
     })?;
-    sweeps.push(timed("fig11a chart", &mut t, || design::fig11a_chart(&so))?);
-    sweeps.push(timed("fig11b chart", &mut t, || design::fig11b_chart(&so))?);
-    let inverse = timed("fig11 inverse", &mut t, || {
+    sweeps.push(timed("fig11a chart", &mut t, progress, || {
+        design::fig11a_chart(&so)
+    })?);
+    sweeps.push(timed("fig11b chart", &mut t, progress, || {
+        design::fig11b_chart(&so)
+    })?);
+    let inverse = timed("fig11 inverse", &mut t, progress, || {
         design::inverse_table(&so, progress)
     });
     let anisotropy = anisotropy();
-    let rubber = timed("rubber limit", &mut t, study::rubber::study)?;
-    let incompressible = timed("incompressible", &mut t, || {
+    let rubber = timed("rubber limit", &mut t, progress, study::rubber::study)?;
+    let incompressible = timed("incompressible", &mut t, progress, || {
         study::incompressible::study(&so)
     })?;
     let mut checks = closed_form_checks();
@@ -311,11 +322,16 @@ pub fn build(opts: &ReportOptions, progress: &ProgressBar) -> Result<Report> {
         checks.extend(s.checks.iter().cloned());
     }
     checks.extend(inverse_checks(&inverse));
-    checks.push(timed("explicit vs static", &mut t, explicit_check));
+    checks.push(timed(
+        "explicit vs static",
+        &mut t,
+        progress,
+        explicit_check,
+    ));
     let mut peer_cases = Vec::new();
     if opts.peers {
         for exp in crosscheck_cases(opts.fidelity) {
-            let r = timed("crosscheck case", &mut t, || {
+            let r = timed("crosscheck case", &mut t, progress, || {
                 crosscheck::run(&exp, 0.01, opts.peer_timeout)
             })?;
             let case = r.rows.first().map(|r| r.case.clone()).unwrap_or_default();

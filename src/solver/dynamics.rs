@@ -53,6 +53,10 @@ pub struct DynamicsOptions {
     pub density_scaling: f64,
     /// Steps allowed per load step before giving up.
     pub max_steps: usize,
+    /// Who hears the run's progress (every 512 steps: steps, phase and
+    /// ratio); silent by default, not part of the experiment file.
+    #[serde(skip)]
+    pub progress: crate::progress::ProgressHandle,
 }
 
 impl Default for DynamicsOptions {
@@ -68,6 +72,7 @@ impl Default for DynamicsOptions {
             tolerance: 1e-6,
             density_scaling: 1.0,
             max_steps: 50_000_000,
+            progress: Default::default(),
         }
     }
 }
@@ -137,53 +142,6 @@ impl DynamicsOptions {
     }
 }
 
-/// A spinner on standard error for runs longer than a second (indicatif
-/// draws nothing when standard error is not a terminal).
-struct Progress {
-    bar: indicatif::ProgressBar,
-    start: std::time::Instant,
-    shown: bool,
-}
-
-impl Progress {
-    fn new() -> Self {
-        Progress {
-            bar: indicatif::ProgressBar::with_draw_target(
-                None,
-                indicatif::ProgressDrawTarget::hidden(),
-            ),
-            start: std::time::Instant::now(),
-            shown: false,
-        }
-    }
-
-    fn tick(&mut self, steps: usize, ratio: f64, phase: &str) {
-        if !steps.is_multiple_of(512) {
-            return;
-        }
-        if !self.shown && self.start.elapsed().as_secs_f64() > 1.0 {
-            self.bar
-                .set_draw_target(indicatif::ProgressDrawTarget::stderr());
-            self.bar.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "{spinner} explicit: {pos} steps, {elapsed} {msg}",
-                )
-                .expect("valid template"),
-            );
-            self.shown = true;
-        }
-        self.bar.set_position(steps as u64);
-        self.bar
-            .set_message(format!("{phase}, unbalanced-force ratio {ratio:.2e}"));
-    }
-}
-
-impl Drop for Progress {
-    fn drop(&mut self) {
-        self.bar.finish_and_clear();
-    }
-}
-
 /// Masses, inertias and velocities of an explicit run.
 pub struct Explicit {
     options: DynamicsOptions,
@@ -203,7 +161,6 @@ pub struct Explicit {
     round_off: f64,
     /// Largest eigenvalue bound of M⁻¹K (Gershgorin) [1/s²].
     lambda_max: f64,
-    progress: Progress,
 }
 
 /// Upper bound of the largest eigenvalue of M⁻¹K over the bonds' reference
@@ -365,7 +322,6 @@ impl Explicit {
             ratio: f64::INFINITY,
             round_off: 0.0,
             lambda_max,
-            progress: Progress::new(),
         })
     }
 
@@ -585,14 +541,19 @@ impl Explicit {
                 )));
             }
             self.advance(system, state)?;
-            self.progress.tick(self.steps, self.ratio, "relaxing");
+            self.report_progress("relaxing");
         }
         Ok(())
     }
 
-    /// Updates the progress display (loading phase).
+    /// Tells the options' observer where the run is, every 512 steps.
     pub fn report_progress(&mut self, phase: &str) {
-        self.progress.tick(self.steps, self.ratio, phase);
+        if self.steps.is_multiple_of(512) {
+            self.options.progress.get().status(&format!(
+                "explicit: {} steps, {phase}, unbalanced-force ratio {:.2e}",
+                self.steps, self.ratio
+            ));
+        }
     }
 
     /// The ratio a relaxation must reach: the tolerance, or the round-off

@@ -12,8 +12,8 @@ use super::{
 use crate::error::{Error, Result};
 use crate::experiment::TestParams;
 use crate::law::{self, LawParams};
+use crate::progress::Progress;
 use crate::specimen::{Packing, SpecimenParams};
-use indicatif::ProgressBar;
 use serde::Serialize;
 use std::time::Instant;
 
@@ -248,7 +248,7 @@ pub struct InverseRow {
 
 /// The inverse chart for the paper's target (20 MPa, 0.5) and nearby ones;
 /// the BCC 0.45 target is refined on the finite sweep specimen.
-pub fn inverse_table(opts: &StudyOptions, progress: &ProgressBar) -> Vec<InverseRow> {
+pub fn inverse_table(opts: &StudyOptions, progress: &dyn Progress) -> Vec<InverseRow> {
     let targets = [
         (Packing::Bcc, 20e6, 0.5),
         (Packing::Bcc, 20e6, 0.49),
@@ -272,7 +272,7 @@ pub fn inverse_table(opts: &StudyOptions, progress: &ProgressBar) -> Vec<Inverse
                 };
                 let r = inverse_finite(&fspec, &super::paper_test(0.01), e, nu)
                     .map_err(|x| x.to_string());
-                progress.inc(1);
+                progress.advance(1);
                 r
             });
             InverseRow {

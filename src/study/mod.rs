@@ -18,10 +18,10 @@ use crate::experiment::periodic::{self, check_lattice_stable};
 use crate::experiment::uniaxial::{self, UniaxialSummary};
 use crate::experiment::{GripMode, TestParams};
 use crate::law::{self, BondLaw, LawParams};
+use crate::progress::Progress;
 use crate::solver::{SolverOptions, State, System};
 use crate::specimen::{Packing, Specimen, SpecimenParams};
 use crate::theory;
-use indicatif::ProgressBar;
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -371,7 +371,7 @@ pub fn max_diff(a: &Series, b: &Series) -> f64 {
 fn finite_series(
     label: &str,
     xs: &[f64],
-    progress: &ProgressBar,
+    progress: &dyn Progress,
     case: impl Fn(f64) -> (SpecimenParams, LawParams, TestParams) + Sync,
 ) -> Series {
     let points = xs
@@ -379,7 +379,7 @@ fn finite_series(
         .map(|&x| {
             let (s, l, t) = case(x);
             let p = finite_point(x, finite(&s, &l, &t));
-            progress.inc(1);
+            progress.advance(1);
             p
         })
         .collect();
@@ -466,7 +466,7 @@ fn paper_marker(label: &str, points: &[(f64, f64)]) -> Series {
 /// Sliding grips: with clamped grips the static solver finds the specimen's
 /// tangent indefinite beyond about 6.5 % (the clamped corners), which it
 /// reports instead of following an unstable path.
-pub fn fig2_strain(opts: &StudyOptions, progress: &ProgressBar) -> Result<Sweep> {
+pub fn fig2_strain(opts: &StudyOptions, progress: &dyn Progress) -> Result<Sweep> {
     let start = Instant::now();
     let (mut spec, lawp) = paper_specimen();
     spec.radius_m = opts.sweep_radius();
@@ -491,7 +491,7 @@ pub fn fig2_strain(opts: &StudyOptions, progress: &ProgressBar) -> Result<Sweep>
     let law = law::build(&lawp)?;
     let s = Specimen::build(&spec)?;
     let run = uniaxial::run(&s, law.as_ref(), &test, &SolverOptions::default())?;
-    progress.inc(1);
+    progress.advance(1);
     let path = &run.result.path;
     let point = |p: &uniaxial::PathPoint| {
         let m = &p.measurement;
@@ -625,7 +625,7 @@ pub fn fig2_strain(opts: &StudyOptions, progress: &ProgressBar) -> Result<Sweep>
 }
 
 /// Fig. 3: E and ν vs E* (BCC, kn/ks = 4.5).
-pub fn fig3_estar(opts: &StudyOptions, progress: &ProgressBar) -> Result<Sweep> {
+pub fn fig3_estar(opts: &StudyOptions, progress: &dyn Progress) -> Result<Sweep> {
     let start = Instant::now();
     let (spec0, law0) = paper_specimen();
     let spec = with_specimen(&spec0, |s| s.radius_m = opts.sweep_radius());
@@ -690,7 +690,7 @@ fn upper(p: Packing) -> String {
 
 /// Fig. 4: E and ν vs kn/ks for BCC, FCC and HCP (E* = 20 MPa), with the
 /// central limit kn/ks = ∞ in the findings.
-pub fn fig4_kn_over_ks(opts: &StudyOptions, progress: &ProgressBar) -> Result<Sweep> {
+pub fn fig4_kn_over_ks(opts: &StudyOptions, progress: &dyn Progress) -> Result<Sweep> {
     let start = Instant::now();
     let (spec0, law0) = paper_specimen();
     let xs: Vec<f64> = if opts.full() {
@@ -791,7 +791,7 @@ pub fn bcc_transition_overlap() -> Result<f64> {
 }
 
 /// Fig. 5: E, ν and coordination vs overlap for the three packings.
-pub fn fig5_overlap(opts: &StudyOptions, progress: &ProgressBar) -> Result<Sweep> {
+pub fn fig5_overlap(opts: &StudyOptions, progress: &dyn Progress) -> Result<Sweep> {
     let start = Instant::now();
     let (spec0, law0) = paper_specimen();
     let fine: Vec<f64> = (0..=15).map(|k| 0.01 * k as f64).collect();
@@ -916,7 +916,7 @@ pub struct MidPlane {
 /// sweep of both signs, with the mid-plane displacement field.
 pub fn fig6_tension_compression(
     opts: &StudyOptions,
-    progress: &ProgressBar,
+    progress: &dyn Progress,
 ) -> Result<(Sweep, Vec<MidPlane>)> {
     let start = Instant::now();
     let (spec0, law0) = paper_specimen();
@@ -950,7 +950,7 @@ pub fn fig6_tension_compression(
                 &paper_test(strain),
                 &SolverOptions::default(),
             )?;
-            progress.inc(1);
+            progress.advance(1);
             // The lattice layer nearest the mid-plane z = D0/2.
             let zmid = 0.5
                 * (s.positions
@@ -1040,7 +1040,7 @@ pub fn fig6_tension_compression(
 }
 
 /// Fig. 8: E and ν vs D0/R (BCC, D0 = L0 = 10 mm).
-pub fn fig8_particle_size(opts: &StudyOptions, progress: &ProgressBar) -> Result<Sweep> {
+pub fn fig8_particle_size(opts: &StudyOptions, progress: &dyn Progress) -> Result<Sweep> {
     let start = Instant::now();
     let (spec0, law0) = paper_specimen();
     let radii: Vec<f64> = if opts.full() {
@@ -1093,7 +1093,7 @@ pub fn fig8_particle_size(opts: &StudyOptions, progress: &ProgressBar) -> Result
 }
 
 /// Fig. 9: E and ν vs aspect ratio L0/D0 (BCC, D0 = 10 mm).
-pub fn fig9_aspect_ratio(opts: &StudyOptions, progress: &ProgressBar) -> Result<Sweep> {
+pub fn fig9_aspect_ratio(opts: &StudyOptions, progress: &dyn Progress) -> Result<Sweep> {
     let start = Instant::now();
     let (spec0, law0) = paper_specimen();
     let xs = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];

@@ -19,9 +19,9 @@ use crate::error::Result;
 use crate::experiment::uniaxial;
 use crate::experiment::{GripMode, TestParams};
 use crate::law::{self, BondLoad, LawParams};
+use crate::progress::Progress;
 use crate::solver::SolverOptions;
 use crate::specimen::{Specimen, SpecimenParams};
-use indicatif::ProgressBar;
 use serde::Serialize;
 use std::time::Instant;
 
@@ -147,7 +147,7 @@ fn rescale_normal(
         .collect()
 }
 
-pub fn fig10_tyre(opts: &StudyOptions, progress: &ProgressBar) -> Result<TyreStudy> {
+pub fn fig10_tyre(opts: &StudyOptions, progress: &dyn Progress) -> Result<TyreStudy> {
     let start = Instant::now();
     let table = reference::table2()?;
     // R = 0.5 mm in both fidelities: at R = 0.3 mm (55k spheres) the static
@@ -207,7 +207,7 @@ pub fn fig10_tyre(opts: &StudyOptions, progress: &ProgressBar) -> Result<TyreStu
             }
         },
     )?;
-    progress.inc(1);
+    progress.advance(1);
     let path: Vec<(f64, f64, f64)> = std::iter::once((0.0, 0.0, 0.0))
         .chain(run.result.path.iter().map(|p| {
             let m = &p.measurement;
