@@ -67,7 +67,13 @@ fn crate_refs(text: &str) -> BTreeSet<String> {
                     '{' => d += 1,
                     '}' => d -= 1,
                     ',' if d == 0 => {
-                        let first = item.trim().split("::").next().unwrap_or("").trim().to_string();
+                        let first = item
+                            .trim()
+                            .split("::")
+                            .next()
+                            .unwrap_or("")
+                            .trim()
+                            .to_string();
                         if !first.is_empty() {
                             refs.insert(first);
                         }
@@ -102,7 +108,10 @@ fn modules_use_only_what_architecture_md_says_and_only_downwards() {
     for l in lib.lines() {
         if let Some(m) = l.trim().strip_prefix("pub mod ") {
             let m = m.trim_end_matches(';');
-            assert!(order.contains_key(m), "module `{m}` is missing from ARCHITECTURE.md");
+            assert!(
+                order.contains_key(m),
+                "module `{m}` is missing from ARCHITECTURE.md"
+            );
         }
     }
     let mut problems = Vec::new();
@@ -129,7 +138,10 @@ fn modules_use_only_what_architecture_md_says_and_only_downwards() {
                     continue;
                 }
                 let Some(&at) = order.get(r.as_str()) else {
-                    problems.push(format!("{}: `crate::{r}` is not a module of the table", f.display()));
+                    problems.push(format!(
+                        "{}: `crate::{r}` is not a module of the table",
+                        f.display()
+                    ));
                     continue;
                 };
                 if at >= k {
@@ -151,7 +163,12 @@ fn modules_use_only_what_architecture_md_says_and_only_downwards() {
 
 #[test]
 fn the_scanner_reads_grouped_imports() {
-    let r = crate_refs("use crate::{\n    io::{self, Outputs},\n    law,\n};\nlet x = crate::solver::X;");
-    let want: BTreeSet<String> = ["io", "law", "solver"].iter().map(|s| s.to_string()).collect();
+    let r = crate_refs(
+        "use crate::{\n    io::{self, Outputs},\n    law,\n};\nlet x = crate::solver::X;",
+    );
+    let want: BTreeSet<String> = ["io", "law", "solver"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
     assert_eq!(r, want);
 }

@@ -1,0 +1,126 @@
+//! `rubberdem bench`.
+
+use super::*;
+
+#[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
+pub struct Args {
+    /// Cells per cube edge, comma separated.
+    #[arg(long, value_delimiter = ',', default_value = "14,20,27")]
+    pub cells: Vec<usize>,
+    /// Run one size in this process and print its row as JSON (used by
+    /// the parent run).
+    #[arg(long, hide = true)]
+    pub single: bool,
+    /// Measure explicit-dynamics throughput instead: this many steps on
+    /// each cube, on 1 and on 2 threads.
+    #[arg(long)]
+    pub dynamics_steps: Option<usize>,
+    /// With --dynamics-steps: also time LAMMPS (bpm/rotational) and YADE
+    /// (CohFrictMat) on the same specimen, from generated inputs.
+    #[arg(long)]
+    pub peers: bool,
+    /// Time `diagnose` on a 200-point dataset (every candidate fitted).
+    #[arg(long)]
+    pub diagnose: bool,
+    /// Static solver with the volumetric law instead (`volumetric_bond`
+    /// calibrated to E = 20 MPa, nu = 0.49 on BCC, 0.1 % tension,
+    /// sliding grips).
+    #[arg(long)]
+    pub volumetric: bool,
+}
+
+pub fn execute(args: Args) -> Result<()> {
+    let Args {
+        cells,
+        single,
+        dynamics_steps,
+        peers,
+        diagnose,
+        volumetric,
+    } = args;
+
+    if diagnose {
+        let r = rubberdem::bench::run_diagnose()?;
+        println!(
+            "diagnose: {} points, {} candidates fitted, {:.2} s, cause {} (gain {:.2})",
+            r.points, r.candidates_fitted, r.seconds, r.cause, r.gain
+        );
+        return Ok(());
+    }
+    if let (Some(steps), true) = (dynamics_steps, peers) {
+        println!("| code | threads | bonds | ms/step | rubberdem (1 thread) speed-up | note |\n|---|---|---|---|---|---|");
+        for n in cells {
+            for r in rubberdem::bench::run_peers(n, steps)? {
+                println!(
+                    "| {} | {} | {} | {:.3} | {:.2} | {} |",
+                    r.code, r.threads, r.bonds, r.ms_per_step, r.rubberdem_speedup, r.note
+                );
+            }
+        }
+        return Ok(());
+    }
+    if let Some(steps) = dynamics_steps {
+        println!("| cells | particles | bonds | threads | steps | ms/step | bond updates/s | dt s |\n|---|---|---|---|---|---|---|---|");
+        for n in cells {
+            for threads in [1, 2] {
+                let r = rubberdem::solver::with_threads(threads, || {
+                    rubberdem::bench::run_dynamics(n, steps)
+                })?;
+                println!(
+                    "| {} | {} | {} | {} | {} | {:.3} | {:.3e} | {:.3e} |",
+                    r.cells,
+                    r.particles,
+                    r.bonds,
+                    r.threads,
+                    r.steps,
+                    r.ms_per_step,
+                    r.bond_updates_per_s,
+                    r.time_step_s
+                );
+            }
+        }
+        return Ok(());
+    }
+    if single {
+        for n in cells {
+            println!(
+                "{}",
+                serde_json::to_string(&rubberdem::bench::run_one(n, volumetric)?)
+                    .expect("serialisable")
+            );
+        }
+        return Ok(());
+    }
+    let exe = std::env::current_exe().map_err(|source| Error::Io {
+        path: "current executable".into(),
+        source,
+    })?;
+    let mut rows = Vec::new();
+    for n in cells {
+        let out = std::process::Command::new(&exe)
+            .args(["bench", "--single", "--cells", &n.to_string()])
+            .args(volumetric.then_some("--volumetric"))
+            .output()
+            .map_err(|source| Error::Io {
+                path: exe.display().to_string(),
+                source,
+            })?;
+        let text = String::from_utf8_lossy(&out.stdout);
+        match serde_json::from_str::<rubberdem::bench::BenchRow>(text.trim()) {
+            Ok(row) => {
+                eprintln!(
+                    "{} cells: {} particles in {:.3} s",
+                    n, row.particles, row.total_s
+                );
+                rows.push(row)
+            }
+            Err(_) => eprintln!(
+                "{n} cells: failed: {}",
+                String::from_utf8_lossy(&out.stderr).trim()
+            ),
+        }
+    }
+    print!("{}", rubberdem::bench::table(&rows));
+    Ok(())
+}

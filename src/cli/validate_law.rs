@@ -1,0 +1,92 @@
+//! `rubberdem validate-law`.
+
+use super::*;
+
+#[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
+pub struct Args {
+    /// Registered law name (see --list).
+    pub name: Option<String>,
+    /// List the registered laws.
+    #[arg(long)]
+    pub list: bool,
+    /// Write the report as JSON here (all outputs or none).
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Take the law's parameters from this experiment file's [law]
+    /// section (its name must match NAME).
+    #[arg(long)]
+    pub experiment: Option<PathBuf>,
+}
+
+pub fn execute(args: Args) -> Result<()> {
+    let Args {
+        name,
+        list,
+        json,
+        experiment,
+    } = args;
+
+    if list {
+        for e in law::REGISTRY {
+            println!("{}\t{}", e.name, e.summary);
+        }
+        return Ok(());
+    }
+    let mut out = Outputs::new();
+    plan_file(&mut out, "--json", json.as_ref())?;
+    let name = name.ok_or_else(|| {
+        Error::invalid(
+            "NAME",
+            "(none)",
+            "a registered law name (validate-law --list)",
+        )
+    })?;
+    let lp = match &experiment {
+        Some(f) => {
+            let exp = Experiment::load(f)?;
+            if exp.law.name != name {
+                return Err(Error::invalid(
+                    "law.name",
+                    &exp.law.name,
+                    &format!("{name} (the NAME given)"),
+                ));
+            }
+            exp.law
+        }
+        None => LawParams {
+            name: name.clone(),
+            ..LawParams::default()
+        },
+    };
+    let law = law::build(&lp)?;
+    let report = rubberdem::validate::validate_law_observed(
+        law.as_ref(),
+        &rubberdem::validate::ValidateOptions::default(),
+        &mut |c| {
+            println!(
+                "{:<28} {:<6} value {:>10}  tolerance {:>8.1e}  {}",
+                c.name,
+                if c.passed { "pass" } else { "FAIL" },
+                if c.value.is_finite() {
+                    format!("{:.3e}", c.value)
+                } else {
+                    "not finite".to_string()
+                },
+                c.tolerance,
+                c.note
+            )
+        },
+    );
+    println!(
+        "law {}: {}",
+        report.law,
+        if report.passed { "passed" } else { "FAILED" }
+    );
+    stage_json(&mut out, json.as_ref(), &report)?;
+    out.commit()?;
+    if !report.passed {
+        std::process::exit(1);
+    }
+    Ok(())
+}
