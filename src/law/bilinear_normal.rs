@@ -3,10 +3,9 @@
 //! (energy ½ k(δ) δ², continuous force, tangent jumping at δ = 0); shear as
 //! in `linear_contact`. Diagnosis cause `tension_compression_asymmetry`.
 
-use super::linear_contact::LinearContact;
-use super::{
-    add_normal_force, BondKinematics, BondLaw, BondPhysics, BondResponse, LawEntry, LawParams,
-};
+use super::compose::{Composed, Part};
+use super::contract::{add_normal_force, BondKinematics, BondPhysics, BondResponse, LawEntry};
+use super::params::LawParams;
 
 pub const NAME: &str = "bilinear_normal";
 
@@ -16,36 +15,27 @@ pub const ENTRY: LawEntry = LawEntry {
     build: |p: &LawParams| {
         p.check_parameters(&["compression_ratio"])?;
         let rc = p.parameter("compression_ratio", 1.0, |v| v.is_finite() && v > 0.0, "a finite number > 0")?;
-        Ok(Box::new(BilinearNormal {
-            base: LinearContact::new(p)?,
+        Ok(Box::new(Composed::new(NAME, p, BilinearNormal {
             compression_ratio: rc,
-        }))
+        })?))
     },
 };
 
 #[derive(Debug, Clone)]
 pub struct BilinearNormal {
-    base: LinearContact,
     pub compression_ratio: f64,
 }
 
-impl BondLaw for BilinearNormal {
-    fn name(&self) -> &str {
-        NAME
-    }
-
-    fn physics(&self, radius: f64, length0: f64) -> BondPhysics {
-        self.base.physics(radius, length0)
-    }
-
-    fn evaluate(
+impl Part for BilinearNormal {
+    fn apply(
         &self,
         phys: &BondPhysics,
         kin: &BondKinematics,
-        state: &[f64],
+        base: BondResponse,
+        _state: &[f64],
         with_tangent: bool,
     ) -> BondResponse {
-        let mut r = self.base.evaluate(phys, kin, state, with_tangent);
+        let mut r = base;
         let d = kin.r.norm() - phys.length0;
         if d < 0.0 {
             let extra = (self.compression_ratio - 1.0) * phys.kn;

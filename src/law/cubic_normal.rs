@@ -4,10 +4,9 @@
 //! in tension and falls in compression (a tension–compression asymmetry);
 //! it is the worked example of `docs/new_bond_law.md`.
 
-use super::linear_contact::LinearContact;
-use super::{
-    add_normal_force, BondKinematics, BondLaw, BondPhysics, BondResponse, LawEntry, LawParams,
-};
+use super::compose::{Composed, Part};
+use super::contract::{add_normal_force, BondKinematics, BondPhysics, BondResponse, LawEntry};
+use super::params::LawParams;
 
 pub const NAME: &str = "cubic_normal";
 
@@ -17,37 +16,28 @@ pub const ENTRY: LawEntry = LawEntry {
     build: |p: &LawParams| {
         p.check_parameters(&["alpha"])?;
         let alpha = p.parameter("alpha", 0.0, f64::is_finite, "a finite number")?;
-        Ok(Box::new(CubicNormal {
-            base: LinearContact::new(p)?,
+        Ok(Box::new(Composed::new(NAME, p, CubicNormal {
             alpha,
-        }))
+        })?))
     },
 };
 
 #[derive(Debug, Clone)]
 pub struct CubicNormal {
-    base: LinearContact,
     /// k3/kn [-].
     pub alpha: f64,
 }
 
-impl BondLaw for CubicNormal {
-    fn name(&self) -> &str {
-        NAME
-    }
-
-    fn physics(&self, radius: f64, length0: f64) -> BondPhysics {
-        self.base.physics(radius, length0)
-    }
-
-    fn evaluate(
+impl Part for CubicNormal {
+    fn apply(
         &self,
         phys: &BondPhysics,
         kin: &BondKinematics,
-        state: &[f64],
+        base: BondResponse,
+        _state: &[f64],
         with_tangent: bool,
     ) -> BondResponse {
-        let mut r = self.base.evaluate(phys, kin, state, with_tangent);
+        let mut r = base;
         let (l, l0) = (kin.r.norm(), phys.length0);
         let (d, k3) = (l - l0, self.alpha * phys.kn);
         if let Some(e) = r.energy.as_mut() {

@@ -17,9 +17,10 @@
 //! counter-rotation (θ_i = −θ_j) cost no energy at any configuration, as for
 //! the contact-point spring.
 
-use super::{
-    BondKinematics, BondLaw, BondPhysics, BondResponse, LawEntry, LawParams, Matrix6, Vector6,
+use super::contract::{
+    BondKinematics, BondLaw, BondPhysics, BondResponse, LawEntry, Matrix6, Vector6,
 };
+use super::params::LawParams;
 use crate::error::Result;
 use nalgebra::Matrix3;
 

@@ -10,8 +10,9 @@
 //! History: q0 and f0 of the committed state (12 numbers).
 //! Diagnosis cause `rate_dependence`.
 
-use super::linear_contact::LinearContact;
-use super::{BondKinematics, BondLaw, BondPhysics, BondResponse, LawEntry, LawParams, Vector6};
+use super::compose::{Composed, Part};
+use super::contract::{BondKinematics, BondPhysics, BondResponse, LawEntry, Vector6};
+use super::params::LawParams;
 
 pub const NAME: &str = "maxwell_bond";
 
@@ -22,17 +23,15 @@ pub const ENTRY: LawEntry = LawEntry {
         p.check_parameters(&["maxwell_ratio", "relaxation_time_s"])?;
         let m = p.parameter("maxwell_ratio", 0.0, |v| v.is_finite() && v >= 0.0, "a finite number >= 0")?;
         let tau = p.parameter("relaxation_time_s", 1.0, |v| v.is_finite() && v > 0.0, "a finite number > 0 [s]")?;
-        Ok(Box::new(MaxwellBond {
-            base: LinearContact::new(p)?,
+        Ok(Box::new(Composed::new(NAME, p, MaxwellBond {
             maxwell_ratio: m,
             relaxation_time_s: tau,
-        }))
+        })?))
     },
 };
 
 #[derive(Debug, Clone)]
 pub struct MaxwellBond {
-    base: LinearContact,
     pub maxwell_ratio: f64,
     pub relaxation_time_s: f64,
 }
@@ -56,21 +55,13 @@ impl MaxwellBond {
     }
 }
 
-impl BondLaw for MaxwellBond {
-    fn name(&self) -> &str {
-        NAME
-    }
-
+impl Part for MaxwellBond {
     fn is_elastic(&self) -> bool {
         false
     }
 
     fn state_len(&self) -> usize {
         12
-    }
-
-    fn physics(&self, radius: f64, length0: f64) -> BondPhysics {
-        self.base.physics(radius, length0)
     }
 
     /// The instantaneous stiffness (Δt = 0): (1 + m) kn and (1 + m) ks.
@@ -81,14 +72,15 @@ impl BondLaw for MaxwellBond {
         )
     }
 
-    fn evaluate(
+    fn apply(
         &self,
-        phys: &BondPhysics,
+        _phys: &BondPhysics,
         kin: &BondKinematics,
+        base: BondResponse,
         state: &[f64],
         with_tangent: bool,
     ) -> BondResponse {
-        let mut r = self.base.evaluate(phys, kin, state, with_tangent);
+        let mut r = base;
         let q = self.branch(&r.grad, kin.dt, state);
         r.grad += q;
         r.energy = None;
@@ -98,8 +90,14 @@ impl BondLaw for MaxwellBond {
         r
     }
 
-    fn commit(&self, phys: &BondPhysics, kin: &BondKinematics, state: &mut [f64]) {
-        let f = self.base.evaluate(phys, kin, state, false).grad;
+    fn commit(
+        &self,
+        _phys: &BondPhysics,
+        kin: &BondKinematics,
+        base: &BondResponse,
+        state: &mut [f64],
+    ) {
+        let f = base.grad;
         let q = self.branch(&f, kin.dt, state);
         state[0..6].copy_from_slice(q.as_slice());
         state[6..12].copy_from_slice(f.as_slice());

@@ -7,10 +7,9 @@
 //! tangent η H + (d/W_max) ∇W ∇Wᵀ is exact and symmetric.
 //! Diagnosis cause `hysteresis`.
 
-use super::linear_contact::LinearContact;
-use super::{
-    scale_by_energy, BondKinematics, BondLaw, BondPhysics, BondResponse, LawEntry, LawParams,
-};
+use super::compose::{Composed, Part};
+use super::contract::{scale_by_energy, BondKinematics, BondPhysics, BondResponse, LawEntry};
+use super::params::LawParams;
 
 pub const NAME: &str = "mullins_bond";
 
@@ -20,24 +19,18 @@ pub const ENTRY: LawEntry = LawEntry {
     build: |p: &LawParams| {
         p.check_parameters(&["damage"])?;
         let d = p.parameter("damage", 0.0, |v| (0.0..1.0).contains(&v), "[0, 1)")?;
-        Ok(Box::new(MullinsBond {
-            base: LinearContact::new(p)?,
+        Ok(Box::new(Composed::new(NAME, p, MullinsBond {
             damage: d,
-        }))
+        })?))
     },
 };
 
 #[derive(Debug, Clone)]
 pub struct MullinsBond {
-    base: LinearContact,
     pub damage: f64,
 }
 
-impl BondLaw for MullinsBond {
-    fn name(&self) -> &str {
-        NAME
-    }
-
+impl Part for MullinsBond {
     fn is_elastic(&self) -> bool {
         false
     }
@@ -46,18 +39,15 @@ impl BondLaw for MullinsBond {
         1
     }
 
-    fn physics(&self, radius: f64, length0: f64) -> BondPhysics {
-        self.base.physics(radius, length0)
-    }
-
-    fn evaluate(
+    fn apply(
         &self,
-        phys: &BondPhysics,
-        kin: &BondKinematics,
+        _phys: &BondPhysics,
+        _kin: &BondKinematics,
+        base: BondResponse,
         state: &[f64],
         with_tangent: bool,
     ) -> BondResponse {
-        let r = self.base.evaluate(phys, kin, state, with_tangent);
+        let r = base;
         let (w, wmax) = (r.energy.unwrap_or(0.0), state[0]);
         if w >= wmax {
             return BondResponse { energy: None, ..r };
@@ -66,12 +56,14 @@ impl BondLaw for MullinsBond {
         scale_by_energy(&r, None, eta, self.damage / wmax, with_tangent)
     }
 
-    fn commit(&self, phys: &BondPhysics, kin: &BondKinematics, state: &mut [f64]) {
-        let w = self
-            .base
-            .evaluate(phys, kin, state, false)
-            .energy
-            .unwrap_or(0.0);
+    fn commit(
+        &self,
+        _phys: &BondPhysics,
+        _kin: &BondKinematics,
+        base: &BondResponse,
+        state: &mut [f64],
+    ) {
+        let w = base.energy.unwrap_or(0.0);
         state[0] = state[0].max(w);
     }
 }

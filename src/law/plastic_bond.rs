@@ -5,10 +5,9 @@
 //! s_y = `yield_stretch`. History: δp, α. Shear as in `linear_contact`.
 //! Diagnosis cause `permanent_set`.
 
-use super::linear_contact::LinearContact;
-use super::{
-    add_normal_force, BondKinematics, BondLaw, BondPhysics, BondResponse, LawEntry, LawParams,
-};
+use super::compose::{Composed, Part};
+use super::contract::{add_normal_force, BondKinematics, BondPhysics, BondResponse, LawEntry};
+use super::params::LawParams;
 
 pub const NAME: &str = "plastic_bond";
 
@@ -19,17 +18,15 @@ pub const ENTRY: LawEntry = LawEntry {
         p.check_parameters(&["yield_stretch", "hardening"])?;
         let sy = p.parameter("yield_stretch", f64::INFINITY, |v| v > 0.0, "> 0 (inf = elastic)")?;
         let h = p.parameter("hardening", 0.0, |v| v.is_finite() && v >= 0.0, "a finite number >= 0")?;
-        Ok(Box::new(PlasticBond {
-            base: LinearContact::new(p)?,
+        Ok(Box::new(Composed::new(NAME, p, PlasticBond {
             yield_stretch: sy,
             hardening: h,
-        }))
+        })?))
     },
 };
 
 #[derive(Debug, Clone)]
 pub struct PlasticBond {
-    base: LinearContact,
     pub yield_stretch: f64,
     pub hardening: f64,
 }
@@ -50,11 +47,7 @@ impl PlasticBond {
     }
 }
 
-impl BondLaw for PlasticBond {
-    fn name(&self) -> &str {
-        NAME
-    }
-
+impl Part for PlasticBond {
     fn is_elastic(&self) -> bool {
         false
     }
@@ -63,18 +56,15 @@ impl BondLaw for PlasticBond {
         2
     }
 
-    fn physics(&self, radius: f64, length0: f64) -> BondPhysics {
-        self.base.physics(radius, length0)
-    }
-
-    fn evaluate(
+    fn apply(
         &self,
         phys: &BondPhysics,
         kin: &BondKinematics,
+        base: BondResponse,
         state: &[f64],
         with_tangent: bool,
     ) -> BondResponse {
-        let mut r = self.base.evaluate(phys, kin, state, with_tangent);
+        let mut r = base;
         r.energy = None;
         let d = kin.r.norm() - phys.length0;
         let (f, df, _) = self.return_map(phys, d, state);
@@ -82,7 +72,13 @@ impl BondLaw for PlasticBond {
         r
     }
 
-    fn commit(&self, phys: &BondPhysics, kin: &BondKinematics, state: &mut [f64]) {
+    fn commit(
+        &self,
+        phys: &BondPhysics,
+        kin: &BondKinematics,
+        _base: &BondResponse,
+        state: &mut [f64],
+    ) {
         let d = kin.r.norm() - phys.length0;
         let (_, _, g) = self.return_map(phys, d, state);
         state[0] += g;

@@ -7,10 +7,9 @@
 //! Softening the whole bond matters: BCC's E along [100] is set mostly by
 //! ks (E → 3ks/a for kn ≫ ks). Diagnosis cause `nonlinear_elasticity`.
 
-use super::linear_contact::LinearContact;
-use super::{
-    scale_by_energy, BondKinematics, BondLaw, BondPhysics, BondResponse, LawEntry, LawParams,
-};
+use super::compose::{Composed, Part};
+use super::contract::{scale_by_energy, BondKinematics, BondPhysics, BondResponse, LawEntry};
+use super::params::LawParams;
 
 pub const NAME: &str = "softening_bond";
 
@@ -20,36 +19,27 @@ pub const ENTRY: LawEntry = LawEntry {
     build: |p: &LawParams| {
         p.check_parameters(&["saturation_stretch"])?;
         let s0 = p.parameter("saturation_stretch", f64::INFINITY, |v| v > 0.0, "> 0 (inf = linear)")?;
-        Ok(Box::new(SofteningBond {
-            base: LinearContact::new(p)?,
+        Ok(Box::new(Composed::new(NAME, p, SofteningBond {
             saturation_stretch: s0,
-        }))
+        })?))
     },
 };
 
 #[derive(Debug, Clone)]
 pub struct SofteningBond {
-    base: LinearContact,
     pub saturation_stretch: f64,
 }
 
-impl BondLaw for SofteningBond {
-    fn name(&self) -> &str {
-        NAME
-    }
-
-    fn physics(&self, radius: f64, length0: f64) -> BondPhysics {
-        self.base.physics(radius, length0)
-    }
-
-    fn evaluate(
+impl Part for SofteningBond {
+    fn apply(
         &self,
         phys: &BondPhysics,
-        kin: &BondKinematics,
-        state: &[f64],
+        _kin: &BondKinematics,
+        base: BondResponse,
+        _state: &[f64],
         with_tangent: bool,
     ) -> BondResponse {
-        let r = self.base.evaluate(phys, kin, state, with_tangent);
+        let r = base;
         if self.saturation_stretch.is_infinite() {
             return r;
         }

@@ -16,9 +16,10 @@
 //! symmetric part of the tangent. Parameter `volume_factor_n` a_v [N],
 //! > −kn L0 for a stable lattice (default 0 = linear_contact).
 
-use super::linear_contact::LinearContact;
+use super::compose::{Composed, Part};
+use super::contract::{BondKinematics, BondPhysics, BondResponse, LawEntry};
+use super::params::LawParams;
 use super::star::{Star, StarSmallStrain, StarTension, StarTerm};
-use super::{BondKinematics, BondLaw, BondPhysics, BondResponse, LawEntry, LawParams};
 
 pub const NAME: &str = "volume_factor_bond";
 
@@ -33,48 +34,39 @@ pub const ENTRY: LawEntry = LawEntry {
             f64::is_finite,
             "a finite number [N] (> -kn L0 for a stable lattice)",
         )?;
-        Ok(Box::new(VolumeFactorBond {
-            base: LinearContact::new(p)?,
+        Ok(Box::new(Composed::new(NAME, p, VolumeFactorBond {
             volume_factor_n: av,
-        }))
+        })?))
     },
 };
 
 #[derive(Debug, Clone)]
 pub struct VolumeFactorBond {
-    base: LinearContact,
     pub volume_factor_n: f64,
 }
 
-impl BondLaw for VolumeFactorBond {
-    fn name(&self) -> &str {
-        NAME
-    }
-
-    fn physics(&self, radius: f64, length0: f64) -> BondPhysics {
-        self.base.physics(radius, length0)
-    }
-
+impl Part for VolumeFactorBond {
     fn is_elastic(&self) -> bool {
         self.volume_factor_n == 0.0
     }
 
-    fn peer_equivalents(&self) -> Vec<&'static str> {
-        if self.base.params.kn_over_ks.is_infinite() {
+    fn peer_equivalents(&self, params: &LawParams) -> Vec<&'static str> {
+        if params.kn_over_ks.is_infinite() {
             vec!["lammps_bpm_spring_volume"]
         } else {
             Vec::new()
         }
     }
 
-    fn evaluate(
+    fn apply(
         &self,
-        phys: &BondPhysics,
-        kin: &BondKinematics,
-        state: &[f64],
-        with_tangent: bool,
+        _phys: &BondPhysics,
+        _kin: &BondKinematics,
+        base: BondResponse,
+        _state: &[f64],
+        _with_tangent: bool,
     ) -> BondResponse {
-        let mut r = self.base.evaluate(phys, kin, state, with_tangent);
+        let mut r = base;
         if self.volume_factor_n != 0.0 {
             // The pair energy alone is not the system's: there is none.
             r.energy = None;

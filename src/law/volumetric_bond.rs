@@ -13,9 +13,10 @@
 //! ln J keeps the energy finite in tension and infinite as J → 0.
 //! Parameter `bulk_modulus_pa` K ≥ 0 (default 0 = linear_contact).
 
-use super::linear_contact::LinearContact;
+use super::compose::{Composed, Part};
+use super::contract::{BondKinematics, BondPhysics, BondResponse, LawEntry};
+use super::params::LawParams;
 use super::star::{Star, StarSmallStrain, StarTension, StarTerm};
-use super::{BondKinematics, BondLaw, BondPhysics, BondResponse, LawEntry, LawParams};
 
 pub const NAME: &str = "volumetric_bond";
 
@@ -30,16 +31,14 @@ pub const ENTRY: LawEntry = LawEntry {
             |v| v.is_finite() && v >= 0.0,
             "a finite number >= 0 [Pa]",
         )?;
-        Ok(Box::new(VolumetricBond {
-            base: LinearContact::new(p)?,
+        Ok(Box::new(Composed::new(NAME, p, VolumetricBond {
             bulk_modulus_pa: k,
-        }))
+        })?))
     },
 };
 
 #[derive(Debug, Clone)]
 pub struct VolumetricBond {
-    base: LinearContact,
     pub bulk_modulus_pa: f64,
 }
 
@@ -56,23 +55,16 @@ impl VolumetricBond {
     }
 }
 
-impl BondLaw for VolumetricBond {
-    fn name(&self) -> &str {
-        NAME
-    }
-
-    fn physics(&self, radius: f64, length0: f64) -> BondPhysics {
-        self.base.physics(radius, length0)
-    }
-
-    fn evaluate(
+impl Part for VolumetricBond {
+    fn apply(
         &self,
-        phys: &BondPhysics,
-        kin: &BondKinematics,
-        state: &[f64],
-        with_tangent: bool,
+        _phys: &BondPhysics,
+        _kin: &BondKinematics,
+        base: BondResponse,
+        _state: &[f64],
+        _with_tangent: bool,
     ) -> BondResponse {
-        self.base.evaluate(phys, kin, state, with_tangent)
+        base
     }
 
     fn star_term(&self) -> Option<&dyn StarTerm> {

@@ -288,8 +288,12 @@ impl Explicit {
             DampingKind::Bond => dashpot_bound(system, mass, inertia, options.bond_damping),
             DampingKind::Local | DampingKind::None => 0.0,
         };
-        let dt_critical =
-            ((4.0 * lambda_max + gamma_max * gamma_max).sqrt() - gamma_max) / lambda_max;
+        let dt_critical = if gamma_max > 0.0 {
+            ((4.0 * lambda_max + gamma_max * gamma_max).sqrt() - gamma_max) / lambda_max
+        } else {
+            // The undamped limit 2/ω, written so (same bits as before).
+            2.0 / lambda_max.sqrt()
+        };
         if !(dt_critical.is_finite() && dt_critical > 0.0) {
             return Err(Error::UnstableLattice(format!(
                 "the explicit time step cannot be bounded: largest eigenvalue bound of M^-1 K = {lambda_max:e} 1/s^2 (a bond law with no stiffness, or a non-finite one)"
