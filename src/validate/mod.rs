@@ -110,6 +110,18 @@ impl Case {
             qj: UnitQuaternion::from_scaled_axis(g.vec(rot)),
         }
     }
+    /// A bond in a random direction at its reference state (at rest).
+    fn at_rest(g: &mut Lcg) -> Case {
+        let r0 = g.vec(1.0).normalize() * 2.0 * R;
+        Case {
+            r0,
+            xi: Vector3::zeros(),
+            xj: r0,
+            qi: UnitQuaternion::identity(),
+            qj: UnitQuaternion::identity(),
+        }
+    }
+
     fn moved(&self, q: &Vector12) -> Case {
         let v = |k: usize| Vector3::new(q[k], q[k + 1], q[k + 2]);
         Case {
@@ -710,15 +722,8 @@ fn reference_equilibrium(law: &dyn BondLaw, g: &mut Lcg, cases: usize) -> Check 
     let mut worst = 0.0f64;
     let mut largest = 0.0f64;
     for _ in 0..cases {
-        let r0 = g.vec(1.0).normalize() * 2.0 * R;
-        let c = Case {
-            r0,
-            xi: Vector3::zeros(),
-            xj: r0,
-            qi: UnitQuaternion::identity(),
-            qj: UnitQuaternion::identity(),
-        };
-        let phys = law.physics(R, r0.norm());
+        let c = Case::at_rest(g);
+        let phys = law.physics(R, c.r0.norm());
         let f = c.response(law, false).grad;
         let m = (0..12)
             .map(|k| (f[k] * if k % 6 < 3 { 1.0 } else { 1.0 / R }).abs())
@@ -742,14 +747,7 @@ fn positive_stiffness(law: &dyn BondLaw, g: &mut Lcg, cases: usize) -> Check {
     let mut worst = 0.0f64;
     let mut lowest = 0.0f64;
     for _ in 0..cases {
-        let r0 = g.vec(1.0).normalize() * 2.0 * R;
-        let c = Case {
-            r0,
-            xi: Vector3::zeros(),
-            xj: r0,
-            qi: UnitQuaternion::identity(),
-            qj: UnitQuaternion::identity(),
-        };
+        let c = Case::at_rest(g);
         let h = c.response(law, true).hess;
         let mut m = nalgebra::DMatrix::<f64>::zeros(12, 12);
         for a in 0..12 {
