@@ -44,6 +44,13 @@ impl Spinner {
     }
 }
 
+impl Spinner {
+    /// Clears the spinner (before the results are printed).
+    pub fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
+
 impl rubberdem::progress::Progress for Spinner {
     fn advance(&self, n: u64) {
         self.bar.inc(n);

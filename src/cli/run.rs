@@ -79,6 +79,7 @@ pub fn execute(args: Args) -> Result<()> {
     } else {
         summary::run(&exp)?
     };
+    spinner.finish();
     io::check_finite(&s)?;
     let sp = &exp.specimen;
     println!(

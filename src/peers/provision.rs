@@ -96,25 +96,34 @@ pub fn provision(say: &mut dyn FnMut(&str)) -> Result<Provisioned> {
         source,
     })?;
     let log = cache.join("rubberdem-provision.log");
+    // Each part is tried even if the other fails; the failures are
+    // reported together at the end.
+    let mut failures: Vec<String> = Vec::new();
     if (lammps_central().is_none() || yade().is_none()) && on_path("apt-get") {
-        if !is_root() {
-            return Err(Error::Solver(
+        if is_root() {
+            say("installing Debian's lammps and yade (apt-get; a few minutes, once)");
+            let apt = run_logged(
+                Command::new("apt-get").args(["update", "-qq"]),
+                &log,
+                "apt-get update",
+            )
+            .and_then(|()| {
+                run_logged(
+                    Command::new("apt-get")
+                        .args(["install", "-y", "-qq", "lammps", "yade"])
+                        .env("DEBIAN_FRONTEND", "noninteractive"),
+                    &log,
+                    "apt-get install -y lammps yade",
+                )
+            });
+            if let Err(e) = apt {
+                failures.push(e.to_string());
+            }
+        } else {
+            failures.push(
                 "LAMMPS (Debian) or YADE is missing and installing them needs root: apt-get install -y lammps yade".into(),
-            ));
+            );
         }
-        say("installing Debian's lammps and yade (apt-get; a few minutes, once)");
-        run_logged(
-            Command::new("apt-get").args(["update", "-qq"]),
-            &log,
-            "apt-get update",
-        )?;
-        run_logged(
-            Command::new("apt-get")
-                .args(["install", "-y", "-qq", "lammps", "yade"])
-                .env("DEBIAN_FRONTEND", "noninteractive"),
-            &log,
-            "apt-get install -y lammps yade",
-        )?;
     }
     if lammps_bpm().is_none() {
         let venv = venv_dir();
@@ -123,20 +132,31 @@ pub fn provision(say: &mut dyn FnMut(&str)) -> Result<Provisioned> {
             LAMMPS_WHEEL.join(" "),
             venv.display()
         ));
-        if !venv.join("bin/pip").is_file() {
+        let made = if venv.join("bin/pip").is_file() {
+            Ok(())
+        } else {
             run_logged(
                 Command::new("python3").arg("-m").arg("venv").arg(&venv),
                 &log,
                 "python3 -m venv",
-            )?;
+            )
+        };
+        let pip = made.and_then(|()| {
+            run_logged(
+                Command::new(venv.join("bin/pip"))
+                    .args(["install", "-q"])
+                    .args(LAMMPS_WHEEL),
+                &log,
+                "pip install lammps mpich",
+            )
+        });
+        if let Err(e) = pip {
+            failures.push(e.to_string());
         }
-        run_logged(
-            Command::new(venv.join("bin/pip"))
-                .args(["install", "-q"])
-                .args(LAMMPS_WHEEL),
-            &log,
-            "pip install lammps mpich",
-        )?;
+    }
+    drop(lock);
+    if !failures.is_empty() {
+        return Err(Error::Solver(failures.join("; ")));
     }
     let mut p = Provisioned::default();
     for (name, found) in [
@@ -149,6 +169,5 @@ pub fn provision(say: &mut dyn FnMut(&str)) -> Result<Provisioned> {
             None => format!("{name}: missing"),
         });
     }
-    drop(lock);
     Ok(p)
 }
