@@ -7,9 +7,11 @@
 use serde::ser::{self, Serialize};
 use std::fmt;
 
-/// Fields that may legitimately be +inf, by their key: `kn_over_ks = inf`
-/// is the input that means ks = 0 (central bonds).
-const INFINITE_ALLOWED: [&str; 1] = ["kn_over_ks"];
+/// Fields that may legitimately be +inf, by their key: inputs whose inf is
+/// a documented value (`kn_over_ks = inf`: ks = 0, central bonds;
+/// `yield_stretch = inf`: no yield; `saturation_stretch = inf`: no
+/// softening).
+const INFINITE_ALLOWED: [&str; 3] = ["kn_over_ks", "yield_stretch", "saturation_stretch"];
 
 /// The path of the first non-finite number in `value`, with the number.
 pub fn first_non_finite<T: Serialize + ?Sized>(value: &T) -> Option<(String, f64)> {
