@@ -110,6 +110,9 @@ fn cases() -> Vec<Case> {
         case(&[], &["validate-law", "linear_contact", "--json", "/proc/none/v.json"], 2, &["--json"]),
         case(toml(""), &["crosscheck", "{d}/e.toml", "--json", "/proc/none/c.json"], 2, &["--json"]),
         // Flags: ranges named, negative numbers parsed for the range check.
+        case(&[], &["bench", "--cells", "0", "--single"], 2, &["--cells", "2 to 200"]),
+        case(&[], &["bench", "--cells", "14,500"], 2, &["--cells"]),
+        case(&[], &["bench", "--cells", "6", "--dynamics-steps", "0"], 2, &["--dynamics-steps"]),
         case(&[], &["periodic", "--estar-pa", "-20e6"], 2, &["--estar-pa", "1e3"]),
         case(&[], &["periodic", "--estar-pa", "1.7e308"], 2, &["--estar-pa"]),
         case(&[], &["periodic", "--kn-over-ks", "-1"], 2, &["--kn-over-ks"]),

@@ -5,15 +5,16 @@ use super::*;
 #[derive(clap::Args)]
 #[command(allow_negative_numbers = true)]
 pub struct Args {
-    /// Cells per cube edge, comma separated.
+    /// Cells per cube edge, comma separated, each 2 to 200 (79 cells: about
+    /// a million BCC spheres).
     #[arg(long, value_delimiter = ',', default_value = "14,20,27")]
     pub cells: Vec<usize>,
     /// Run one size in this process and print its row as JSON (used by
     /// the parent run).
     #[arg(long, hide = true)]
     pub single: bool,
-    /// Measure explicit-dynamics throughput instead: this many steps on
-    /// each cube, on 1 and on 2 threads.
+    /// Measure explicit-dynamics throughput instead: this many steps (1 to
+    /// 1e7) on each cube, on 1 and on 2 threads.
     #[arg(long)]
     pub dynamics_steps: Option<usize>,
     /// With --dynamics-steps: also time LAMMPS (bpm/rotational) and YADE
@@ -40,6 +41,12 @@ pub fn execute(args: Args) -> Result<()> {
         volumetric,
     } = args;
 
+    if let Some(&bad) = cells.iter().find(|&&n| !(2..=200).contains(&n)) {
+        return Err(Error::invalid("--cells", bad, "2 to 200 cells per edge"));
+    }
+    if let Some(n) = dynamics_steps.filter(|n| !(1..=10_000_000).contains(n)) {
+        return Err(Error::invalid("--dynamics-steps", n, "1 to 1e7 steps"));
+    }
     if diagnose {
         let r = rubberdem::bench::run_diagnose()?;
         println!(
