@@ -10,6 +10,11 @@ pub fn available_memory_bytes() -> Option<f64> {
     Some(kib * 1024.0)
 }
 
+/// Below this a run is not checked against the available memory (any
+/// machine that runs rubberdem has it), which spares small runs the
+/// look-up: 256 MiB.
+pub const CHECK_ABOVE_BYTES: f64 = 256.0 * 1024.0 * 1024.0;
+
 /// Bytes as GiB with two decimals, for messages.
 pub fn gib(bytes: f64) -> String {
     format!("{:.2} GiB", bytes / (1u64 << 30) as f64)

@@ -83,6 +83,9 @@ use crate::machine::{available_memory_bytes, gib};
 /// from the generated input.
 pub fn check(params: &SpecimenParams, options: &SolverOptions, star: bool) -> Result<Estimate> {
     let e = estimate(params, options, star);
+    if e.bytes <= crate::machine::CHECK_ABOVE_BYTES {
+        return Ok(e);
+    }
     let Some(avail) = available_memory_bytes() else {
         return Ok(e);
     };

@@ -206,7 +206,11 @@ impl Specimen {
         // their own, larger needs (solver::memory) before they start.
         let (n, b) = params.estimated_counts();
         let need = 150.0 * (n + b) as f64;
-        if let Some(avail) = crate::machine::available_memory_bytes() {
+        // Small specimens (the sweeps build hundreds) skip the look-up.
+        let avail = (need > crate::machine::CHECK_ABOVE_BYTES)
+            .then(crate::machine::available_memory_bytes)
+            .flatten();
+        if let Some(avail) = avail {
             if need > 0.5 * avail {
                 return Err(Error::invalid(
                     "specimen (length_m, width_m, radius_m)",
