@@ -10,6 +10,7 @@ use crate::experiment::{periodic, uniaxial, GripMode};
 use crate::io::Experiment;
 use crate::law::{self, BondLaw};
 use crate::peers;
+use crate::physics::LatticeBond;
 use crate::solver::SolverOptions;
 use crate::specimen::Specimen;
 use nalgebra::Vector3;
@@ -309,8 +310,8 @@ fn unbalanced(
     strain: f64,
     force: f64,
 ) -> f64 {
-    let l0 = 2.0 * params.radius_m;
-    force / (law.physics(params.grown_radius(), l0).kn * strain.abs() * l0)
+    let bond = LatticeBond::of(law, params);
+    force / (bond.phys.kn * strain.abs() * bond.length0_m())
 }
 
 /// E and ν of the gripped test run by LAMMPS bpm/rotational on `ranks` MPI

@@ -13,6 +13,7 @@ pub mod io;
 pub mod law;
 pub mod machine;
 pub mod peers;
+pub mod physics;
 pub mod progress;
 pub mod render;
 pub mod report;

@@ -123,7 +123,7 @@ pub fn run_observed(
         let periodic = periodic::run(&exp.specimen, law.as_ref(), 2)?;
         let run =
             uniaxial::run_observed(&specimen, law.as_ref(), &exp.test, &exp.solver, observer)?;
-        let constants = theory::LawConstants::of(law.as_ref(), &exp.specimen);
+        let constants = crate::physics::LatticeBond::of(law.as_ref(), &exp.specimen);
         let a = exp.specimen.packing.lattice_constant(exp.specimen.radius_m);
         // The closed forms hold while only nearest neighbours are bonded.
         let nn_only = (specimen.coordination() - exp.specimen.packing.coordination() as f64).abs()

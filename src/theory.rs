@@ -29,13 +29,12 @@
 //!
 //! A law with a star term (a volumetric multibody term, `law::star`) adds,
 //! on these lattices whose stars are isotropic, an extra normal stiffness
-//! and λ_v δ_ij δ_kl ([`LawConstants`]): C11, C12 += λ_v, C44 unchanged. The
+//! and λ_v δ_ij δ_kl ([`LatticeBond`]): C11, C12 += λ_v, C44 unchanged. The
 //! volumetric part does not couple to HCP's internal shift (each site's
 //! neighbours sum to zero), so the condensation stays exact.
 
 use crate::error::{Error, Result};
-use crate::law::star::StarSmallStrain;
-use crate::law::BondLaw;
+use crate::physics::LatticeBond;
 use crate::specimen::{Packing, SpecimenParams};
 use nalgebra::{DMatrix, Matrix3, Matrix6, SMatrix, Vector3, Vector6};
 
@@ -212,36 +211,9 @@ pub fn cubic_closed_form(
     }
 }
 
-/// The small-strain constants a law gives a lattice: its bonds' kn and ks
-/// and what its star term adds.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LawConstants {
-    pub kn: f64,
-    pub ks: f64,
-    pub star: StarSmallStrain,
-}
-
-impl LawConstants {
-    /// The constants of `law` on the lattice of `params`.
-    pub fn of(law: &dyn BondLaw, params: &SpecimenParams) -> Self {
-        let length0 = 2.0 * params.radius_m;
-        let phys = law.physics(params.grown_radius(), length0);
-        let (kn, ks) = law.small_strain_stiffness(&phys);
-        let star = law.star_term().map_or(StarSmallStrain::default(), |t| {
-            t.small_strain(
-                length0,
-                params.packing.coordination() as f64,
-                params.packing.volume_per_site(params.radius_m),
-            )
-        });
-        LawConstants { kn, ks, star }
-    }
-
-    /// The normal stiffness the lattice's deviatoric response sees.
-    pub fn kn_total(&self) -> f64 {
-        self.kn + self.star.extra_kn
-    }
-
+/// The lattice theory of a law's nominal bond ([`LatticeBond`], computed
+/// once in `physics`): its closed forms and condensed stiffness.
+impl LatticeBond {
     /// (C11, C12, C44) of a cubic packing in closed form.
     pub fn cubic(&self, packing: Packing, lattice_constant: f64) -> Option<(f64, f64, f64)> {
         let (c11, c12, c44) =

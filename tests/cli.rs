@@ -316,7 +316,7 @@ fn calibrate_prints_a_law_section_that_gives_the_target() {
     let exp = rubberdem::io::Experiment::load(&f).unwrap();
     let law = rubberdem::law::build(&exp.law).unwrap();
     let (c, _) =
-        rubberdem::theory::LawConstants::of(law.as_ref(), &exp.specimen).lattice(&exp.specimen);
+        rubberdem::physics::LatticeBond::of(law.as_ref(), &exp.specimen).lattice(&exp.specimen);
     let u = c.uniaxial_x().unwrap();
     assert!(
         (u.young_modulus_pa / 20e6 - 1.0).abs() < 1e-6,
@@ -342,7 +342,7 @@ fn calibrate_prints_a_law_section_that_gives_the_target() {
     assert_eq!(exp.law.name, "volume_factor_bond");
     let law = rubberdem::law::build(&exp.law).unwrap();
     let (c, _) =
-        rubberdem::theory::LawConstants::of(law.as_ref(), &exp.specimen).lattice(&exp.specimen);
+        rubberdem::physics::LatticeBond::of(law.as_ref(), &exp.specimen).lattice(&exp.specimen);
     let u = c.uniaxial_x().unwrap();
     assert!(
         (u.young_modulus_pa / 20e6 - 1.0).abs() < 1e-6,

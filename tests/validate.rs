@@ -15,10 +15,14 @@ fn quick() -> ValidateOptions {
     o
 }
 
+fn failures(r: &ValidationReport) -> Vec<&rubberdem::validate::Check> {
+    r.checks.iter().filter(|c| !c.passed).collect()
+}
+
 #[test]
-fn every_registered_law_passes() {
+fn every_registered_law_passes_at_its_defaults() {
     for entry in law::REGISTRY {
-        let law = (entry.build)(&LawParams {
+        let law = law::build(&LawParams {
             name: entry.name.into(),
             ..LawParams::default()
         })
@@ -26,12 +30,37 @@ fn every_registered_law_passes() {
         let mut o = ValidateOptions::default();
         o.peers = false; // the peers run in the crosscheck feature's tests
         let r = validate_law(law.as_ref(), &o);
-        assert!(
-            r.passed(),
-            "{}: {:#?}",
-            entry.name,
-            r.checks.iter().filter(|c| !c.passed).collect::<Vec<_>>()
-        );
+        assert!(r.passed(), "{}: {:#?}", entry.name, failures(&r));
+    }
+}
+
+/// At working parameters the extensions' effects are on (most are the
+/// linear bond at their defaults). The one expected failure is a finding,
+/// not a tolerance: LAMMPS's bpm/spring volume/factor force is not the
+/// gradient of an energy, so a closed loop of a bonded cluster does work.
+#[test]
+fn every_registered_law_passes_at_its_working_parameters() {
+    for entry in law::REGISTRY {
+        let lp = entry.working_params();
+        assert_eq!(lp.parameters.len(), entry.parameters.len());
+        let law = law::build(&lp).unwrap();
+        let mut o = ValidateOptions::default();
+        o.peers = false;
+        let r = validate_law(law.as_ref(), &o);
+        let failed: Vec<&str> = failures(&r).iter().map(|c| c.name.as_str()).collect();
+        if entry.name == "volume_factor_bond" {
+            assert_eq!(failed, ["network_loop"], "{:#?}", failures(&r));
+            let c = r.check("network_loop").unwrap();
+            assert!(c.value > 1e-6, "{c:?}");
+        } else {
+            assert!(
+                failed.is_empty(),
+                "{} at {:?}: {:#?}",
+                entry.name,
+                lp.parameters,
+                failures(&r)
+            );
+        }
     }
 }
 

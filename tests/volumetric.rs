@@ -5,11 +5,11 @@
 use approx::assert_relative_eq;
 use rubberdem::experiment::{periodic, uniaxial, GripMode, TestParams};
 use rubberdem::law::{self, LawParams};
+use rubberdem::physics::LatticeBond;
 use rubberdem::solver::dynamics::DynamicsOptions;
 use rubberdem::solver::{SolverMethod, SolverOptions};
 use rubberdem::specimen::{Packing, Specimen, SpecimenParams};
 use rubberdem::study::incompressible::{calibrate, VolumetricForm};
-use rubberdem::theory::LawConstants;
 use rubberdem::validate::{validate_law, ValidateOptions};
 
 fn law_with(name: &str, kn_over_ks: f64, key: &str, value: f64) -> LawParams {
@@ -142,7 +142,7 @@ fn calibration_reaches_nu_049_to_0499_in_every_direction_at_20_mpa() {
                     ..SpecimenParams::default()
                 };
                 let l = law::build(&c.law).unwrap();
-                let (stiff, _) = LawConstants::of(l.as_ref(), &sp).lattice(&sp);
+                let (stiff, _) = LatticeBond::of(l.as_ref(), &sp).lattice(&sp);
                 let u = stiff.uniaxial_x().unwrap();
                 assert_relative_eq!(u.young_modulus_pa, 20e6, max_relative = 1e-8);
                 assert_relative_eq!(u.poisson_ratio_1, nu, max_relative = 1e-8);

@@ -17,6 +17,10 @@ pub struct Args {
     /// section (its name must match NAME).
     #[arg(long)]
     pub experiment: Option<PathBuf>,
+    /// Run at the law's defaults (for most extensions the linear bond)
+    /// instead of its working parameters (`--list` shows both).
+    #[arg(long, conflicts_with = "experiment")]
+    pub defaults: bool,
 }
 
 pub fn execute(args: Args) -> Result<()> {
@@ -25,11 +29,23 @@ pub fn execute(args: Args) -> Result<()> {
         list,
         json,
         experiment,
+        defaults,
     } = args;
 
     if list {
         for e in law::REGISTRY {
             println!("{}\t{}", e.name, e.summary);
+            for p in e.parameters {
+                println!(
+                    "    {} [{}]: {}; allowed {}; default {}, working {}",
+                    p.name,
+                    if p.unit.is_empty() { "-" } else { p.unit },
+                    p.meaning,
+                    p.allowed,
+                    p.default,
+                    p.working
+                );
+            }
         }
         return Ok(());
     }
@@ -54,11 +70,22 @@ pub fn execute(args: Args) -> Result<()> {
             }
             exp.law
         }
-        None => LawParams {
-            name: name.clone(),
-            ..LawParams::default()
+        None => match law::REGISTRY.iter().find(|e| e.name == name) {
+            Some(e) if !defaults => e.working_params(),
+            _ => LawParams {
+                name: name.clone(),
+                ..LawParams::default()
+            },
         },
     };
+    if !lp.parameters.is_empty() {
+        let at: Vec<String> = lp
+            .parameters
+            .iter()
+            .map(|(k, v)| format!("{k} = {v}"))
+            .collect();
+        println!("law {name} at {}", at.join(", "));
+    }
     let law = law::build(&lp)?;
     let report = rubberdem::validate::validate_law_observed(
         law.as_ref(),

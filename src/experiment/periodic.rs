@@ -7,9 +7,10 @@
 
 use crate::error::{Error, Result};
 use crate::law::BondLaw;
+use crate::physics::LatticeBond;
 use crate::solver::{State, System};
 use crate::specimen::{Specimen, SpecimenParams};
-use crate::theory::{self, Stiffness, Uniaxial};
+use crate::theory::{Stiffness, Uniaxial};
 use nalgebra::{DMatrix, SMatrix};
 use serde::Serialize;
 
@@ -37,7 +38,7 @@ pub struct PeriodicResult {
 /// The infinite lattice's stiffness from the exact theory, with the law's
 /// small-strain kn and ks; refuses a lattice with a zero-energy strain mode.
 pub fn check_lattice_stable(params: &SpecimenParams, law: &dyn BondLaw) -> Result<Stiffness> {
-    let lc = theory::LawConstants::of(law, params);
+    let lc = LatticeBond::of(law, params);
     let (kn, ks) = (lc.kn_total(), lc.ks);
     let (c, _) = lc.lattice(params);
     c.check_stable().map_err(|e| match e {

@@ -4,7 +4,9 @@
 //! in `linear_contact`. Diagnosis cause `tension_compression_asymmetry`.
 
 use super::compose::{Composed, Part};
-use super::contract::{add_normal_force, BondKinematics, BondPhysics, BondResponse, LawEntry};
+use super::contract::{
+    add_normal_force, BondKinematics, BondPhysics, BondResponse, LawEntry, ParamSpec,
+};
 use super::params::LawParams;
 
 pub const NAME: &str = "bilinear_normal";
@@ -12,13 +14,23 @@ pub const NAME: &str = "bilinear_normal";
 pub const ENTRY: LawEntry = LawEntry {
     name: NAME,
     summary: "bond with normal stiffness kn in tension and compression_ratio x kn in compression ([law.parameters] compression_ratio > 0, default 1)",
+    parameters: &[COMPRESSION_RATIO],
     build: |p: &LawParams| {
-        p.check_parameters(&["compression_ratio"])?;
-        let rc = p.parameter("compression_ratio", 1.0, |v| v.is_finite() && v > 0.0, "a finite number > 0")?;
+        let rc = p.value(&COMPRESSION_RATIO)?;
         Ok(Box::new(Composed::new(NAME, p, BilinearNormal {
             compression_ratio: rc,
         })?))
     },
+};
+
+const COMPRESSION_RATIO: ParamSpec = ParamSpec {
+    name: "compression_ratio",
+    unit: "",
+    default: 1.0,
+    valid: |v| v.is_finite() && v > 0.0,
+    allowed: "a finite number > 0",
+    working: 2.0,
+    meaning: "normal stiffness in compression / in tension",
 };
 
 #[derive(Debug, Clone)]

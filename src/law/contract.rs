@@ -414,9 +414,50 @@ pub trait BondLaw: Send + Sync + std::fmt::Debug {
     }
 }
 
-/// One registered law: its name, a one-line summary and its constructor.
+/// One registered law: its name, a one-line summary, its own parameters
+/// and its constructor.
 pub struct LawEntry {
     pub name: &'static str,
     pub summary: &'static str,
+    /// The law's `[law.parameters]`; any other name is refused by
+    /// `registry::build` before `build` is called.
+    pub parameters: &'static [ParamSpec],
     pub build: fn(&LawParams) -> Result<Box<dyn BondLaw>>,
+}
+
+impl LawEntry {
+    /// Table 1's shared fields with every parameter at its working value:
+    /// the law with its effect plainly on, where the validation suite runs
+    /// it (at its defaults most extensions are the linear bond).
+    pub fn working_params(&self) -> LawParams {
+        LawParams {
+            name: self.name.to_string(),
+            parameters: self
+                .parameters
+                .iter()
+                .map(|p| (p.name.to_string(), p.working))
+                .collect(),
+            ..LawParams::default()
+        }
+    }
+}
+
+/// One law-specific parameter, as its law's registry entry declares it.
+#[derive(Debug, Clone, Copy)]
+pub struct ParamSpec {
+    pub name: &'static str,
+    /// SI unit ("" for a ratio).
+    pub unit: &'static str,
+    /// The value when the file does not set it; for the extensions the
+    /// neutral one (the law is then the linear contact bond).
+    pub default: f64,
+    /// Which values the law accepts (`inf` only where it has a meaning).
+    pub valid: fn(f64) -> bool,
+    /// `valid` in words, for the error message.
+    pub allowed: &'static str,
+    /// A value with the law's effect plainly on: the validation suite's
+    /// working run and the docs' examples use it.
+    pub working: f64,
+    /// What the parameter does, one line.
+    pub meaning: &'static str,
 }

@@ -5,7 +5,9 @@
 //! it is the worked example of `docs/new_bond_law.md`.
 
 use super::compose::{Composed, Part};
-use super::contract::{add_normal_force, BondKinematics, BondPhysics, BondResponse, LawEntry};
+use super::contract::{
+    add_normal_force, BondKinematics, BondPhysics, BondResponse, LawEntry, ParamSpec,
+};
 use super::params::LawParams;
 
 pub const NAME: &str = "cubic_normal";
@@ -13,13 +15,24 @@ pub const NAME: &str = "cubic_normal";
 pub const ENTRY: LawEntry = LawEntry {
     name: NAME,
     summary: "linear contact bond plus a cubic normal term k3 = alpha kn ([law.parameters] alpha, default 0)",
+    parameters: &[ALPHA],
     build: |p: &LawParams| {
-        p.check_parameters(&["alpha"])?;
-        let alpha = p.parameter("alpha", 0.0, f64::is_finite, "a finite number")?;
+        let alpha = p.value(&ALPHA)?;
         Ok(Box::new(Composed::new(NAME, p, CubicNormal {
             alpha,
         })?))
     },
+};
+
+const ALPHA: ParamSpec = ParamSpec {
+    name: "alpha",
+    unit: "",
+    default: 0.0,
+    valid: f64::is_finite,
+    allowed: "a finite number",
+    working: 5.0,
+    meaning:
+        "cubic normal term k3 = alpha kn: the tangent kn (1 + 2 alpha δ/L0) stiffens in tension",
 };
 
 #[derive(Debug, Clone)]

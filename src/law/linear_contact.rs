@@ -29,8 +29,8 @@ pub const NAME: &str = "linear_contact";
 pub const ENTRY: LawEntry = LawEntry {
     name: NAME,
     summary: "PFC linear contact bond: normal kn and contact-point shear ks, no moment stiffness, unbreakable",
+    parameters: &[],
     build: |p: &LawParams| {
-        p.check_parameters(&[])?;
         Ok(Box::new(LinearContact::new(p)?))
     },
 };

@@ -11,7 +11,7 @@
 //! Diagnosis cause `rate_dependence`.
 
 use super::compose::{Composed, Part};
-use super::contract::{BondKinematics, BondPhysics, BondResponse, LawEntry, Vector6};
+use super::contract::{BondKinematics, BondPhysics, BondResponse, LawEntry, ParamSpec, Vector6};
 use super::params::LawParams;
 
 pub const NAME: &str = "maxwell_bond";
@@ -19,15 +19,35 @@ pub const NAME: &str = "maxwell_bond";
 pub const ENTRY: LawEntry = LawEntry {
     name: NAME,
     summary: "viscoelastic bond: the linear bond parallel to a Maxwell branch ([law.parameters] maxwell_ratio m >= 0, relaxation_time_s > 0)",
+    parameters: &[MAXWELL_RATIO, RELAXATION_TIME_S],
     build: |p: &LawParams| {
-        p.check_parameters(&["maxwell_ratio", "relaxation_time_s"])?;
-        let m = p.parameter("maxwell_ratio", 0.0, |v| v.is_finite() && v >= 0.0, "a finite number >= 0")?;
-        let tau = p.parameter("relaxation_time_s", 1.0, |v| v.is_finite() && v > 0.0, "a finite number > 0 [s]")?;
+        let m = p.value(&MAXWELL_RATIO)?;
+        let tau = p.value(&RELAXATION_TIME_S)?;
         Ok(Box::new(Composed::new(NAME, p, MaxwellBond {
             maxwell_ratio: m,
             relaxation_time_s: tau,
         })?))
     },
+};
+
+const MAXWELL_RATIO: ParamSpec = ParamSpec {
+    name: "maxwell_ratio",
+    unit: "",
+    default: 0.0,
+    valid: |v| v.is_finite() && v >= 0.0,
+    allowed: "a finite number >= 0",
+    working: 0.5,
+    meaning: "stiffness of the Maxwell branch / the bond's",
+};
+
+const RELAXATION_TIME_S: ParamSpec = ParamSpec {
+    name: "relaxation_time_s",
+    unit: "s",
+    default: 1.0,
+    valid: |v| v.is_finite() && v > 0.0,
+    allowed: "a finite number > 0 [s]",
+    working: 1.0,
+    meaning: "relaxation time of the Maxwell branch",
 };
 
 #[derive(Debug, Clone)]

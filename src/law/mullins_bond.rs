@@ -8,7 +8,9 @@
 //! Diagnosis cause `hysteresis`.
 
 use super::compose::{Composed, Part};
-use super::contract::{scale_by_energy, BondKinematics, BondPhysics, BondResponse, LawEntry};
+use super::contract::{
+    scale_by_energy, BondKinematics, BondPhysics, BondResponse, LawEntry, ParamSpec,
+};
 use super::params::LawParams;
 
 pub const NAME: &str = "mullins_bond";
@@ -16,13 +18,23 @@ pub const NAME: &str = "mullins_bond";
 pub const ENTRY: LawEntry = LawEntry {
     name: NAME,
     summary: "bond softened below its largest past energy (Mullins, Ogden-Roxburgh form) ([law.parameters] damage in [0, 1))",
+    parameters: &[DAMAGE],
     build: |p: &LawParams| {
-        p.check_parameters(&["damage"])?;
-        let d = p.parameter("damage", 0.0, |v| (0.0..1.0).contains(&v), "[0, 1)")?;
+        let d = p.value(&DAMAGE)?;
         Ok(Box::new(Composed::new(NAME, p, MullinsBond {
             damage: d,
         })?))
     },
+};
+
+const DAMAGE: ParamSpec = ParamSpec {
+    name: "damage",
+    unit: "",
+    default: 0.0,
+    valid: |v| (0.0..1.0).contains(&v),
+    allowed: "[0, 1)",
+    working: 0.3,
+    meaning: "stiffness lost below the largest past energy",
 };
 
 #[derive(Debug, Clone)]

@@ -2,6 +2,7 @@
 //! fields every law shares (E*, kn/ks, friction) and the law's own
 //! parameters, with their checks and the deformability method (eq. 1).
 
+use super::contract::ParamSpec;
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -68,23 +69,30 @@ impl LawParams {
         (kn, kn / self.kn_over_ks)
     }
 
-    /// Refuses law-specific parameters not in `allowed`.
-    pub fn check_parameters(&self, allowed: &[&str]) -> Result<()> {
-        for k in self.parameters.keys() {
-            if !allowed.contains(&k.as_str()) {
+    /// Refuses law-specific parameters the law does not declare.
+    pub fn check_parameters(&self, declared: &[ParamSpec]) -> Result<()> {
+        for (k, v) in &self.parameters {
+            if !declared.iter().any(|p| p.name == k) {
+                let names: Vec<&str> = declared.iter().map(|p| p.name).collect();
                 return Err(Error::invalid(
                     &format!("law.parameters.{k}"),
-                    self.parameters[k],
-                    &format!("a parameter of law `{}`: one of {allowed:?}", self.name),
+                    crate::error::num(*v),
+                    &format!("a parameter of law `{}`: one of {names:?}", self.name),
                 ));
             }
         }
         Ok(())
     }
 
+    /// The value of the declared parameter `spec` (its default if unset),
+    /// refused unless the law accepts it, naming the field and the range.
+    pub fn value(&self, spec: &ParamSpec) -> Result<f64> {
+        self.parameter(spec.name, spec.default, spec.valid, spec.allowed)
+    }
+
     /// The law parameter `name` (or `default`), refused unless `valid`,
     /// naming the field and the `allowed` range.
-    pub fn parameter(
+    fn parameter(
         &self,
         name: &str,
         default: f64,

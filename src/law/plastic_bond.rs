@@ -6,7 +6,9 @@
 //! Diagnosis cause `permanent_set`.
 
 use super::compose::{Composed, Part};
-use super::contract::{add_normal_force, BondKinematics, BondPhysics, BondResponse, LawEntry};
+use super::contract::{
+    add_normal_force, BondKinematics, BondPhysics, BondResponse, LawEntry, ParamSpec,
+};
 use super::params::LawParams;
 
 pub const NAME: &str = "plastic_bond";
@@ -14,15 +16,35 @@ pub const NAME: &str = "plastic_bond";
 pub const ENTRY: LawEntry = LawEntry {
     name: NAME,
     summary: "elastoplastic normal spring with linear hardening ([law.parameters] yield_stretch > 0, hardening >= 0)",
+    parameters: &[YIELD_STRETCH, HARDENING],
     build: |p: &LawParams| {
-        p.check_parameters(&["yield_stretch", "hardening"])?;
-        let sy = p.parameter("yield_stretch", f64::INFINITY, |v| v > 0.0, "> 0 (inf = elastic)")?;
-        let h = p.parameter("hardening", 0.0, |v| v.is_finite() && v >= 0.0, "a finite number >= 0")?;
+        let sy = p.value(&YIELD_STRETCH)?;
+        let h = p.value(&HARDENING)?;
         Ok(Box::new(Composed::new(NAME, p, PlasticBond {
             yield_stretch: sy,
             hardening: h,
         })?))
     },
+};
+
+const YIELD_STRETCH: ParamSpec = ParamSpec {
+    name: "yield_stretch",
+    unit: "",
+    default: f64::INFINITY,
+    valid: |v| v > 0.0,
+    allowed: "> 0 (inf = elastic)",
+    working: 0.01,
+    meaning: "normal stretch at first yield",
+};
+
+const HARDENING: ParamSpec = ParamSpec {
+    name: "hardening",
+    unit: "",
+    default: 0.0,
+    valid: |v| v.is_finite() && v >= 0.0,
+    allowed: "a finite number >= 0",
+    working: 0.1,
+    meaning: "plastic tangent / elastic kn",
 };
 
 #[derive(Debug, Clone)]

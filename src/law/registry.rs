@@ -32,5 +32,6 @@ pub fn build(params: &LawParams) -> Result<Box<dyn BondLaw>> {
             let names: Vec<&str> = REGISTRY.iter().map(|e| e.name).collect();
             Error::invalid("law.name", &params.name, &format!("one of {names:?}"))
         })?;
+    params.check_parameters(entry.parameters)?;
     (entry.build)(params)
 }

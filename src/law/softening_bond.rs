@@ -8,7 +8,9 @@
 //! ks (E → 3ks/a for kn ≫ ks). Diagnosis cause `nonlinear_elasticity`.
 
 use super::compose::{Composed, Part};
-use super::contract::{scale_by_energy, BondKinematics, BondPhysics, BondResponse, LawEntry};
+use super::contract::{
+    scale_by_energy, BondKinematics, BondPhysics, BondResponse, LawEntry, ParamSpec,
+};
 use super::params::LawParams;
 
 pub const NAME: &str = "softening_bond";
@@ -16,13 +18,23 @@ pub const NAME: &str = "softening_bond";
 pub const ENTRY: LawEntry = LawEntry {
     name: NAME,
     summary: "nonlinear elastic bond: energy Wc ln(1 + W/Wc) of the linear bond's W, Wc = kn (s0 L0)^2/2 ([law.parameters] saturation_stretch s0 > 0, default inf = linear)",
+    parameters: &[SATURATION_STRETCH],
     build: |p: &LawParams| {
-        p.check_parameters(&["saturation_stretch"])?;
-        let s0 = p.parameter("saturation_stretch", f64::INFINITY, |v| v > 0.0, "> 0 (inf = linear)")?;
+        let s0 = p.value(&SATURATION_STRETCH)?;
         Ok(Box::new(Composed::new(NAME, p, SofteningBond {
             saturation_stretch: s0,
         })?))
     },
+};
+
+const SATURATION_STRETCH: ParamSpec = ParamSpec {
+    name: "saturation_stretch",
+    unit: "",
+    default: f64::INFINITY,
+    valid: |v| v > 0.0,
+    allowed: "> 0 (inf = linear)",
+    working: 0.5,
+    meaning: "normal stretch at which a pure stretch has halved the bond stiffness",
 };
 
 #[derive(Debug, Clone)]
@@ -48,7 +60,9 @@ impl Part for SofteningBond {
         let q = 1.0 + w / wc;
         scale_by_energy(
             &r,
-            Some(wc * q.ln()),
+            // ln_1p: at small strain W/Wc ~ 1e-12, and ln(1 + x) formed as
+            // ln(q) would keep only ε/x of the energy's digits.
+            Some(wc * (w / wc).ln_1p()),
             1.0 / q,
             -1.0 / (wc * q * q),
             with_tangent,

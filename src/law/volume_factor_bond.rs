@@ -17,7 +17,7 @@
 //! > −kn L0 for a stable lattice (default 0 = linear_contact).
 
 use super::compose::{Composed, Part};
-use super::contract::{BondKinematics, BondPhysics, BondResponse, LawEntry};
+use super::contract::{BondKinematics, BondPhysics, BondResponse, LawEntry, ParamSpec};
 use super::params::LawParams;
 use super::star::{Star, StarSmallStrain, StarTension, StarTerm};
 
@@ -26,18 +26,23 @@ pub const NAME: &str = "volume_factor_bond";
 pub const ENTRY: LawEntry = LawEntry {
     name: NAME,
     summary: "linear contact bond plus LAMMPS bpm/spring's volume/factor force a_v (L/L0 - ((Vi+Vj)/(V0i+V0j))^(1/3)) ([law.parameters] volume_factor_n a_v [N], default 0)",
+    parameters: &[VOLUME_FACTOR_N],
     build: |p: &LawParams| {
-        p.check_parameters(&["volume_factor_n"])?;
-        let av = p.parameter(
-            "volume_factor_n",
-            0.0,
-            f64::is_finite,
-            "a finite number [N] (> -kn L0 for a stable lattice)",
-        )?;
+        let av = p.value(&VOLUME_FACTOR_N)?;
         Ok(Box::new(Composed::new(NAME, p, VolumeFactorBond {
             volume_factor_n: av,
         })?))
     },
+};
+
+const VOLUME_FACTOR_N: ParamSpec = ParamSpec {
+    name: "volume_factor_n",
+    unit: "N",
+    default: 0.0,
+    valid: f64::is_finite,
+    allowed: "a finite number [N] (> -kn L0 for a stable lattice)",
+    working: -2.0,
+    meaning: "LAMMPS bpm/spring's volume/factor a_v",
 };
 
 #[derive(Debug, Clone)]

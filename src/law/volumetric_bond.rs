@@ -14,7 +14,7 @@
 //! Parameter `bulk_modulus_pa` K ≥ 0 (default 0 = linear_contact).
 
 use super::compose::{Composed, Part};
-use super::contract::{BondKinematics, BondPhysics, BondResponse, LawEntry};
+use super::contract::{BondKinematics, BondPhysics, BondResponse, LawEntry, ParamSpec};
 use super::params::LawParams;
 use super::star::{Star, StarSmallStrain, StarTension, StarTerm};
 
@@ -23,18 +23,23 @@ pub const NAME: &str = "volumetric_bond";
 pub const ENTRY: LawEntry = LawEntry {
     name: NAME,
     summary: "linear contact bond plus a volumetric energy K Ω (ln J)^2/2 per particle, J its star volume ratio ([law.parameters] bulk_modulus_pa K >= 0, default 0)",
+    parameters: &[BULK_MODULUS_PA],
     build: |p: &LawParams| {
-        p.check_parameters(&["bulk_modulus_pa"])?;
-        let k = p.parameter(
-            "bulk_modulus_pa",
-            0.0,
-            |v| v.is_finite() && v >= 0.0,
-            "a finite number >= 0 [Pa]",
-        )?;
+        let k = p.value(&BULK_MODULUS_PA)?;
         Ok(Box::new(Composed::new(NAME, p, VolumetricBond {
             bulk_modulus_pa: k,
         })?))
     },
+};
+
+const BULK_MODULUS_PA: ParamSpec = ParamSpec {
+    name: "bulk_modulus_pa",
+    unit: "Pa",
+    default: 0.0,
+    valid: |v| v.is_finite() && v >= 0.0,
+    allowed: "a finite number >= 0 [Pa]",
+    working: 1e8,
+    meaning: "bulk modulus K the volumetric energy adds",
 };
 
 #[derive(Debug, Clone)]

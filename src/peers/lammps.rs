@@ -7,6 +7,7 @@
 //! while bonding.
 
 use crate::law::BondLaw;
+use crate::physics::LatticeBond;
 use crate::specimen::Specimen;
 use std::fmt::Write;
 
@@ -87,8 +88,7 @@ pub fn bpm_timing_input(specimen: &Specimen, law: &dyn BondLaw, steps: usize, dt
 /// specimen is).
 fn bpm_specimen(specimen: &Specimen, law: &dyn BondLaw) -> String {
     let r = specimen.radius();
-    let phys = law.physics(r, 2.0 * specimen.params.radius_m);
-    let (kn, ks) = law.small_strain_stiffness(&phys);
+    let LatticeBond { kn, ks, .. } = LatticeBond::of(law, &specimen.params);
     let p = &specimen.params;
     let mut s = String::new();
     write_atoms(
@@ -145,9 +145,7 @@ fn write_gripped_protocol(
     let xr = specimen.positions[right[0]].x;
     let d = 0.5 * strain * (xr - xl);
     let m = specimen.particle_mass();
-    let kn = law
-        .physics(specimen.radius(), 2.0 * specimen.params.radius_m)
-        .kn;
+    let kn = LatticeBond::of(law, &specimen.params).kn;
     // Damping time of a few bond periods, time step well below critical.
     let dt = 0.2 * (m / kn).sqrt();
     let gamma = 0.5 * (m * kn).sqrt() / (specimen.len() as f64).cbrt();
@@ -250,8 +248,7 @@ pub fn harmonic_gripped_input(
 /// The specimen with harmonic (central) bonds, ready to run.
 fn harmonic_specimen(specimen: &Specimen, law: &dyn BondLaw) -> String {
     let r = specimen.radius();
-    let phys = law.physics(r, 2.0 * specimen.params.radius_m);
-    let (kn, _) = law.small_strain_stiffness(&phys);
+    let kn = LatticeBond::of(law, &specimen.params).kn;
     let p = &specimen.params;
     let mut s = String::new();
     write_atoms(&mut s, specimen, ", central bonds", "bond", "");
@@ -303,18 +300,8 @@ pub fn bpm_spring_volume_periodic_input(
 fn bpm_spring_volume_specimen(specimen: &Specimen, law: &dyn BondLaw) -> String {
     let r = specimen.radius();
     let p = &specimen.params;
-    let l0 = 2.0 * p.radius_m;
-    let phys = law.physics(r, l0);
-    let (kn, _) = law.small_strain_stiffness(&phys);
-    let av = law.star_term().map_or(0.0, |t| {
-        t.small_strain(
-            l0,
-            p.packing.coordination() as f64,
-            p.packing.volume_per_site(p.radius_m),
-        )
-        .extra_kn
-            * l0
-    });
+    let bond = LatticeBond::of(law, p);
+    let (kn, av) = (bond.kn, bond.star.extra_kn * bond.length0_m());
     let mut s = String::new();
     write_atoms(
         &mut s,
@@ -352,9 +339,7 @@ fn write_periodic_protocol(
 ) {
     let b = specimen.periodic.expect("a periodic specimen");
     let m = specimen.particle_mass();
-    let kn = law
-        .physics(specimen.radius(), 2.0 * specimen.params.radius_m)
-        .kn;
+    let kn = LatticeBond::of(law, &specimen.params).kn;
     let dt = 0.2 * (m / kn).sqrt();
     let gamma = 0.5 * (m * kn).sqrt();
     let _ = writeln!(s, "timestep {dt:e}\nvelocity all set 0 0 0\nrun 0");

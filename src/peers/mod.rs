@@ -8,6 +8,7 @@ pub mod provision;
 pub mod yade;
 
 use crate::error::{Error, Result};
+use crate::physics::LatticeBond;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -185,8 +186,7 @@ pub fn check_equivalent(
         }
     };
     let timeout = Duration::from_secs(300);
-    let phys = law.physics(specimen.radius(), 2.0 * specimen.params.radius_m);
-    let (kn, ks) = law.small_strain_stiffness(&phys);
+    let LatticeBond { kn, ks, .. } = LatticeBond::of(law, &specimen.params);
     let bonds = specimen.bonds.len() as f64;
     match name {
         "lammps_bpm_rotational" => {

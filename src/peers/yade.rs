@@ -6,6 +6,7 @@
 //! detection factors of 1.02, which are then reset.
 
 use crate::law::BondLaw;
+use crate::physics::LatticeBond;
 use crate::specimen::Specimen;
 use std::fmt::Write;
 
@@ -13,8 +14,7 @@ use std::fmt::Write;
 /// realised kn, ks of one interaction, and times `steps` steps of `dt`.
 pub fn timing_script(specimen: &Specimen, law: &dyn BondLaw, steps: usize, dt: f64) -> String {
     let r = specimen.radius();
-    let phys = law.physics(r, 2.0 * specimen.params.radius_m);
-    let (kn, ks) = law.small_strain_stiffness(&phys);
+    let LatticeBond { kn, ks, .. } = LatticeBond::of(law, &specimen.params);
     let mut s = String::new();
     let _ = writeln!(
         s,

@@ -222,7 +222,7 @@ fn closed_form_checks() -> Vec<Check> {
             let a = packing.lattice_constant(spec.radius_m);
             let p = study::periodic_point(ratio, &spec, &lawp);
             if let (Some((c11, c12, c44)), Some(e), Some(nu)) = (
-                theory::LawConstants::of(l.as_ref(), &spec).cubic(packing, a),
+                crate::physics::LatticeBond::of(l.as_ref(), &spec).cubic(packing, a),
                 p.young_modulus_pa,
                 p.poisson_ratio,
             ) {

@@ -205,12 +205,7 @@ pub struct StarRow {
 
 impl<'a> System<'a> {
     pub fn new(specimen: &'a Specimen, law: &'a dyn BondLaw) -> Self {
-        let r = specimen.radius();
-        let physics = specimen
-            .bonds
-            .iter()
-            .map(|b| law.physics(r, b.length0()))
-            .collect();
+        let physics = crate::physics::BondTable::of(specimen, law).per_bond;
         let n = specimen.len();
         let mut incident_start = vec![0usize; n + 1];
         for b in &specimen.bonds {

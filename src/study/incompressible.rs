@@ -20,6 +20,7 @@
 use crate::error::{Error, Result};
 use crate::experiment::periodic;
 use crate::law::{self, volume_factor_bond, volumetric_bond, LawParams};
+use crate::physics::LatticeBond;
 use crate::specimen::{Packing, SpecimenParams};
 use crate::theory::Directional;
 use serde::Serialize;
@@ -140,9 +141,7 @@ pub fn calibrate_specimen(
         VolumetricForm::VolumeFactor => {
             // ks from the shear modulus; kn = ks + Δ with a_v = −Δ L0 adds
             // λ linearly in Δ: its slope from one run at Δ = ks.
-            let ks = law::build(&with(form, estar_s, 1.0, 0.0))?
-                .physics(s.grown_radius(), 2.0 * s.radius_m)
-                .kn;
+            let ks = LatticeBond::of(law::build(&with(form, estar_s, 1.0, 0.0))?.as_ref(), s).kn;
             let l0 = 2.0 * s.radius_m;
             let c2 = periodic_voigt(specimen, &with(form, 2.0 * estar_s, 2.0, -ks * l0))?;
             let slope = (c2[(0, 1)] - lambda_springs) / ks;
@@ -307,7 +306,7 @@ pub fn study(options: &super::StudyOptions) -> Result<IncompressibleStudy> {
             ..spec(c.packing)
         };
         let l = law::build(&c.law)?;
-        let (stiff, _) = crate::theory::LawConstants::of(l.as_ref(), &sp).lattice(&sp);
+        let (stiff, _) = crate::physics::LatticeBond::of(l.as_ref(), &sp).lattice(&sp);
         let u = stiff.uniaxial_x()?;
         sweep.checks.push(Check::new(
             format!(

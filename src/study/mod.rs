@@ -18,6 +18,7 @@ use crate::experiment::periodic::{self, check_lattice_stable};
 use crate::experiment::uniaxial::{self, UniaxialSummary};
 use crate::experiment::{GripMode, TestParams};
 use crate::law::{self, BondLaw, LawParams};
+use crate::physics::LatticeBond;
 use crate::progress::Progress;
 use crate::solver::{SolverOptions, State, System};
 use crate::specimen::{Packing, Specimen, SpecimenParams};
@@ -320,8 +321,7 @@ pub fn theory_affine(
     if law.star_term().is_some() {
         return None;
     }
-    let phys = law.physics(specimen.grown_radius(), 2.0 * specimen.radius_m);
-    let (kn, ks) = law.small_strain_stiffness(&phys);
+    let LatticeBond { kn, ks, .. } = LatticeBond::of(law, specimen);
     let f = theory::uniaxial_finite(
         specimen.packing,
         specimen.radius_m,

@@ -11,10 +11,10 @@ mod network;
 
 use crate::experiment::{periodic, uniaxial, GripMode, TestParams};
 use crate::law::{BondKinematics, BondLaw, ParticleResponse, Vector12};
+use crate::physics::LatticeBond;
 use crate::solver::dynamics::{DampingKind, DynamicsOptions, Explicit};
 use crate::solver::{SolverMethod, SolverOptions, State, System};
 use crate::specimen::{Bond, Packing, ParticleId, Specimen, SpecimenParams};
-use crate::theory;
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
 
@@ -235,60 +235,98 @@ fn objectivity(law: &dyn BondLaw, g: &mut Lcg, cases: usize) -> Check {
 /// Work of the bond forces around a closed loop: each translation a closed
 /// curve, each particle rotating back and forth about its own fixed axis.
 /// The midpoint rule on a smooth periodic integrand is spectrally accurate.
-fn loop_work(law: &dyn BondLaw, c: &Case, g: &mut Lcg) -> (f64, f64) {
-    let (ai, bi, aj, bj) = (
-        g.vec(0.03 * R),
-        g.vec(0.03 * R),
-        g.vec(0.03 * R),
-        g.vec(0.03 * R),
-    );
-    let (ui, uj) = (g.vec(1.0).normalize(), g.vec(1.0).normalize());
-    let (thi, thj) = (0.05 * g.next(), 0.05 * g.next());
-    let n = 2000;
-    let at = |s: f64| {
-        let t = 2.0 * std::f64::consts::PI * s;
-        Case {
-            r0: c.r0,
-            xi: c.xi + ai * t.sin() + bi * (1.0 - t.cos()),
-            xj: c.xj + aj * (2.0 * t).sin() + bj * (1.0 - t.cos()),
-            qi: UnitQuaternion::from_scaled_axis(ui * thi * t.sin()) * c.qi,
-            qj: UnitQuaternion::from_scaled_axis(uj * thj * (t.sin() + 0.5 * (2.0 * t).sin()))
-                * c.qj,
-        }
-    };
-    // Midpoint rule with the exact velocity of the path: for a smooth
-    // periodic integrand it converges faster than any power of 1/n.
-    let tau = 2.0 * std::f64::consts::PI;
-    let mut work = 0.0;
-    let mut scale_w = 0.0;
-    for k in 0..n {
-        let s = (k as f64 + 0.5) / n as f64;
-        let t = tau * s;
-        let m = at(s);
-        let r = m.response(law, false);
-        let vi = (ai * t.cos() + bi * t.sin()) * tau;
-        let vj = (aj * 2.0 * (2.0 * t).cos() + bj * t.sin()) * tau;
-        let wi = ui * thi * t.cos() * tau;
-        let wj = uj * thj * (t.cos() + (2.0 * t).cos()) * tau;
-        let dw = (r.force_i().dot(&vi)
-            + r.torque_i().dot(&wi)
-            + r.force_j().dot(&vj)
-            + r.torque_j().dot(&wj))
-            / n as f64;
-        work += dw;
-        scale_w += dw.abs();
+/// A random closed loop in the 12 degrees of freedom of a bonded pair.
+struct LoopPath {
+    c: Case,
+    a: [Vector3<f64>; 4],
+    u: [Vector3<f64>; 2],
+    th: [f64; 2],
+}
+
+impl LoopPath {
+    fn random(c: Case, g: &mut Lcg) -> Self {
+        let a = [0; 4].map(|_| g.vec(0.03 * R));
+        let u = [0; 2].map(|_| g.vec(1.0).normalize());
+        let th = [0; 2].map(|_| 0.05 * g.next());
+        LoopPath { c, a, u, th }
     }
-    (work, scale_w)
+
+    /// The work of the bond's forces on each of `n` segments of the loop,
+    /// by the midpoint rule with the path's exact velocity. For a smooth
+    /// periodic integrand their sum converges faster than any power of
+    /// 1/n; across a kink of the law (bilinear, yield) only as 1/n².
+    fn increments(&self, law: &dyn BondLaw, n: usize) -> Vec<f64> {
+        let ([ai, bi, aj, bj], [ui, uj], [thi, thj]) = (self.a, self.u, self.th);
+        let c = &self.c;
+        let tau = 2.0 * std::f64::consts::PI;
+        let mut out = Vec::with_capacity(n);
+        for k in 0..n {
+            let t = tau * (k as f64 + 0.5) / n as f64;
+            let m = Case {
+                r0: c.r0,
+                xi: c.xi + ai * t.sin() + bi * (1.0 - t.cos()),
+                xj: c.xj + aj * (2.0 * t).sin() + bj * (1.0 - t.cos()),
+                qi: UnitQuaternion::from_scaled_axis(ui * thi * t.sin()) * c.qi,
+                qj: UnitQuaternion::from_scaled_axis(uj * thj * (t.sin() + 0.5 * (2.0 * t).sin()))
+                    * c.qj,
+            };
+            let r = m.response(law, false);
+            let vi = (ai * t.cos() + bi * t.sin()) * tau;
+            let vj = (aj * 2.0 * (2.0 * t).cos() + bj * t.sin()) * tau;
+            let wi = ui * thi * t.cos() * tau;
+            let wj = uj * thj * (t.cos() + (2.0 * t).cos()) * tau;
+            let dw = (r.force_i().dot(&vi)
+                + r.torque_i().dot(&wi)
+                + r.force_j().dot(&vj)
+                + r.torque_j().dot(&wj))
+                / n as f64;
+            out.push(dw);
+        }
+        out
+    }
+}
+
+/// Segments of the loop quadrature.
+const LOOP_SEGMENTS: usize = 8000;
+
+/// The work of the law's forces around `path`, relative to Σ|increments|,
+/// beyond what the quadrature can explain, and that bound.
+///
+/// A smooth law's midpoint sum is exact to round-off. At a kink of the law
+/// (bilinear, yield: the integrand's slope jumps by J within a segment of
+/// length h) the midpoint rule errs by at most J h²/8, and the kink's part
+/// of the increments' second differences sums to J h² over the ≤ 3
+/// segments it touches. That part is the second difference less the mean
+/// of those 3 segments away on either side (the smooth trend; for a smooth
+/// integrand the remainder is ~h⁴ per segment, ~1e-11 in all at 8,000), so
+/// Σ|Δ²_k − ½(Δ²_{k−3} + Δ²_{k+3})|/8 bounds every kink's error (counting
+/// each about twice) and is negligible for a smooth law.
+fn loop_defect(law: &dyn BondLaw, path: &LoopPath) -> (f64, f64, f64) {
+    let dw = path.increments(law, LOOP_SEGMENTS);
+    let n = dw.len() as isize;
+    let at = |k: isize| dw[k.rem_euclid(n) as usize];
+    let scale = dw.iter().map(|w| w.abs()).sum::<f64>().max(1e-300);
+    let work = dw.iter().sum::<f64>() / scale;
+    let d2 = |k: isize| at(k + 1) - 2.0 * at(k) + at(k - 1);
+    let bound = (0..n)
+        .map(|k| (d2(k) - 0.5 * (d2(k - 3) + d2(k + 3))).abs())
+        .sum::<f64>()
+        / 8.0
+        / scale;
+    ((work.abs() - bound).max(0.0) * work.signum(), bound, work)
 }
 
 fn energy(law: &dyn BondLaw, g: &mut Lcg, cases: usize) -> Vec<Check> {
     let mut out = Vec::new();
     if law.is_elastic() {
-        let (mut loop_err, mut grad_err) = (0.0f64, 0.0f64);
+        let (mut loop_err, mut grad_err, mut kinks, mut raw_max) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
         for _ in 0..cases.min(8) {
             let c = Case::random(g, 0.05, 0.5);
-            let (w, s) = loop_work(law, &c, g);
-            loop_err = loop_err.max(w.abs() / s.max(1e-300));
+            let path = LoopPath::random(c.clone(), g);
+            let (w, bound, raw) = loop_defect(law, &path);
+            loop_err = loop_err.max(w.abs());
+            kinks = kinks.max(bound);
+            raw_max = raw_max.max(raw.abs());
             let r = c.response(law, false);
             let gmax = (0..12)
                 .map(|k| (r.grad[k] * scale(k)).abs())
@@ -309,7 +347,14 @@ fn energy(law: &dyn BondLaw, g: &mut Lcg, cases: usize) -> Vec<Check> {
             "energy_loop",
             loop_err,
             1e-10,
-            "|work of the bond forces around random closed loops| / Σ|increments|",
+            format!(
+                "|work of the bond forces around random closed loops| / Σ|increments|{}",
+                if kinks > 1e-10 {
+                    format!(" beyond a kink's quadrature error (bound up to {kinks:.1e}; raw work up to {raw_max:.1e})")
+                } else {
+                    format!(" (raw work up to {raw_max:.1e})")
+                }
+            ),
         ));
         out.push(check(
             "energy_gradient",
@@ -318,14 +363,28 @@ fn energy(law: &dyn BondLaw, g: &mut Lcg, cases: usize) -> Vec<Check> {
             "forces and torques vs central differences of the energy",
         ));
     } else {
-        let mut worst = 0.0f64;
+        let (mut worst, mut kinks, mut raw_max) = (0.0f64, 0.0f64, f64::NEG_INFINITY);
         for _ in 0..cases.min(8) {
             let c = Case::random(g, 0.05, 0.5);
-            let (w, s) = loop_work(law, &c, g);
+            let (w, bound, raw) = loop_defect(law, &LoopPath::random(c, g));
             // The work done *on* the bond (−work of its forces) must be ≥ 0.
-            worst = worst.max(w / s.max(1e-300));
+            worst = worst.max(w);
+            kinks = kinks.max(bound);
+            raw_max = raw_max.max(raw);
         }
-        out.push(check("passivity", worst, 1e-10, "work of the bond forces around random closed loops must be <= 0 (energy dissipated >= 0)"));
+        out.push(check(
+            "passivity",
+            worst,
+            1e-10,
+            format!(
+                "work of the bond forces around random closed loops must be <= 0 (energy dissipated >= 0){}",
+                if kinks > 1e-10 {
+                    format!(", beyond a kink's quadrature error (bound up to {kinks:.1e}; largest raw work {raw_max:.1e})")
+                } else {
+                    format!(" (largest raw work {raw_max:.1e})")
+                }
+            ),
+        ));
     }
     out
 }
@@ -382,7 +441,7 @@ fn patch(law: &dyn BondLaw) -> Check {
             packing,
             ..SpecimenParams::default()
         };
-        let (c11, c12, c44) = theory::LawConstants::of(law, &sp)
+        let (c11, c12, c44) = LatticeBond::of(law, &sp)
             .cubic(packing, packing.lattice_constant(sp.radius_m))
             .expect("cubic");
         match periodic::run(&sp, law, 2) {
@@ -426,13 +485,29 @@ fn period(signal: &[f64], dt: f64) -> f64 {
     (cr[cr.len() - 1] - cr[0]) / (cr.len() - 1) as f64
 }
 
+/// The stiffness the pair's relative motion along `axis` (0: normal, x;
+/// 1: shear, y) sees at relative displacements ±a/2 and ±3a/2 (order
+/// −3a/2, −a/2, a/2, 3a/2), with the
+/// history the oscillation starts from committed: the tangent's diagonal
+/// entry of particle 1 (the shear entry includes the rotations' coupling
+/// only through the reference, so it is compared as a ratio).
+fn pair_stiffness(sys: &System, axis: usize, a: f64) -> [f64; 4] {
+    [-1.5, -0.5, 0.5, 1.5].map(|f| {
+        let mut st = State::reference(2);
+        st.u[1][axis] = 0.5 * f * a;
+        st.u[0][axis] = -0.5 * f * a;
+        sys.dense_tangent(&st, true)[(6 + axis, 6 + axis)]
+    })
+}
+
 fn dynamics(law: &dyn BondLaw) -> Vec<Check> {
     let s = pair();
     let mut sys = System::new(&s, law);
     let (_, ks) = law.small_strain_stiffness(&sys.physics[0]);
     // The pair's normal stiffness, star term included (a pair's stars are
     // its one bond): the x–x entry of the reference tangent.
-    let kn = sys.dense_tangent(&State::reference(2), true)[(6, 6)];
+    let virgin = sys.dense_tangent(&State::reference(2), true);
+    let (kn, ky) = (virgin[(6, 6)], virgin[(7, 7)]);
     let opts = DynamicsOptions {
         damping: DampingKind::None,
         ..DynamicsOptions::default()
@@ -453,15 +528,37 @@ fn dynamics(law: &dyn BondLaw) -> Vec<Check> {
     let dt = 2.0 * std::f64::consts::PI / wn.max(ws) / 4000.0;
     // Small amplitude: the check is of the small-strain stiffness.
     let a = 1e-6 * 2.0 * R;
-    let mut run = |u0: Vector3<f64>, axis: usize| -> (f64, f64) {
+    let history = sys.history.clone();
+    // Per axis: (relative period error or None if the stiffness varies
+    // over the oscillation, its variation, the largest energy gain or
+    // None if the law gives no energy there).
+    let mut run = |axis: usize, w_lin: f64, k_ref: f64| -> (Option<f64>, f64, Option<f64>) {
+        sys.history.clone_from(&history);
         ex = Explicit::new(&sys, vec![false; 12], &opts).expect("built above");
         ex.set_time_step_unchecked(dt);
         let mut state = State::reference(2);
-        state.u[1] = u0;
-        state.u[0] = -u0;
-        let e0 = sys.energy(&state).unwrap_or(f64::NAN);
-        let (mut sig, mut gain) = (Vec::new(), 0.0f64);
-        for k in 0..100_000 {
+        state.u[1][axis] = a;
+        state.u[0][axis] = -a;
+        // What the oscillation sees: the history its start commits (a
+        // Mullins bond is then on its softer curve), over one step's time.
+        sys.commit(&state);
+        sys.step_duration_s = dt;
+        let k = pair_stiffness(&sys, axis, a);
+        sys.step_duration_s = 0.0;
+        // The oscillation spans ±2a. With the stiffness on each side taken
+        // at its middle (the mean of the samples at a/2 and 3a/2) the period
+        // is π/ω₊ + π/ω₋ exactly for a stiffness constant on each side
+        // (linear, bilinear, a rate law over one step) and to second order
+        // in its variation otherwise: a variation up to 1e-3 leaves ~1e-6.
+        let variation = ((k[1] - k[0]).abs().max((k[3] - k[2]).abs())) / k_ref.abs();
+        let predicted = (variation <= 1e-3).then(|| {
+            let w = |kk: f64| w_lin * (kk / k_ref).sqrt();
+            let (minus, plus) = (0.5 * (k[0] + k[1]), 0.5 * (k[2] + k[3]));
+            std::f64::consts::PI / w(minus) + std::f64::consts::PI / w(plus)
+        });
+        let e0 = sys.energy(&state);
+        let (mut sig, mut gain) = (Vec::new(), Some(0.0f64));
+        for step in 0..100_000 {
             ex.step(&mut sys, &mut state);
             let rot = state.q[0].scaled_axis().z + state.q[1].scaled_axis().z;
             sig.push(if axis == 0 {
@@ -469,33 +566,52 @@ fn dynamics(law: &dyn BondLaw) -> Vec<Check> {
             } else {
                 state.u[1].y - state.u[0].y - 0.5 * rot * 2.0 * R
             });
-            if k % 1000 == 999 {
-                let e = sys.energy(&state).unwrap_or(f64::NAN) + ex.kinetic_energy();
-                gain = gain.max((e - e0) / e0);
+            if step % 1000 == 999 {
+                gain = match (gain, e0, sys.energy(&state)) {
+                    (Some(g), Some(e0), Some(e)) => {
+                        Some(g.max((e + ex.kinetic_energy() - e0) / e0))
+                    }
+                    _ => None,
+                };
             }
         }
-        (period(&sig, dt), gain)
+        let measured = period(&sig, dt);
+        (
+            predicted.map(|t| (measured / t - 1.0).abs()),
+            variation,
+            gain,
+        )
     };
-    let (tn, gn) = run(Vector3::new(a, 0.0, 0.0), 0);
-    let (ts, gs) = run(Vector3::new(0.0, a, 0.0), 1);
-    let two_pi = 2.0 * std::f64::consts::PI;
-    let err = (tn * wn / two_pi - 1.0)
-        .abs()
-        .max((ts * ws / two_pi - 1.0).abs());
-    vec![
-        check(
+    let (pn, vn, gn) = run(0, wn, kn);
+    let (ps, vs, gs) = run(1, ws, ky);
+    let periods = match (pn, ps) {
+        (Some(en), Some(es)) => check(
             "dynamics_periods",
-            err,
+            en.max(es),
             1e-4,
-            "normal and shear periods of a bonded pair vs 2π/√(2kn/m) and 2π/√(7ks/m)",
+            "normal and shear periods of a bonded pair vs π/ω₊ + π/ω₋, ω = √(2kn/m) and √(7ks/m) scaled by the tangent on each side",
         ),
-        check(
+        _ => skipped(
+            "dynamics_periods",
+            format!(
+                "the pair's stiffness varies over its oscillation (by {:.1e} normal, {:.1e} shear, relative; a history- or amplitude-dependent law): no one period to compare",
+                vn, vs
+            ),
+        ),
+    };
+    let energy = match (gn, gs) {
+        (Some(gn), Some(gs)) => check(
             "dynamics_energy",
             gn.max(gs),
             1e-6,
             "largest energy gain over 1e5 undamped steps, relative",
         ),
-    ]
+        _ => skipped(
+            "dynamics_energy",
+            "the law gives no energy on this path (below its history): nothing to conserve",
+        ),
+    };
+    vec![periods, energy]
 }
 
 /// Explicit dynamics against statics on the 3 mm BCC cube at 0.5 %.
@@ -520,7 +636,11 @@ pub fn solver_agreement(law: &dyn BondLaw) -> Check {
     let ex = SolverOptions {
         method: SolverMethod::Explicit,
         dynamics: DynamicsOptions {
-            grip_velocity_m_per_s: 0.05,
+            // A law with history remembers the explicit load path's dynamic
+            // overshoot (a Mullins bond at d = 0.3: 0.64 % softer at
+            // 0.05 m/s, 0.15 % at 0.01 m/s); the check is of the
+            // quasi-static equilibrium, so such laws are loaded 5× slower.
+            grip_velocity_m_per_s: if law.state_len() > 0 { 0.01 } else { 0.05 },
             // The budget of this case: a sound law relaxes the 3 mm cube in
             // ~5e4 steps; 20× that is a failed check, not an hour's wait.
             max_steps: 1_000_000,
