@@ -4,7 +4,7 @@
 
 use crate::error::Result;
 use crate::experiment::{uniaxial, TestParams};
-use crate::law::{self, LawParams};
+use crate::law::{self, LawParams, PeerModel};
 use crate::solver::SolverOptions;
 use crate::specimen::{Packing, Specimen, SpecimenParams};
 use serde::{Deserialize, Serialize};
@@ -251,8 +251,11 @@ pub fn run_peers(cells: usize, steps: usize) -> Result<Vec<PeerRow>> {
     };
     match peers::lammps_bpm() {
         None => rows.push(missing(
-            "LAMMPS bpm/rotational",
-            "not installed (pip install lammps==2025.7.22.4.0 mpich in a venv; see .ci/run)".into(),
+            PeerModel::LammpsBpmRotational.label(),
+            format!(
+                "not installed: {}",
+                peers::install_hint(PeerModel::LammpsBpmRotational)
+            ),
         )),
         Some(peer) => {
             let input = dir.path().join("in.bench");
@@ -275,7 +278,7 @@ pub fn run_peers(cells: usize, steps: usize) -> Result<Vec<PeerRow>> {
                     peers::lammps::bonds_added(&out),
                 ) {
                     (Some(t), Some(b)) => rows.push(PeerRow {
-                        code: "LAMMPS bpm/rotational".into(),
+                        code: PeerModel::LammpsBpmRotational.label().into(),
                         threads: 1,
                         bonds: b,
                         ms_per_step: 1e3 * t,
@@ -283,18 +286,24 @@ pub fn run_peers(cells: usize, steps: usize) -> Result<Vec<PeerRow>> {
                         note: format!("{}", peer.program.display()),
                     }),
                     _ => rows.push(missing(
-                        "LAMMPS bpm/rotational",
+                        PeerModel::LammpsBpmRotational.label(),
                         "could not parse its log".into(),
                     )),
                 },
-                Err(e) => rows.push(missing("LAMMPS bpm/rotational", e.to_string())),
+                Err(e) => rows.push(missing(
+                    PeerModel::LammpsBpmRotational.label(),
+                    e.to_string(),
+                )),
             }
         }
     }
     match peers::yade() {
         None => rows.push(missing(
-            "YADE CohFrictMat",
-            "not installed (apt-get install yade)".into(),
+            PeerModel::YadeCohFrictMat.label(),
+            format!(
+                "not installed: {}",
+                peers::install_hint(PeerModel::YadeCohFrictMat)
+            ),
         )),
         Some(peer) => {
             let script = dir.path().join("bench.py");
@@ -309,7 +318,7 @@ pub fn run_peers(cells: usize, steps: usize) -> Result<Vec<PeerRow>> {
             match peers::run(&peer, &["-n", "-x", "-j1", "bench.py"], dir.path(), timeout) {
                 Ok(out) => match peers::yade::parse_timing(&out) {
                     Some((b, _, _, t)) => rows.push(PeerRow {
-                        code: "YADE CohFrictMat".into(),
+                        code: PeerModel::YadeCohFrictMat.label().into(),
                         threads: 1,
                         bonds: b,
                         ms_per_step: 1e3 * t,
@@ -317,11 +326,11 @@ pub fn run_peers(cells: usize, steps: usize) -> Result<Vec<PeerRow>> {
                         note: "CPU time".into(),
                     }),
                     None => rows.push(missing(
-                        "YADE CohFrictMat",
+                        PeerModel::YadeCohFrictMat.label(),
                         "could not parse its output".into(),
                     )),
                 },
-                Err(e) => rows.push(missing("YADE CohFrictMat", e.to_string())),
+                Err(e) => rows.push(missing(PeerModel::YadeCohFrictMat.label(), e.to_string())),
             }
         }
     }

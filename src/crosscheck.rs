@@ -8,7 +8,7 @@ use crate::error::{Error, Result};
 use crate::experiment::measure::Probes;
 use crate::experiment::{periodic, uniaxial, GripMode};
 use crate::io::Experiment;
-use crate::law::{self, BondLaw};
+use crate::law::{self, BondLaw, PeerModel};
 use crate::peers;
 use crate::physics::LatticeBond;
 use crate::solver::SolverOptions;
@@ -199,50 +199,13 @@ pub fn run_with_law(
         reference,
         tolerance,
     };
-    let eq = law.peer_equivalents();
-    if eq.contains(&"lammps_bpm_rotational") {
-        rows.push(job.row(
-            "LAMMPS bpm/rotational",
-            peers::lammps_bpm().is_some(),
-            &format!("not installed: {LAMMPS_INSTALL}"),
-            || lammps_gripped(&specimen, law, probes, strain, steps, 1, timeout),
-        ));
-    }
-    if eq.contains(&"lammps_harmonic") {
-        rows.push(job.row(
-            "LAMMPS harmonic (central)",
-            peers::lammps_central().is_some(),
-            "not installed: apt-get install -y lammps",
-            || {
-                job.lammps(
-                    peers::lammps_central(),
-                    "LAMMPS is not installed: apt-get install -y lammps",
-                    peers::lammps::harmonic_gripped_input,
-                )
-            },
-        ));
-    }
-    if eq.contains(&"lammps_bpm_spring_volume") {
-        rows.push(job.row(
-            "LAMMPS bpm/spring volume/factor",
-            peers::lammps_bpm().is_some(),
-            &format!("not installed: {LAMMPS_INSTALL}"),
-            || {
-                job.lammps(
-                    peers::lammps_bpm(),
-                    &format!("LAMMPS with the BPM package is not installed: {LAMMPS_INSTALL}"),
-                    peers::lammps::bpm_spring_volume_gripped_input,
-                )
-            },
-        ));
-    }
-    if eq.contains(&"yade_cohfrictmat") {
-        rows.push(job.row(
-            "YADE CohFrictMat",
-            peers::yade().is_some(),
-            "not installed: apt-get install -y yade",
-            || job.yade(),
-        ));
+    for model in PeerModel::of(law) {
+        let absent = format!("not installed: {}", peers::install_hint(model));
+        let installed = peers::installed(model).is_some();
+        rows.push(match model {
+            PeerModel::YadeCohFrictMat => job.row(model.label(), installed, &absent, || job.yade()),
+            _ => job.row(model.label(), installed, &absent, || job.lammps(model)),
+        });
     }
     let passed = rows.iter().all(|r| r.passed);
     Ok(Table {
@@ -252,7 +215,24 @@ pub fn run_with_law(
     })
 }
 
-pub const LAMMPS_INSTALL: &str = "python3 -m venv ~/.cache/rubberdem-venv && ~/.cache/rubberdem-venv/bin/pip install lammps==2025.7.22.4.0 mpich (or run `cargo test --release --features crosscheck`, which installs it)";
+/// The gripped protocol of a peer input on `probes`' grips.
+fn gripped(probes: &Probes, strain: f64, steps: usize) -> peers::lammps::Protocol<'_> {
+    peers::lammps::Protocol::Gripped {
+        left: &probes.left_grip,
+        right: &probes.right_grip,
+        strain,
+        steps,
+    }
+}
+
+/// The error of a run whose peer is absent.
+fn not_installed(model: PeerModel) -> Error {
+    Error::Solver(format!(
+        "{} is not installed: {}",
+        model.label(),
+        peers::install_hint(model)
+    ))
+}
 
 /// Runs a generated LAMMPS gripped input and measures its final state.
 fn run_lammps_input(
@@ -331,19 +311,14 @@ pub fn lammps_gripped(
     } else {
         peers::lammps_bpm()
     }
-    .ok_or_else(|| {
-        Error::Solver(format!(
-            "LAMMPS with the BPM package is not installed: {LAMMPS_INSTALL}"
-        ))
-    })?;
-    let input = peers::lammps::bpm_gripped_input(
+    .ok_or_else(|| not_installed(PeerModel::LammpsBpmRotational))?;
+    let input = peers::lammps::input(
+        PeerModel::LammpsBpmRotational,
         specimen,
         law,
-        &probes.left_grip,
-        &probes.right_grip,
-        strain,
-        steps,
-    );
+        gripped(probes, strain, steps),
+    )
+    .expect("a LAMMPS model");
     run_lammps_input(&peer, input, specimen, law, probes, strain, timeout)
 }
 
@@ -390,23 +365,16 @@ impl Job<'_> {
         }
     }
 
-    /// A generated gripped input run by one LAMMPS (`peer`, or the
-    /// `absent` message when it is not installed).
-    fn lammps(
-        &self,
-        peer: Option<peers::Peer>,
-        absent: &str,
-        input: peers::lammps::GrippedInput,
-    ) -> Result<PeerRun> {
-        let peer = peer.ok_or_else(|| Error::Solver(absent.to_string()))?;
-        let text = input(
+    /// The generated gripped input of the LAMMPS `model`, run.
+    fn lammps(&self, model: PeerModel) -> Result<PeerRun> {
+        let peer = peers::installed(model).ok_or_else(|| not_installed(model))?;
+        let text = peers::lammps::input(
+            model,
             self.specimen,
             self.law,
-            &self.probes.left_grip,
-            &self.probes.right_grip,
-            self.strain,
-            self.steps,
-        );
+            gripped(self.probes, self.strain, self.steps),
+        )
+        .ok_or_else(|| Error::Solver(format!("{} is not a LAMMPS model", model.label())))?;
         run_lammps_input(
             &peer,
             text,
@@ -572,7 +540,6 @@ fn periodic_rows(
     tolerance: f64,
     timeout: Duration,
 ) -> Vec<Row> {
-    let eq = law.peer_equivalents();
     let cells = peer_cells(&exp.specimen);
     // The box strain takes the test's sign: a compression case checks the
     // periodic cell in compression.
@@ -583,54 +550,19 @@ fn periodic_rows(
     );
     let ratio = |p: &PeriodicPeer| Some(unbalanced(&exp.specimen, law, strain, p.fmax_n));
     let mut rows = Vec::new();
-    let bpm_absent = format!("not installed: {LAMMPS_INSTALL}");
-    let central_absent = "not installed: apt-get install -y lammps";
-    let yade_absent = "not installed: apt-get install -y yade";
-    // (row, equivalent, peer, message when absent, LAMMPS input or YADE).
-    type Runner = Option<peers::lammps::PeriodicInput>;
-    let codes: [(&str, &str, Option<peers::Peer>, &str, Runner); 4] = [
-        (
-            "LAMMPS bpm/rotational (periodic)",
-            "lammps_bpm_rotational",
-            peers::lammps_bpm(),
-            &bpm_absent,
-            Some(peers::lammps::bpm_periodic_input),
-        ),
-        (
-            "LAMMPS harmonic (periodic, central)",
-            "lammps_harmonic",
-            peers::lammps_central(),
-            central_absent,
-            Some(peers::lammps::harmonic_periodic_input),
-        ),
-        (
-            "LAMMPS bpm/spring volume/factor (periodic)",
-            "lammps_bpm_spring_volume",
-            peers::lammps_bpm(),
-            &bpm_absent,
-            Some(peers::lammps::bpm_spring_volume_periodic_input),
-        ),
-        (
-            "YADE CohFrictMat (periodic)",
-            "yade_cohfrictmat",
-            peers::yade(),
-            yade_absent,
-            None,
-        ),
-    ];
-    for (name, equivalent, peer, absent, input) in codes {
-        if !eq.contains(&equivalent) {
-            continue;
-        }
-        let Some(peer) = peer else {
-            rows.push(missing(name, &case, absent.to_string()));
+    for model in PeerModel::of(law) {
+        let name = model.periodic_label();
+        let Some(peer) = peers::installed(model) else {
+            rows.push(missing(
+                name,
+                &case,
+                format!("not installed: {}", peers::install_hint(model)),
+            ));
             continue;
         };
-        let peer = match input {
-            Some(input) => {
-                lammps_periodic(&exp.specimen, law, cells, strain, &peer, input, timeout)
-            }
-            None => yade_periodic(&exp.specimen, law, cells, strain, timeout),
+        let peer = match model {
+            PeerModel::YadeCohFrictMat => yade_periodic(&exp.specimen, law, cells, strain, timeout),
+            _ => lammps_periodic(&exp.specimen, law, cells, strain, &peer, model, timeout),
         };
         rows.push(match (peer, ours) {
             (Err(e), _) => missing(name, &case, e.to_string()),
@@ -704,11 +636,16 @@ pub fn lammps_periodic(
     cells: usize,
     strain: f64,
     peer: &peers::Peer,
-    input: peers::lammps::PeriodicInput,
+    model: PeerModel,
     timeout: Duration,
 ) -> Result<(PeriodicPeer, String)> {
     let cell = Specimen::build_periodic(params, cells)?;
-    let input = input(&cell, law, strain, LAMMPS_PERIODIC_STEPS);
+    let protocol = peers::lammps::Protocol::Periodic {
+        strain,
+        steps: LAMMPS_PERIODIC_STEPS,
+    };
+    let input = peers::lammps::input(model, &cell, law, protocol)
+        .ok_or_else(|| Error::Solver(format!("{} is not a LAMMPS model", model.label())))?;
     let (out, dir) = peers::run_file(
         peer,
         "in.periodic",
@@ -737,14 +674,14 @@ pub fn generate(exp: &Experiment, stem: &str) -> Result<Generated> {
     let specimen = Specimen::build(&exp.specimen)?;
     let probes = Probes::new(&specimen, exp.test.measurement_sphere_diameter_m);
     let steps = relax_steps(specimen.len());
-    let lammps = peers::lammps::bpm_gripped_input(
+    let bpm = PeerModel::LammpsBpmRotational;
+    let lammps = peers::lammps::input(
+        bpm,
         &specimen,
         law.as_ref(),
-        &probes.left_grip,
-        &probes.right_grip,
-        exp.test.strain,
-        steps,
-    );
+        gripped(&probes, exp.test.strain, steps),
+    )
+    .expect("a LAMMPS model");
     let yade = peers::yade::gripped_script(
         &specimen,
         law.as_ref(),
@@ -759,12 +696,16 @@ pub fn generate(exp: &Experiment, stem: &str) -> Result<Generated> {
             (format!("{stem}_gripped.in"), lammps),
             (
                 format!("{stem}_periodic.in"),
-                peers::lammps::bpm_periodic_input(
+                peers::lammps::input(
+                    bpm,
                     &cell,
                     law.as_ref(),
-                    PERIODIC_STRAIN,
-                    LAMMPS_PERIODIC_STEPS,
-                ),
+                    peers::lammps::Protocol::Periodic {
+                        strain: PERIODIC_STRAIN,
+                        steps: LAMMPS_PERIODIC_STEPS,
+                    },
+                )
+                .expect("a LAMMPS model"),
             ),
         ],
         yade: vec![

@@ -22,6 +22,7 @@ pub mod study;
 pub mod summary;
 pub mod theory;
 pub mod validate;
+pub mod verdict;
 
 pub use error::{Error, Result};
 pub mod solver;

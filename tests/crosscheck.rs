@@ -44,7 +44,7 @@ fn require_peers() {
     assert!(
         rubberdem::peers::lammps_bpm().is_some(),
         "LAMMPS with the BPM package is missing: {}",
-        crosscheck::LAMMPS_INSTALL
+        rubberdem::peers::LAMMPS_BPM_INSTALL
     );
     assert!(
         rubberdem::peers::yade().is_some(),
@@ -181,7 +181,7 @@ fn central_bonds_match_debian_lammps_and_bcc_is_refused() {
             crosscheck::peer_cells(&sp),
             crosscheck::PERIODIC_STRAIN,
             &rubberdem::peers::lammps_central().expect("checked above"),
-            rubberdem::peers::lammps::harmonic_periodic_input,
+            rubberdem::law::PeerModel::LammpsHarmonic,
             Duration::from_secs(600),
         )
         .unwrap();

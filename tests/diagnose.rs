@@ -149,12 +149,19 @@ fn finds_tension_compression_asymmetry() {
     );
     let d = run(&csv);
     assert_eq!(d.cause, Cause::TensionCompressionAsymmetry, "{}", d.summary);
-    // Only the normal spring is asymmetric, and BCC's E along [100] is
-    // set mostly by ks: a smaller gain than the whole-bond effects.
     assert!(d.gain > 2.0, "gain {}", d.gain);
+    // The hidden law makes only the normal spring asymmetric (rc); the
+    // candidate, `asymmetric_bond`, scales the whole bond, so its ratio is
+    // the specimen's: it must equal the compression/tension modulus the
+    // data show before any fit.
+    let measured = d.features.compression_over_tension.unwrap();
     assert!(
-        rel(d.parameters["compression_ratio"], rc) < 0.05,
-        "{:?} vs {rc}",
+        measured.significant() && measured.value > rc,
+        "{measured:?} vs {rc}"
+    );
+    assert!(
+        rel(d.parameters["compression_ratio"], measured.value) < 0.05,
+        "{:?} vs the data's {measured:?}",
         d.parameters
     );
 }

@@ -68,8 +68,12 @@ pub fn execute(args: Args) -> Result<()> {
     );
     for c in &failed {
         println!(
-            "  FAILED: {}: value {:.6e}, reference {:.6e}, tolerance {:.0e}",
-            c.name, c.value, c.reference, c.tolerance
+            "  FAILED: {}: value {:.6e}, reference {}, deviation {:.2e}, tolerance {:.0e}",
+            c.name,
+            c.value,
+            c.reference.map_or("-".to_string(), |r| format!("{r:.6e}")),
+            c.deviation,
+            c.tolerance
         );
     }
     if failed.is_empty() {

@@ -7,7 +7,7 @@ use crate::error::Result;
 use crate::io;
 use crate::render::doc::{self, Block};
 use crate::render::plot::{self, Quantity};
-use crate::study::{Point, Series, SeriesKind, Sweep};
+use crate::study::{FigureId, Point, Series, SeriesKind, Sweep};
 use std::path::Path;
 
 fn stress_series(label: &str, kind: SeriesKind, data: &Dataset, values: &[f64]) -> Series {
@@ -40,7 +40,7 @@ pub fn files(d: &Diagnosis) -> Vec<(String, String)> {
         .find(|f| f.cause == d.cause)
         .unwrap_or(&d.baseline);
     let mut fit = Sweep::new(
-        "fit",
+        FigureId::DiagnoseFit,
         "measured data and the models",
         "axial strain [%]",
         100.0,
@@ -74,7 +74,7 @@ pub fn files(d: &Diagnosis) -> Vec<(String, String)> {
             .collect()
     };
     let mut res = Sweep::new(
-        "residuals",
+        FigureId::DiagnoseResiduals,
         "residual (measured - model)",
         "axial strain [%]",
         100.0,

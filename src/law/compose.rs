@@ -7,7 +7,7 @@
 //! (Maxwell), or a multibody star term (volumetric). [`Composed`] is the
 //! law; a new extension is one part in one file and one registry line.
 
-use super::contract::{BondKinematics, BondLaw, BondPhysics, BondResponse};
+use super::contract::{BondKinematics, BondLaw, BondPhysics, BondResponse, PeerModel};
 use super::linear_contact::LinearContact;
 use super::params::LawParams;
 use super::star::StarTerm;
@@ -54,7 +54,7 @@ pub trait Part: Send + Sync + std::fmt::Debug {
     }
 
     /// The peers' equivalents of the composed law (none by default).
-    fn peer_equivalents(&self, _params: &LawParams) -> Vec<&'static str> {
+    fn peer_equivalents(&self, _params: &LawParams) -> Vec<PeerModel> {
         Vec::new()
     }
 
@@ -121,7 +121,7 @@ impl<P: Part + 'static> BondLaw for Composed<P> {
         self.part.small_strain_stiffness(phys)
     }
 
-    fn peer_equivalents(&self) -> Vec<&'static str> {
+    fn peer_equivalents(&self) -> Vec<PeerModel> {
         self.part.peer_equivalents(&self.base.params)
     }
 

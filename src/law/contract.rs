@@ -344,6 +344,73 @@ impl BondKinematics {
     }
 }
 
+/// A bond model of an established code that reproduces a law exactly: what
+/// a law declares, what the validation suite and the crosscheck run (the
+/// `peers` module owns how each is found, installed and written).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PeerModel {
+    /// LAMMPS `bond_style bpm/rotational` (BPM package): normal and
+    /// contact-point shear springs, no moment stiffness.
+    LammpsBpmRotational,
+    /// LAMMPS `bond_style harmonic` (any LAMMPS): central bonds, ks = 0.
+    LammpsHarmonic,
+    /// LAMMPS `bond_style bpm/spring volume/factor yes`: central bonds plus
+    /// the multibody volume term.
+    LammpsBpmSpringVolume,
+    /// YADE `CohFrictMat` with `Law2_ScGeom6D_CohFrictPhys_CohesionMoment`.
+    YadeCohFrictMat,
+}
+
+impl PeerModel {
+    /// Every model, in the order reports list them.
+    pub const ALL: [PeerModel; 4] = [
+        PeerModel::LammpsBpmRotational,
+        PeerModel::LammpsHarmonic,
+        PeerModel::LammpsBpmSpringVolume,
+        PeerModel::YadeCohFrictMat,
+    ];
+
+    /// Its identifier in check names and JSON (snake case).
+    pub fn id(self) -> &'static str {
+        match self {
+            PeerModel::LammpsBpmRotational => "lammps_bpm_rotational",
+            PeerModel::LammpsHarmonic => "lammps_harmonic",
+            PeerModel::LammpsBpmSpringVolume => "lammps_bpm_spring_volume",
+            PeerModel::YadeCohFrictMat => "yade_cohfrictmat",
+        }
+    }
+
+    /// The models `law` declares, in [`PeerModel::ALL`]'s order.
+    pub fn of(law: &dyn BondLaw) -> Vec<PeerModel> {
+        let eq = law.peer_equivalents();
+        PeerModel::ALL
+            .into_iter()
+            .filter(|m| eq.contains(m))
+            .collect()
+    }
+
+    /// How reports name its periodic-cell run.
+    pub fn periodic_label(self) -> &'static str {
+        match self {
+            PeerModel::LammpsBpmRotational => "LAMMPS bpm/rotational (periodic)",
+            PeerModel::LammpsHarmonic => "LAMMPS harmonic (periodic, central)",
+            PeerModel::LammpsBpmSpringVolume => "LAMMPS bpm/spring volume/factor (periodic)",
+            PeerModel::YadeCohFrictMat => "YADE CohFrictMat (periodic)",
+        }
+    }
+
+    /// How reports name it.
+    pub fn label(self) -> &'static str {
+        match self {
+            PeerModel::LammpsBpmRotational => "LAMMPS bpm/rotational",
+            PeerModel::LammpsHarmonic => "LAMMPS harmonic (central)",
+            PeerModel::LammpsBpmSpringVolume => "LAMMPS bpm/spring volume/factor",
+            PeerModel::YadeCohFrictMat => "YADE CohFrictMat",
+        }
+    }
+}
+
 /// A bond law: forces and tangent of one bond from its kinematics.
 ///
 /// Use for: any pairwise bond between two spheres with six degrees of
@@ -387,10 +454,9 @@ pub trait BondLaw: Send + Sync + std::fmt::Debug {
         (phys.kn, phys.ks)
     }
 
-    /// Equivalent bond models in established codes that the validation
-    /// suite and the crosscheck can run: "lammps_bpm_rotational",
-    /// "yade_cohfrictmat" (none by default).
-    fn peer_equivalents(&self) -> Vec<&'static str> {
+    /// Bond models of established codes that reproduce the law exactly,
+    /// which the validation suite and the crosscheck run (none by default).
+    fn peer_equivalents(&self) -> Vec<PeerModel> {
         Vec::new()
     }
 

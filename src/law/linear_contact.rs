@@ -18,7 +18,7 @@
 //! the contact-point spring.
 
 use super::contract::{
-    BondKinematics, BondLaw, BondPhysics, BondResponse, LawEntry, Matrix6, Vector6,
+    BondKinematics, BondLaw, BondPhysics, BondResponse, LawEntry, Matrix6, PeerModel, Vector6,
 };
 use super::params::LawParams;
 use crate::error::Result;
@@ -55,16 +55,16 @@ impl BondLaw for LinearContact {
         NAME
     }
 
-    fn peer_equivalents(&self) -> Vec<&'static str> {
+    fn peer_equivalents(&self) -> Vec<PeerModel> {
         if self.params.kn_over_ks.is_infinite() {
             // ks = 0: also a plain harmonic bond network.
             vec![
-                "lammps_bpm_rotational",
-                "yade_cohfrictmat",
-                "lammps_harmonic",
+                PeerModel::LammpsBpmRotational,
+                PeerModel::YadeCohFrictMat,
+                PeerModel::LammpsHarmonic,
             ]
         } else {
-            vec!["lammps_bpm_rotational", "yade_cohfrictmat"]
+            vec![PeerModel::LammpsBpmRotational, PeerModel::YadeCohFrictMat]
         }
     }
 

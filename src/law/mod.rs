@@ -24,6 +24,7 @@
 //! A law whose energy depends on more than one bond (a particle's volume)
 //! returns a [`star::StarTerm`] as well; the solvers do the rest.
 
+pub mod asymmetric_bond;
 pub mod bilinear_normal;
 pub mod compose;
 pub mod contract;

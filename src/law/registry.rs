@@ -4,8 +4,8 @@
 use super::contract::{BondLaw, LawEntry};
 use super::params::LawParams;
 use super::{
-    bilinear_normal, cubic_normal, linear_contact, maxwell_bond, mullins_bond, plastic_bond,
-    softening_bond, volume_factor_bond, volumetric_bond,
+    asymmetric_bond, bilinear_normal, cubic_normal, linear_contact, maxwell_bond, mullins_bond,
+    plastic_bond, softening_bond, volume_factor_bond, volumetric_bond,
 };
 use crate::error::{Error, Result};
 
@@ -15,6 +15,7 @@ pub const REGISTRY: &[LawEntry] = &[
     cubic_normal::ENTRY,
     softening_bond::ENTRY,
     bilinear_normal::ENTRY,
+    asymmetric_bond::ENTRY,
     maxwell_bond::ENTRY,
     mullins_bond::ENTRY,
     plastic_bond::ENTRY,

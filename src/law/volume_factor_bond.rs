@@ -17,7 +17,7 @@
 //! > −kn L0 for a stable lattice (default 0 = linear_contact).
 
 use super::compose::{Composed, Part};
-use super::contract::{BondKinematics, BondPhysics, BondResponse, LawEntry, ParamSpec};
+use super::contract::{BondKinematics, BondPhysics, BondResponse, LawEntry, ParamSpec, PeerModel};
 use super::params::LawParams;
 use super::star::{Star, StarSmallStrain, StarTension, StarTerm};
 
@@ -55,9 +55,9 @@ impl Part for VolumeFactorBond {
         self.volume_factor_n == 0.0
     }
 
-    fn peer_equivalents(&self, params: &LawParams) -> Vec<&'static str> {
+    fn peer_equivalents(&self, params: &LawParams) -> Vec<PeerModel> {
         if params.kn_over_ks.is_infinite() {
-            vec!["lammps_bpm_spring_volume"]
+            vec![PeerModel::LammpsBpmSpringVolume]
         } else {
             Vec::new()
         }

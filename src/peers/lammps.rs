@@ -6,7 +6,7 @@
 //! pair style with a cutoff beyond 2R and `special_bonds lj/coul 0 1 1`
 //! while bonding.
 
-use crate::law::BondLaw;
+use crate::law::{BondLaw, PeerModel};
 use crate::physics::LatticeBond;
 use crate::specimen::Specimen;
 use std::fmt::Write;
@@ -197,52 +197,58 @@ fn write_gripped_protocol(
     );
 }
 
-/// A periodic-cell input writer: (periodic specimen, law, box strain,
-/// relaxation steps per state) → input text.
-pub type PeriodicInput = fn(&Specimen, &dyn BondLaw, f64, usize) -> String;
-
-/// A gripped-test input writer: (specimen, law, left grip, right grip,
-/// strain, relaxation steps) → input text.
-pub type GrippedInput = fn(&Specimen, &dyn BondLaw, &[usize], &[usize], f64, usize) -> String;
-
-/// The gripped uniaxial test in LAMMPS bpm/rotational (see
-/// [`write_gripped_protocol`]).
-pub fn bpm_gripped_input(
-    specimen: &Specimen,
-    law: &dyn BondLaw,
-    left: &[usize],
-    right: &[usize],
-    strain: f64,
-    steps: usize,
-) -> String {
-    let mut s = bpm_specimen(specimen, law);
-    write_gripped_protocol(
-        &mut s,
-        specimen,
-        law,
-        left,
-        right,
-        strain,
-        steps,
-        "nve/bpm/sphere",
-    );
-    s
+/// What a LAMMPS input runs on its specimen.
+#[derive(Debug, Clone, Copy)]
+pub enum Protocol<'a> {
+    /// The gripped uniaxial test ([`write_gripped_protocol`]): grips'
+    /// particle indices, strain, relaxation steps.
+    Gripped {
+        left: &'a [usize],
+        right: &'a [usize],
+        strain: f64,
+        steps: usize,
+    },
+    /// The periodic cell (`Specimen::build_periodic`): four box-strain
+    /// states ([`write_periodic_protocol`]), relaxation steps per state.
+    Periodic { strain: f64, steps: usize },
 }
 
-/// The gripped test with central bonds only (`bond_style harmonic`): our
-/// linear contact bond with ks = 0. LAMMPS's harmonic energy is
-/// K (r − r0)², so K = kn/2; r0 = 2R (nearest neighbours only).
-pub fn harmonic_gripped_input(
+/// The one LAMMPS input writer: the specimen in `model`'s bond style, then
+/// `protocol`; None for a model that is not a LAMMPS one.
+///
+/// - bpm/rotational: `atom_style sphere bpm`, integrator nve/bpm/sphere.
+/// - harmonic: our linear contact bond with ks = 0. LAMMPS's harmonic
+///   energy is K (r − r0)², so K = kn/2; r0 = 2R (nearest neighbours).
+/// - bpm/spring volume/factor (LAMMPS ≥ 4Feb2025): our `volume_factor_bond`
+///   with ks = 0. Coefficients k ε_c γ a_v: k = kn (`normalize no`), ε_c
+///   unused with `break no`, no bond damping, a_v from the law's star term
+///   (its extra normal stiffness is a_v/L0). Point particles: central forces.
+pub fn input(
+    model: PeerModel,
     specimen: &Specimen,
     law: &dyn BondLaw,
-    left: &[usize],
-    right: &[usize],
-    strain: f64,
-    steps: usize,
-) -> String {
-    let mut s = harmonic_specimen(specimen, law);
-    write_gripped_protocol(&mut s, specimen, law, left, right, strain, steps, "nve");
-    s
+    protocol: Protocol,
+) -> Option<String> {
+    let (mut s, integrator) = match model {
+        PeerModel::LammpsBpmRotational => (bpm_specimen(specimen, law), "nve/bpm/sphere"),
+        PeerModel::LammpsHarmonic => (harmonic_specimen(specimen, law), "nve"),
+        PeerModel::LammpsBpmSpringVolume => (bpm_spring_volume_specimen(specimen, law), "nve"),
+        PeerModel::YadeCohFrictMat => return None,
+    };
+    match protocol {
+        Protocol::Gripped {
+            left,
+            right,
+            strain,
+            steps,
+        } => write_gripped_protocol(
+            &mut s, specimen, law, left, right, strain, steps, integrator,
+        ),
+        Protocol::Periodic { strain, steps } => {
+            write_periodic_protocol(&mut s, specimen, law, strain, steps, integrator)
+        }
+    }
+    Some(s)
 }
 
 /// The specimen with harmonic (central) bonds, ready to run.
@@ -262,37 +268,6 @@ fn harmonic_specimen(specimen: &Specimen, law: &dyn BondLaw) -> String {
     );
     let _ = writeln!(s, "create_bonds many all all 1 0.0 {:e}", p.cutoff());
     let _ = writeln!(s, "neighbor {:e} bin", 0.1 * r);
-    s
-}
-
-/// The gripped test with LAMMPS's multibody volume term, `bond_style
-/// bpm/spring volume/factor yes` (LAMMPS ≥ 4Feb2025): our
-/// `volume_factor_bond` with ks = 0. Coefficients k ε_c γ a_v: k = kn
-/// (force/distance: `normalize no`), ε_c unused with `break no`, no bond
-/// damping, a_v from the law's star term (its extra normal stiffness is
-/// a_v/L0). Point particles (`atom_style bond`): central forces only.
-pub fn bpm_spring_volume_gripped_input(
-    specimen: &Specimen,
-    law: &dyn BondLaw,
-    left: &[usize],
-    right: &[usize],
-    strain: f64,
-    steps: usize,
-) -> String {
-    let mut s = bpm_spring_volume_specimen(specimen, law);
-    write_gripped_protocol(&mut s, specimen, law, left, right, strain, steps, "nve");
-    s
-}
-
-/// The periodic cell with bpm/spring's volume/factor term.
-pub fn bpm_spring_volume_periodic_input(
-    specimen: &Specimen,
-    law: &dyn BondLaw,
-    strain: f64,
-    steps: usize,
-) -> String {
-    let mut s = bpm_spring_volume_specimen(specimen, law);
-    write_periodic_protocol(&mut s, specimen, law, strain, steps, "nve");
     s
 }
 
@@ -388,33 +363,6 @@ fn write_periodic_protocol(
         strain * b.y
     );
     measure(s, "xy", &format!("$(xy/{:.15e}:%.15e)", b.y));
-}
-
-/// The periodic cell (`specimen` from `Specimen::build_periodic`) in LAMMPS
-/// bpm/rotational: the normal stiffness block and C66 from four strain
-/// states (see [`write_periodic_protocol`]).
-pub fn bpm_periodic_input(
-    specimen: &Specimen,
-    law: &dyn BondLaw,
-    strain: f64,
-    steps: usize,
-) -> String {
-    let mut s = bpm_specimen(specimen, law);
-    write_periodic_protocol(&mut s, specimen, law, strain, steps, "nve/bpm/sphere");
-    s
-}
-
-/// The same with central bonds (`bond_style harmonic`, any LAMMPS): BCC
-/// (C11 = C12) and SC (C66 = 0) show their zero-energy strain.
-pub fn harmonic_periodic_input(
-    specimen: &Specimen,
-    law: &dyn BondLaw,
-    strain: f64,
-    steps: usize,
-) -> String {
-    let mut s = harmonic_specimen(specimen, law);
-    write_periodic_protocol(&mut s, specimen, law, strain, steps, "nve");
-    s
 }
 
 /// Seconds per step from LAMMPS's "Loop time of T on P procs for N steps".

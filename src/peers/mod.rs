@@ -8,6 +8,7 @@ pub mod provision;
 pub mod yade;
 
 use crate::error::{Error, Result};
+use crate::law::PeerModel;
 use crate::physics::LatticeBond;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -112,6 +113,28 @@ pub fn yade() -> Option<Peer> {
         })
 }
 
+/// The installed code that runs `model`, if any.
+pub fn installed(model: PeerModel) -> Option<Peer> {
+    match model {
+        PeerModel::LammpsBpmRotational | PeerModel::LammpsBpmSpringVolume => lammps_bpm(),
+        PeerModel::LammpsHarmonic => lammps_central(),
+        PeerModel::YadeCohFrictMat => yade(),
+    }
+}
+
+/// How to install the code that runs `model` (a report's "not installed:
+/// …" row says it).
+pub fn install_hint(model: PeerModel) -> &'static str {
+    match model {
+        PeerModel::LammpsBpmRotational | PeerModel::LammpsBpmSpringVolume => LAMMPS_BPM_INSTALL,
+        PeerModel::LammpsHarmonic => "apt-get install -y lammps",
+        PeerModel::YadeCohFrictMat => "apt-get install -y yade",
+    }
+}
+
+/// Installing the LAMMPS with BPM the tests use.
+pub const LAMMPS_BPM_INSTALL: &str = "python3 -m venv ~/.cache/rubberdem-venv && ~/.cache/rubberdem-venv/bin/pip install lammps==2025.7.22.4.0 mpich (or run `cargo test --release --features crosscheck`, which installs it)";
+
 /// Runs `peer` with `args` in `dir`, killing it after `timeout`. Returns its
 /// standard output; a failure carries the tail of its output.
 pub fn run(peer: &Peer, args: &[&str], dir: &Path, timeout: Duration) -> Result<String> {
@@ -167,12 +190,14 @@ pub fn run(peer: &Peer, args: &[&str], dir: &Path, timeout: Duration) -> Result<
     Ok(stdout)
 }
 
-/// Runs the equivalent `name` of `law` on `specimen` for a few steps and
-/// compares what the peer built with ours: the bond count (LAMMPS, YADE)
-/// and the realised kn, ks of a bond (YADE). None if the peer is not
-/// installed; Ok((largest relative difference, note)) otherwise.
+/// Runs the equivalent `model` of `law` on `specimen` for a few steps and
+/// compares what the peer built with ours: the bond count (LAMMPS
+/// bpm/rotational, YADE) and the realised kn, ks of a bond (YADE). None if
+/// the peer is not installed or the model has no such check (harmonic and
+/// bpm/spring are compared through E and ν only); Ok((largest relative
+/// difference, note)) otherwise.
 pub fn check_equivalent(
-    name: &str,
+    model: PeerModel,
     specimen: &crate::specimen::Specimen,
     law: &dyn crate::law::BondLaw,
 ) -> Option<Result<(f64, String)>> {
@@ -188,8 +213,8 @@ pub fn check_equivalent(
     let timeout = Duration::from_secs(300);
     let LatticeBond { kn, ks, .. } = LatticeBond::of(law, &specimen.params);
     let bonds = specimen.bonds.len() as f64;
-    match name {
-        "lammps_bpm_rotational" => {
+    match model {
+        PeerModel::LammpsBpmRotational => {
             let peer = lammps_bpm()?;
             let input = dir.path().join("in.check");
             if let Err(e) =
@@ -218,7 +243,7 @@ pub fn check_equivalent(
                 }),
             )
         }
-        "yade_cohfrictmat" => {
+        PeerModel::YadeCohFrictMat => {
             let peer = yade()?;
             let script = dir.path().join("check.py");
             if let Err(e) = std::fs::write(&script, yade::timing_script(specimen, law, 10, 1e-7)) {
@@ -234,9 +259,7 @@ pub fn check_equivalent(
                 Ok((d, format!("YADE CohFrictMat built {b} bonds (rubberdem {bonds}), kn {ykn:.12e} (ours {kn:.12e}), ks {yks:.12e} (ours {ks:.12e})")))
             }))
         }
-        other => Some(Err(Error::Solver(format!(
-            "unknown peer equivalent `{other}`"
-        )))),
+        PeerModel::LammpsHarmonic | PeerModel::LammpsBpmSpringVolume => None,
     }
 }
 

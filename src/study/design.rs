@@ -6,8 +6,8 @@
 //! finite runs, then the same exact E* scaling).
 
 use super::{
-    finite, periodic_affine, theory_affine, theory_point, Point, Series, SeriesKind, StudyOptions,
-    Sweep,
+    finite, periodic_affine, theory_affine, theory_point, FigureId, Point, Series, SeriesKind,
+    StudyOptions, Sweep,
 };
 use crate::error::{Error, Result};
 use crate::experiment::TestParams;
@@ -169,7 +169,7 @@ pub fn fig11a_chart(opts: &StudyOptions) -> Result<Sweep> {
         .map(|k| 10f64.powf(2.0 * k as f64 / (n - 1) as f64))
         .collect();
     let mut sweep = Sweep::new(
-        "fig11a",
+        FigureId::Fig11a,
         "Fig. 11(a): design chart, nu along [100] vs kn/ks (any E*)",
         "kn/ks [-]",
         1.0,
@@ -199,7 +199,7 @@ pub fn fig11b_chart(_opts: &StudyOptions) -> Result<Sweep> {
     let start = Instant::now();
     let strains: Vec<f64> = (1..=15).map(|k| 0.01 * k as f64).collect();
     let mut sweep = Sweep::new(
-        "fig11b",
+        FigureId::Fig11b,
         "Fig. 11(b): design chart, secant E vs tensile strain for several E* (BCC, kn/ks 4.5)",
         "axial strain [%]",
         100.0,

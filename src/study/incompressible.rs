@@ -220,12 +220,12 @@ fn finite_cube(
 }
 
 pub fn study(options: &super::StudyOptions) -> Result<IncompressibleStudy> {
-    use super::{Check, Point, Series, SeriesKind, Sweep};
+    use super::{Check, FigureId, Point, Series, SeriesKind, Sweep};
     use crate::experiment::GripMode;
     let start = std::time::Instant::now();
     let e_target = 20e6;
     let mut sweep = Sweep::new(
-        "incompressible",
+        FigureId::Incompressible,
         "BCC at E = 20 MPa: Poisson's ratios by direction, pair springs alone vs with the volumetric term",
         "target nu along [100] [-]",
         1.0,
@@ -278,7 +278,7 @@ pub fn study(options: &super::StudyOptions) -> Result<IncompressibleStudy> {
             vol[k].clone(),
         ));
     }
-    sweep.checks.push(Check::new(
+    sweep.checks.push(Check::against(
         "incompressible: BCC volumetric_bond calibrated to nu 0 ... 0.499: target - smallest directional nu",
         worst_min.max(0.0),
         0.0,
@@ -308,7 +308,7 @@ pub fn study(options: &super::StudyOptions) -> Result<IncompressibleStudy> {
         let l = law::build(&c.law)?;
         let (stiff, _) = crate::physics::LatticeBond::of(l.as_ref(), &sp).lattice(&sp);
         let u = stiff.uniaxial_x()?;
-        sweep.checks.push(Check::new(
+        sweep.checks.push(Check::against(
             format!(
                 "incompressible: {} {} at nu {}: closed-form E of the calibrated law vs 20 MPa",
                 c.packing.name().to_uppercase(),
@@ -319,7 +319,7 @@ pub fn study(options: &super::StudyOptions) -> Result<IncompressibleStudy> {
             e_target,
             1e-8,
         ));
-        sweep.checks.push(Check::new(
+        sweep.checks.push(Check::against(
             format!(
                 "incompressible: {} {} at nu {}: Zener ratio of the periodic cell",
                 c.packing.name().to_uppercase(),
@@ -341,7 +341,7 @@ pub fn study(options: &super::StudyOptions) -> Result<IncompressibleStudy> {
             young_modulus_pa: Some(f.young_modulus_pa),
             ..nu_point(x, f.poisson_ratio)
         });
-        sweep.checks.push(Check::new(
+        sweep.checks.push(Check::against(
             format!(
                 "incompressible: finite 10 mm BCC cube (sliding grips) at calibrated nu {x}: nu by eq. 2 (tolerance 0.01 absolute)"
             ),

@@ -6,7 +6,7 @@
 //! cell), and the best the packing can do: the largest ν that holds in all
 //! directions at once.
 
-use super::{Check, Point, Series, SeriesKind, Sweep};
+use super::{Check, FigureId, Point, Series, SeriesKind, Sweep};
 use crate::error::Result;
 use crate::experiment::periodic::{self, check_lattice_stable};
 use crate::law::{self, LawParams};
@@ -70,7 +70,7 @@ pub fn study() -> Result<RubberLimit> {
         .map(|k| 10f64.powf(3.0 * k as f64 / 30.0))
         .collect();
     let mut sweep = Sweep::new(
-        "rubber",
+        FigureId::Rubber,
         "Can a bonded lattice be rubber? BCC's Poisson's ratios by direction vs kn/ks",
         "kn/ks [-]",
         1.0,
@@ -139,7 +139,7 @@ pub fn study() -> Result<RubberLimit> {
         ]
         .into_iter()
         .fold(0.0, f64::max);
-        sweep.checks.push(Check::new(
+        sweep.checks.push(Check::against(
             format!(
                 "rubber: {} kn/ks {x}: periodic cell = theory for nu [110], [111], Zener, K/G",
                 packing.name().to_uppercase()

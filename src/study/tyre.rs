@@ -14,7 +14,7 @@
 //! unbalances every particle; an incremental update only changes the slope.
 
 use super::reference::{self, Table2Row};
-use super::{Check, Point, Series, SeriesKind, StudyOptions, Sweep};
+use super::{Check, FigureId, Point, Series, SeriesKind, StudyOptions, Sweep};
 use crate::error::Result;
 use crate::experiment::uniaxial;
 use crate::experiment::{GripMode, TestParams};
@@ -261,7 +261,7 @@ pub fn fig10_tyre(opts: &StudyOptions, progress: &dyn Progress) -> Result<TyreSt
         .map(|&(e, sig, _)| stress_point(e, sig, None))
         .collect();
     let mut sweep = Sweep::new(
-        "fig10",
+        FigureId::Fig10,
         "Fig. 10 and Table 2: the tyre-shred tensile curve with E* switched during loading",
         "axial strain [%]",
         100.0,
@@ -367,7 +367,7 @@ pub fn fig10_tyre(opts: &StudyOptions, progress: &dyn Progress) -> Result<TyreSt
         sig(table[0].estar_pa)?,
         sig(table[table.len() - 1].estar_pa)?,
     );
-    sweep.checks.push(Check::new(
+    sweep.checks.push(Check::against(
         "fig10: stress at E* 11 MPa / stress at E* 33 MPa = 11/33 (configuration independent of E*)",
         lo / hi,
         table[table.len() - 1].estar_pa / table[0].estar_pa,

@@ -6,7 +6,9 @@
 //! an established code) the peers. Every check compares with an independent
 //! value: a conservation law, a symmetry, a finite difference, a closed form.
 
+mod dynamics;
 mod gates;
+mod loops;
 mod network;
 
 use crate::experiment::{periodic, uniaxial, GripMode, TestParams};
@@ -15,19 +17,12 @@ use crate::physics::LatticeBond;
 use crate::solver::dynamics::{DampingKind, DynamicsOptions, Explicit};
 use crate::solver::{SolverMethod, SolverOptions, State, System};
 use crate::specimen::{Bond, Packing, ParticleId, Specimen, SpecimenParams};
+use dynamics::*;
+use loops::*;
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
 
-/// One check: its measured value against its tolerance.
-#[derive(Debug, Clone, Serialize)]
-pub struct Check {
-    pub name: String,
-    pub passed: bool,
-    pub value: f64,
-    pub tolerance: f64,
-    /// What was measured, or why the check was skipped.
-    pub note: String,
-}
+pub use crate::verdict::Check;
 
 /// The outcome of the suite for one law.
 #[derive(Debug, Clone, Serialize)]
@@ -148,23 +143,11 @@ impl Case {
 }
 
 fn check(name: &str, value: f64, tolerance: f64, note: impl Into<String>) -> Check {
-    Check {
-        name: name.into(),
-        passed: value.is_finite() && value <= tolerance,
-        value,
-        tolerance,
-        note: note.into(),
-    }
+    Check::measured(name, value, tolerance, note)
 }
 
 fn skipped(name: &str, note: impl Into<String>) -> Check {
-    Check {
-        name: name.into(),
-        passed: true,
-        value: 0.0,
-        tolerance: 0.0,
-        note: format!("skipped: {}", note.into()),
-    }
+    Check::skipped(name, note)
 }
 
 /// Unknowns scaled so that translations (in units of R) and rotations (rad)
@@ -230,90 +213,6 @@ fn objectivity(law: &dyn BondLaw, g: &mut Lcg, cases: usize) -> Check {
         worst = worst.max(r.force_i().norm() / (1e-2 * kn * c.r0.norm()));
     }
     check("objectivity", worst, 1e-9, "rotations up to 90° about random axes: rotated forces and torques, unchanged magnitudes; rigid motion from the reference gives no force")
-}
-
-/// Work of the bond forces around a closed loop: each translation a closed
-/// curve, each particle rotating back and forth about its own fixed axis.
-/// The midpoint rule on a smooth periodic integrand is spectrally accurate.
-/// A random closed loop in the 12 degrees of freedom of a bonded pair.
-struct LoopPath {
-    c: Case,
-    a: [Vector3<f64>; 4],
-    u: [Vector3<f64>; 2],
-    th: [f64; 2],
-}
-
-impl LoopPath {
-    fn random(c: Case, g: &mut Lcg) -> Self {
-        let a = [0; 4].map(|_| g.vec(0.03 * R));
-        let u = [0; 2].map(|_| g.vec(1.0).normalize());
-        let th = [0; 2].map(|_| 0.05 * g.next());
-        LoopPath { c, a, u, th }
-    }
-
-    /// The work of the bond's forces on each of `n` segments of the loop,
-    /// by the midpoint rule with the path's exact velocity. For a smooth
-    /// periodic integrand their sum converges faster than any power of
-    /// 1/n; across a kink of the law (bilinear, yield) only as 1/n².
-    fn increments(&self, law: &dyn BondLaw, n: usize) -> Vec<f64> {
-        let ([ai, bi, aj, bj], [ui, uj], [thi, thj]) = (self.a, self.u, self.th);
-        let c = &self.c;
-        let tau = 2.0 * std::f64::consts::PI;
-        let mut out = Vec::with_capacity(n);
-        for k in 0..n {
-            let t = tau * (k as f64 + 0.5) / n as f64;
-            let m = Case {
-                r0: c.r0,
-                xi: c.xi + ai * t.sin() + bi * (1.0 - t.cos()),
-                xj: c.xj + aj * (2.0 * t).sin() + bj * (1.0 - t.cos()),
-                qi: UnitQuaternion::from_scaled_axis(ui * thi * t.sin()) * c.qi,
-                qj: UnitQuaternion::from_scaled_axis(uj * thj * (t.sin() + 0.5 * (2.0 * t).sin()))
-                    * c.qj,
-            };
-            let r = m.response(law, false);
-            let vi = (ai * t.cos() + bi * t.sin()) * tau;
-            let vj = (aj * 2.0 * (2.0 * t).cos() + bj * t.sin()) * tau;
-            let wi = ui * thi * t.cos() * tau;
-            let wj = uj * thj * (t.cos() + (2.0 * t).cos()) * tau;
-            let dw = (r.force_i().dot(&vi)
-                + r.torque_i().dot(&wi)
-                + r.force_j().dot(&vj)
-                + r.torque_j().dot(&wj))
-                / n as f64;
-            out.push(dw);
-        }
-        out
-    }
-}
-
-/// Segments of the loop quadrature.
-const LOOP_SEGMENTS: usize = 8000;
-
-/// The work of the law's forces around `path`, relative to Σ|increments|,
-/// beyond what the quadrature can explain, and that bound.
-///
-/// A smooth law's midpoint sum is exact to round-off. At a kink of the law
-/// (bilinear, yield: the integrand's slope jumps by J within a segment of
-/// length h) the midpoint rule errs by at most J h²/8, and the kink's part
-/// of the increments' second differences sums to J h² over the ≤ 3
-/// segments it touches. That part is the second difference less the mean
-/// of those 3 segments away on either side (the smooth trend; for a smooth
-/// integrand the remainder is ~h⁴ per segment, ~1e-11 in all at 8,000), so
-/// Σ|Δ²_k − ½(Δ²_{k−3} + Δ²_{k+3})|/8 bounds every kink's error (counting
-/// each about twice) and is negligible for a smooth law.
-fn loop_defect(law: &dyn BondLaw, path: &LoopPath) -> (f64, f64, f64) {
-    let dw = path.increments(law, LOOP_SEGMENTS);
-    let n = dw.len() as isize;
-    let at = |k: isize| dw[k.rem_euclid(n) as usize];
-    let scale = dw.iter().map(|w| w.abs()).sum::<f64>().max(1e-300);
-    let work = dw.iter().sum::<f64>() / scale;
-    let d2 = |k: isize| at(k + 1) - 2.0 * at(k) + at(k - 1);
-    let bound = (0..n)
-        .map(|k| (d2(k) - 0.5 * (d2(k - 3) + d2(k + 3))).abs())
-        .sum::<f64>()
-        / 8.0
-        / scale;
-    ((work.abs() - bound).max(0.0) * work.signum(), bound, work)
 }
 
 fn energy(law: &dyn BondLaw, g: &mut Lcg, cases: usize) -> Vec<Check> {
@@ -461,159 +360,6 @@ fn patch(law: &dyn BondLaw) -> Check {
     check("patch", worst, 1e-8, format!("{note}periodic SC, BCC, FCC stiffness vs the Cauchy–Born closed form from the law's small-strain kn, ks (and star term)"))
 }
 
-fn pair() -> Specimen {
-    let r0 = Vector3::new(2.0 * R, 0.0, 0.0);
-    Specimen {
-        params: SpecimenParams::default(),
-        positions: vec![Vector3::zeros(), r0],
-        bonds: vec![Bond::new(ParticleId(0), ParticleId(1), r0)],
-        periodic: None,
-    }
-}
-
-fn period(signal: &[f64], dt: f64) -> f64 {
-    let mean = signal.iter().sum::<f64>() / signal.len() as f64;
-    let cr: Vec<f64> = signal
-        .windows(2)
-        .enumerate()
-        .filter(|(_, w)| w[0] < mean && w[1] >= mean)
-        .map(|(k, w)| (k as f64 + (mean - w[0]) / (w[1] - w[0])) * dt)
-        .collect();
-    if cr.len() < 2 {
-        return f64::NAN;
-    }
-    (cr[cr.len() - 1] - cr[0]) / (cr.len() - 1) as f64
-}
-
-/// The stiffness the pair's relative motion along `axis` (0: normal, x;
-/// 1: shear, y) sees at relative displacements ±a/2 and ±3a/2 (order
-/// −3a/2, −a/2, a/2, 3a/2), with the
-/// history the oscillation starts from committed: the tangent's diagonal
-/// entry of particle 1 (the shear entry includes the rotations' coupling
-/// only through the reference, so it is compared as a ratio).
-fn pair_stiffness(sys: &System, axis: usize, a: f64) -> [f64; 4] {
-    [-1.5, -0.5, 0.5, 1.5].map(|f| {
-        let mut st = State::reference(2);
-        st.u[1][axis] = 0.5 * f * a;
-        st.u[0][axis] = -0.5 * f * a;
-        sys.dense_tangent(&st, true)[(6 + axis, 6 + axis)]
-    })
-}
-
-fn dynamics(law: &dyn BondLaw) -> Vec<Check> {
-    let s = pair();
-    let mut sys = System::new(&s, law);
-    let (_, ks) = law.small_strain_stiffness(&sys.physics[0]);
-    // The pair's normal stiffness, star term included (a pair's stars are
-    // its one bond): the x–x entry of the reference tangent.
-    let virgin = sys.dense_tangent(&State::reference(2), true);
-    let (kn, ky) = (virgin[(6, 6)], virgin[(7, 7)]);
-    let opts = DynamicsOptions {
-        damping: DampingKind::None,
-        ..DynamicsOptions::default()
-    };
-    let mut ex = match Explicit::new(&sys, vec![false; 12], &opts) {
-        Ok(e) => e,
-        Err(e) => {
-            return vec![check(
-                "dynamics_periods",
-                f64::INFINITY,
-                1e-4,
-                e.to_string(),
-            )]
-        }
-    };
-    let m = ex.mass;
-    let (wn, ws) = ((2.0 * kn / m).sqrt(), (7.0 * ks / m).sqrt());
-    let dt = 2.0 * std::f64::consts::PI / wn.max(ws) / 4000.0;
-    // Small amplitude: the check is of the small-strain stiffness.
-    let a = 1e-6 * 2.0 * R;
-    let history = sys.history.clone();
-    // Per axis: (relative period error or None if the stiffness varies
-    // over the oscillation, its variation, the largest energy gain or
-    // None if the law gives no energy there).
-    let mut run = |axis: usize, w_lin: f64, k_ref: f64| -> (Option<f64>, f64, Option<f64>) {
-        sys.history.clone_from(&history);
-        ex = Explicit::new(&sys, vec![false; 12], &opts).expect("built above");
-        ex.set_time_step_unchecked(dt);
-        let mut state = State::reference(2);
-        state.u[1][axis] = a;
-        state.u[0][axis] = -a;
-        // What the oscillation sees: the history its start commits (a
-        // Mullins bond is then on its softer curve), over one step's time.
-        sys.commit(&state);
-        sys.step_duration_s = dt;
-        let k = pair_stiffness(&sys, axis, a);
-        sys.step_duration_s = 0.0;
-        // The oscillation spans ±2a. With the stiffness on each side taken
-        // at its middle (the mean of the samples at a/2 and 3a/2) the period
-        // is π/ω₊ + π/ω₋ exactly for a stiffness constant on each side
-        // (linear, bilinear, a rate law over one step) and to second order
-        // in its variation otherwise: a variation up to 1e-3 leaves ~1e-6.
-        let variation = ((k[1] - k[0]).abs().max((k[3] - k[2]).abs())) / k_ref.abs();
-        let predicted = (variation <= 1e-3).then(|| {
-            let w = |kk: f64| w_lin * (kk / k_ref).sqrt();
-            let (minus, plus) = (0.5 * (k[0] + k[1]), 0.5 * (k[2] + k[3]));
-            std::f64::consts::PI / w(minus) + std::f64::consts::PI / w(plus)
-        });
-        let e0 = sys.energy(&state);
-        let (mut sig, mut gain) = (Vec::new(), Some(0.0f64));
-        for step in 0..100_000 {
-            ex.step(&mut sys, &mut state);
-            let rot = state.q[0].scaled_axis().z + state.q[1].scaled_axis().z;
-            sig.push(if axis == 0 {
-                state.u[1].x - state.u[0].x
-            } else {
-                state.u[1].y - state.u[0].y - 0.5 * rot * 2.0 * R
-            });
-            if step % 1000 == 999 {
-                gain = match (gain, e0, sys.energy(&state)) {
-                    (Some(g), Some(e0), Some(e)) => {
-                        Some(g.max((e + ex.kinetic_energy() - e0) / e0))
-                    }
-                    _ => None,
-                };
-            }
-        }
-        let measured = period(&sig, dt);
-        (
-            predicted.map(|t| (measured / t - 1.0).abs()),
-            variation,
-            gain,
-        )
-    };
-    let (pn, vn, gn) = run(0, wn, kn);
-    let (ps, vs, gs) = run(1, ws, ky);
-    let periods = match (pn, ps) {
-        (Some(en), Some(es)) => check(
-            "dynamics_periods",
-            en.max(es),
-            1e-4,
-            "normal and shear periods of a bonded pair vs π/ω₊ + π/ω₋, ω = √(2kn/m) and √(7ks/m) scaled by the tangent on each side",
-        ),
-        _ => skipped(
-            "dynamics_periods",
-            format!(
-                "the pair's stiffness varies over its oscillation (by {:.1e} normal, {:.1e} shear, relative; a history- or amplitude-dependent law): no one period to compare",
-                vn, vs
-            ),
-        ),
-    };
-    let energy = match (gn, gs) {
-        (Some(gn), Some(gs)) => check(
-            "dynamics_energy",
-            gn.max(gs),
-            1e-6,
-            "largest energy gain over 1e5 undamped steps, relative",
-        ),
-        _ => skipped(
-            "dynamics_energy",
-            "the law gives no energy on this path (below its history): nothing to conserve",
-        ),
-    };
-    vec![periods, energy]
-}
-
 /// Explicit dynamics against statics on the 3 mm BCC cube at 0.5 %.
 pub fn solver_agreement(law: &dyn BondLaw) -> Check {
     let s = match Specimen::build(&SpecimenParams {
@@ -675,7 +421,7 @@ pub fn solver_agreement(law: &dyn BondLaw) -> Check {
 /// Builds the law's declared equivalents in the installed peers. (The E
 /// and ν crosscheck of a whole specimen is the crosscheck harness's job.)
 fn peers(law: &dyn BondLaw) -> Vec<Check> {
-    let eq = law.peer_equivalents();
+    let eq = crate::law::PeerModel::of(law);
     if eq.is_empty() {
         return vec![skipped(
             "peers",
@@ -732,10 +478,17 @@ fn peers(law: &dyn BondLaw) -> Vec<Check> {
         }
         Err(e) => out.push(check("crosscheck", f64::INFINITY, 0.01, e.to_string())),
     }
-    for name in eq {
-        let cname = format!("peer_{name}");
-        out.push(match crate::peers::check_equivalent(name, &spec, law) {
-            None => skipped(&cname, "peer not installed (see .ci/run)"),
+    for model in eq {
+        let cname = format!("peer_{}", model.id());
+        out.push(match crate::peers::check_equivalent(model, &spec, law) {
+            None if crate::peers::installed(model).is_none() => skipped(
+                &cname,
+                format!("not installed: {}", crate::peers::install_hint(model)),
+            ),
+            None => skipped(
+                &cname,
+                "no bond-level check for this model: the crosscheck rows above compare its E and ν",
+            ),
             Some(Ok((v, note))) => check(&cname, v, 1e-12, note),
             Some(Err(e)) => check(&cname, f64::INFINITY, 1e-12, e.to_string()),
         });
@@ -818,14 +571,15 @@ pub fn validate_law_observed(
         } else {
             add(
                 Check {
-                    name: name.into(),
+                    // Not run is not passed: the verdict stays "failed".
                     passed: false,
-                    value: 0.0,
-                    tolerance: 0.0,
-                    note: format!(
-                        "not run: the engine cannot test a law whose per-bond checks fail ({})",
-                        gate.join("; ")
-                    ),
+                    ..Check::skipped(
+                        name,
+                        format!(
+                            "not run: the engine cannot test a law whose per-bond checks fail ({})",
+                            gate.join("; ")
+                        ),
+                    )
                 },
                 &mut checks,
             );
