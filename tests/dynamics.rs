@@ -264,17 +264,26 @@ fn explicit_and_static_agree() {
                         .unwrap()
                         .result
                         .summary;
-                    let b = uniaxial::run(&s, law.as_ref(), &t, &explicit(fast()))
-                        .unwrap()
-                        .result
-                        .summary;
-                    let de = (a.young_modulus_pa - b.young_modulus_pa).abs() / a.young_modulus_pa;
-                    let dn =
-                        (a.poisson_ratio - b.poisson_ratio).abs() / a.poisson_ratio.abs().max(1e-3);
-                    assert!(
-                        de < 5e-3 && dn < 5e-3,
-                        "{packing} {ratio} {strain} {grips:?}: dE {de:e}, dnu {dn:e}"
-                    );
+                    // The default (FIRE) and the paper's local damping.
+                    let local = DynamicsOptions {
+                        damping: DampingKind::Local,
+                        ..fast()
+                    };
+                    for dynamics in [fast(), local] {
+                        let b = uniaxial::run(&s, law.as_ref(), &t, &explicit(dynamics.clone()))
+                            .unwrap()
+                            .result
+                            .summary;
+                        let de =
+                            (a.young_modulus_pa - b.young_modulus_pa).abs() / a.young_modulus_pa;
+                        let dn = (a.poisson_ratio - b.poisson_ratio).abs()
+                            / a.poisson_ratio.abs().max(1e-3);
+                        assert!(
+                            de < 5e-3 && dn < 5e-3,
+                            "{packing} {ratio} {strain} {grips:?} {:?}: dE {de:e}, dnu {dn:e}",
+                            dynamics.damping
+                        );
+                    }
                 }
             }
         }
@@ -300,7 +309,12 @@ fn rate_and_damping_do_not_change_the_quasi_static_answer() {
         ..fast()
     };
     let less_damped = DynamicsOptions {
+        damping: DampingKind::Local,
         local_damping: 0.5,
+        ..fast()
+    };
+    let paper = DynamicsOptions {
+        damping: DampingKind::Local,
         ..fast()
     };
     let viscous = DynamicsOptions {
@@ -313,7 +327,7 @@ fn rate_and_damping_do_not_change_the_quasi_static_answer() {
         bond_damping: 0.5,
         ..fast()
     };
-    for opts in [slower, less_damped, viscous, dashpots] {
+    for opts in [slower, less_damped, paper, viscous, dashpots] {
         let r = uniaxial::run(&s, law.as_ref(), &t, &explicit(opts.clone()))
             .unwrap()
             .result
@@ -438,4 +452,82 @@ fn static_clock_gives_the_rate_effect_of_the_lattice() {
         "{} vs {want}",
         fast / slow
     );
+}
+
+/// The default explicit protocol on the paper's own 10 mm cube (5,488 BCC
+/// spheres; FCC and HCP at R = 0.3 mm too): the static solver's E and ν
+/// to 0.5 %, in tension with clamped grips and compression with sliding
+/// ones, and in a few thousand steps (the paper's protocol, local damping
+/// with grips at 1 mm/s, did not finish in 47 minutes).
+#[test]
+fn the_default_explicit_protocol_reaches_the_static_equilibrium_of_the_papers_cube() {
+    let law = law();
+    for packing in [Packing::Bcc, Packing::Fcc, Packing::Hcp] {
+        let s = Specimen::build(&SpecimenParams {
+            packing,
+            ..SpecimenParams::default()
+        })
+        .unwrap();
+        for (strain, grips) in [(0.01, GripMode::Clamped), (-0.01, GripMode::Sliding)] {
+            let t = TestParams {
+                measurement_sphere_diameter_m: 6e-3,
+                ..small_test(strain, grips)
+            };
+            let a = uniaxial::run(&s, law.as_ref(), &t, &SolverOptions::default()).unwrap();
+            let b =
+                uniaxial::run(&s, law.as_ref(), &t, &explicit(DynamicsOptions::default())).unwrap();
+            let (a, steps) = (a.result.summary, b.result.explicit_steps.unwrap());
+            let b = b.result.summary;
+            let de = (a.young_modulus_pa - b.young_modulus_pa).abs() / a.young_modulus_pa;
+            let dn = (a.poisson_ratio - b.poisson_ratio).abs() / a.poisson_ratio.abs();
+            assert!(
+                de < 5e-3 && dn < 5e-3,
+                "{packing} {strain}: dE {de:e}, dnu {dn:e}"
+            );
+            assert!(steps < 20_000, "{packing} {strain}: {steps} steps");
+        }
+    }
+}
+
+/// FIRE is a minimiser: a law with history is refused it by name, and the
+/// default then uses the paper's local damping (its load path matters).
+#[test]
+fn fire_is_refused_for_a_law_with_history_and_auto_falls_back_to_local_damping() {
+    let s = Specimen::build(&SpecimenParams {
+        length_m: 3e-3,
+        width_m: 3e-3,
+        ..SpecimenParams::default()
+    })
+    .unwrap();
+    let mut lp = LawParams {
+        name: "mullins_bond".into(),
+        ..LawParams::default()
+    };
+    lp.parameters.insert("damage".into(), 0.3);
+    let law = law::build(&lp).unwrap();
+    let sys = System::new(&s, law.as_ref());
+    let fire = DynamicsOptions {
+        damping: DampingKind::Fire,
+        ..DynamicsOptions::default()
+    };
+    let Err(e) = Explicit::new(&sys, vec![false; 6 * s.len()], &fire) else {
+        panic!("FIRE accepted for a law with history");
+    };
+    assert!(e.to_string().contains("solver.dynamics.damping"), "{e}");
+    assert_eq!(e.exit_code(), 2);
+    let t = small_test(0.005, GripMode::Clamped);
+    let a = uniaxial::run(&s, law.as_ref(), &t, &SolverOptions::default())
+        .unwrap()
+        .result
+        .summary;
+    let slow = DynamicsOptions {
+        grip_velocity_m_per_s: 0.01,
+        ..DynamicsOptions::default()
+    };
+    let b = uniaxial::run(&s, law.as_ref(), &t, &explicit(slow))
+        .unwrap()
+        .result
+        .summary;
+    let de = (a.young_modulus_pa - b.young_modulus_pa).abs() / a.young_modulus_pa;
+    assert!(de < 5e-3, "dE {de:e}");
 }

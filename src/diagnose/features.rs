@@ -208,7 +208,7 @@ pub fn measure(data: &Dataset, noise_pa: f64, lateral_noise: f64) -> Features {
         // closed along the strain axis: ∮ σ dε by trapezoids.
         for w in bs.windows(2) {
             let (l, u) = (&w[0], &w[1]);
-            if !(l.loading && !u.loading) || u.rows.len() < 3 {
+            if !l.loading || u.loading || u.rows.len() < 3 {
                 continue;
             }
             let path: Vec<&Row> = l.rows.iter().chain(u.rows.iter()).copied().collect();

@@ -5,7 +5,7 @@ use super::measure::{Measurement, Probes};
 use super::{GripMode, TestParams};
 use crate::error::{Error, Result};
 use crate::law::BondLaw;
-use crate::solver::dynamics::Explicit;
+use crate::solver::dynamics::{DampingKind, Explicit};
 use crate::solver::statics::{SolveStats, StaticSolver};
 use crate::solver::{SolverMethod, SolverOptions, State, System};
 use crate::specimen::Specimen;
@@ -132,6 +132,30 @@ fn move_grips(
     dstrain: f64,
 ) -> Result<usize> {
     let start = dynamic.steps;
+    if dynamic.options().damping == DampingKind::Fire {
+        // A minimiser needs no load path: the grips jump to the load step
+        // and every free particle moves with the affine field, the best
+        // first guess of a nearly homogeneous specimen; FIRE relaxes the
+        // rest. (Only for laws without history: `Explicit::new` refuses
+        // FIRE otherwise.)
+        let x = |p: usize| system.specimen.positions[p].x;
+        let mid = 0.5
+            * (probes.left_grip.iter().map(|&p| x(p)).sum::<f64>() / probes.left_grip.len() as f64
+                + probes.right_grip.iter().map(|&p| x(p)).sum::<f64>()
+                    / probes.right_grip.len() as f64);
+        let mut grip = vec![0i8; state.u.len()];
+        probes.left_grip.iter().for_each(|&p| grip[p] = -1);
+        probes.right_grip.iter().for_each(|&p| grip[p] = 1);
+        let half = 0.5 * dstrain * probes.grip_length0;
+        for (p, u) in state.u.iter_mut().enumerate() {
+            u.x += match grip[p] {
+                0 => dstrain * (x(p) - mid),
+                s => f64::from(s) * half,
+            };
+        }
+        dynamic.relax(system, state)?;
+        return Ok(dynamic.steps - start);
+    }
     let dt = dynamic.dt;
     let speed = dynamic.options().grip_velocity_m_per_s;
     let pause = 100.0 * dynamic.tolerance();

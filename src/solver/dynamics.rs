@@ -14,9 +14,14 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum DampingKind {
-    /// PFC's local non-viscous damping: each force and torque component is
-    /// reduced by α |F| sign(v).
+    /// The quasi-static default: FIRE for a law without history (the same
+    /// equilibrium as the static solver in hundreds of steps), PFC's local
+    /// damping for a law with one (its load path matters).
     #[default]
+    Auto,
+    /// PFC's local non-viscous damping: each force and torque component is
+    /// reduced by α |F| sign(v). With the grips at 1 mm/s and the ratio
+    /// 1e-6 (the defaults) this is the paper's literal protocol.
     Local,
     /// Global viscous damping F − 2 ζ ω_max m v: ζ is the fraction of
     /// critical damping of the stiffest mode (ω_max from the time-step bound).
@@ -27,6 +32,34 @@ pub enum DampingKind {
     Bond,
     /// No damping (energy-conserving).
     None,
+    /// FIRE (Bitzek et al. 2006, LAMMPS's `min_style fire`): undamped
+    /// steps whose velocities are turned towards the forces, v ← (1 − α) v
+    /// plus α |v| F/|F| (translations and rotations each), with α decaying
+    /// while the power F·v stays positive and the velocities zeroed (α
+    /// reset, step halved) when it turns negative. A minimiser, not a
+    /// physical damping: relaxation in O(√κ) steps instead of local
+    /// damping's O(κ). For laws without history only (the path it takes
+    /// is not a load path); the grips then move to each load step at once,
+    /// with the free particles displaced affinely.
+    Fire,
+}
+
+/// FIRE's constants (Bitzek et al. 2006, Table 1): steps of positive power
+/// before the step may grow, step growth and cut, α at a restart and its
+/// decay. The step never exceeds the damped-free safe step (our dt is
+/// already the stability limit × safety factor, where FIRE's dt_max is).
+const FIRE_N_MIN: usize = 5;
+const FIRE_F_INC: f64 = 1.1;
+const FIRE_F_DEC: f64 = 0.5;
+const FIRE_ALPHA_START: f64 = 0.1;
+const FIRE_F_ALPHA: f64 = 0.99;
+
+/// FIRE's running state.
+#[derive(Debug, Clone, Copy)]
+struct FireState {
+    alpha: f64,
+    positive_steps: usize,
+    dt_max: f64,
 }
 
 /// Options of the explicit solver (the `[dynamics]` section).
@@ -62,7 +95,7 @@ pub struct DynamicsOptions {
 impl Default for DynamicsOptions {
     fn default() -> Self {
         DynamicsOptions {
-            damping: DampingKind::Local,
+            damping: DampingKind::Auto,
             local_damping: 0.7,
             viscous_damping: 0.1,
             bond_damping: 0.3,
@@ -161,6 +194,7 @@ pub struct Explicit {
     round_off: f64,
     /// Largest eigenvalue bound of M⁻¹K (Gershgorin) [1/s²].
     lambda_max: f64,
+    fire: FireState,
 }
 
 /// Upper bound of the largest eigenvalue of M⁻¹K over the bonds' reference
@@ -271,6 +305,15 @@ impl Explicit {
     /// critical one.
     pub fn new(system: &System, fixed: Vec<bool>, options: &DynamicsOptions) -> Result<Self> {
         options.validate()?;
+        let mut resolved = options.clone();
+        if resolved.damping == DampingKind::Auto {
+            resolved.damping = if system.law.state_len() > 0 {
+                DampingKind::Local
+            } else {
+                DampingKind::Fire
+            };
+        }
+        let options = &resolved;
         let n = system.specimen.len();
         let mass = system.specimen.particle_mass() * options.density_scaling;
         let r = system.specimen.radius();
@@ -286,8 +329,18 @@ impl Explicit {
         let gamma_max = match options.damping {
             DampingKind::Viscous => 2.0 * options.viscous_damping * lambda_max.sqrt(),
             DampingKind::Bond => dashpot_bound(system, mass, inertia, options.bond_damping),
-            DampingKind::Local | DampingKind::None => 0.0,
+            DampingKind::Local | DampingKind::None | DampingKind::Fire | DampingKind::Auto => 0.0,
         };
+        if options.damping == DampingKind::Fire && system.law.state_len() > 0 {
+            return Err(Error::invalid(
+                "solver.dynamics.damping",
+                "fire",
+                &format!(
+                    "local, viscous, bond or none for law `{}`, which keeps a history: FIRE is a minimiser, and the path it takes is not a load path",
+                    system.law.name()
+                ),
+            ));
+        }
         let dt_critical = if gamma_max > 0.0 {
             ((4.0 * lambda_max + gamma_max * gamma_max).sqrt() - gamma_max) / lambda_max
         } else {
@@ -326,6 +379,11 @@ impl Explicit {
             ratio: f64::INFINITY,
             round_off: 0.0,
             lambda_max,
+            fire: FireState {
+                alpha: FIRE_ALPHA_START,
+                positive_steps: 0,
+                dt_max: dt,
+            },
         })
     }
 
@@ -385,7 +443,77 @@ impl Explicit {
             DampingKind::Viscous => {
                 f - 2.0 * self.options.viscous_damping * self.lambda_max.sqrt() * m * v
             }
-            DampingKind::Bond | DampingKind::None => *f,
+            DampingKind::Bond | DampingKind::None | DampingKind::Fire | DampingKind::Auto => *f,
+        }
+    }
+
+    /// FIRE's velocity update after a full step: the power P = F·v + T·ω
+    /// over the free degrees of freedom (a sequential sum in particle
+    /// order: the same bits for any thread count), then the mixing or the
+    /// restart, and the step's growth or cut.
+    fn fire_update(&mut self) {
+        let free = |this: &Self, p: usize, a: usize| !this.fixed[6 * p + a];
+        let (mut power, mut v2, mut f2, mut w2, mut t2) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for p in 0..self.v.len() {
+            let (f, t) = &self.loads[p];
+            for a in 0..3 {
+                if free(self, p, a) {
+                    power += f[a] * self.v[p][a];
+                    v2 += self.v[p][a] * self.v[p][a];
+                    f2 += f[a] * f[a];
+                }
+                if free(self, p, 3 + a) {
+                    power += t[a] * self.w[p][a];
+                    w2 += self.w[p][a] * self.w[p][a];
+                    t2 += t[a] * t[a];
+                }
+            }
+        }
+        let s = &mut self.fire;
+        if power > 0.0 {
+            let alpha = s.alpha;
+            let (cv, cw) = (
+                if f2 > 0.0 {
+                    alpha * (v2 / f2).sqrt()
+                } else {
+                    0.0
+                },
+                if t2 > 0.0 {
+                    alpha * (w2 / t2).sqrt()
+                } else {
+                    0.0
+                },
+            );
+            for p in 0..self.v.len() {
+                let (f, t) = self.loads[p];
+                for a in 0..3 {
+                    if !self.fixed[6 * p + a] {
+                        self.v[p][a] = (1.0 - alpha) * self.v[p][a] + cv * f[a];
+                    }
+                    if !self.fixed[6 * p + 3 + a] {
+                        self.w[p][a] = (1.0 - alpha) * self.w[p][a] + cw * t[a];
+                    }
+                }
+            }
+            s.positive_steps += 1;
+            if s.positive_steps > FIRE_N_MIN {
+                self.dt = (self.dt * FIRE_F_INC).min(s.dt_max);
+                s.alpha *= FIRE_F_ALPHA;
+            }
+        } else {
+            for p in 0..self.v.len() {
+                for a in 0..3 {
+                    if !self.fixed[6 * p + a] {
+                        self.v[p][a] = 0.0;
+                    }
+                    if !self.fixed[6 * p + 3 + a] {
+                        self.w[p][a] = 0.0;
+                    }
+                }
+            }
+            self.dt *= FIRE_F_DEC;
+            s.alpha = FIRE_ALPHA_START;
+            s.positive_steps = 0;
         }
     }
 
@@ -456,6 +584,9 @@ impl Explicit {
         half_kick(self, &mut v, &mut w);
         self.v = v;
         self.w = w;
+        if self.options.damping == DampingKind::Fire {
+            self.fire_update();
+        }
         if history {
             system.commit(state);
         }
