@@ -20,6 +20,7 @@ pub mod report;
 pub mod specimen;
 pub mod study;
 pub mod summary;
+pub mod sweep;
 pub mod theory;
 pub mod validate;
 pub mod verdict;

@@ -163,3 +163,86 @@ pub fn run_observed(
         })
     })
 }
+
+/// The run's summary as `rubberdem run` prints it: specimen, law, the
+/// infinite lattice, the closed form, the finite specimen and the solver.
+impl std::fmt::Display for RunSummary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mpa = |v: f64| format!("{:.4} MPa", 1e-6 * v);
+        let (exp, s) = (&self.inputs, self);
+        let sp = &exp.specimen;
+        writeln!(
+                f,
+            "specimen: {} {:.4} x {:.4} x {:.4} m, R = {:.3e} m, overlap {:.2} %: {} particles, {} bonds, coordination {:.3}",
+            sp.packing,
+            sp.length_m,
+            sp.width_m,
+            sp.width_m,
+            sp.radius_m,
+            100.0 * sp.overlap,
+            s.particles,
+            s.bonds,
+            s.coordination
+        )?;
+        writeln!(
+            f,
+            "law: {}, E* = {}, kn/ks = {} -> kn = {:.4e} N/m, ks = {:.4e} N/m",
+            exp.law.name,
+            mpa(exp.law.estar_pa),
+            exp.law.kn_over_ks,
+            s.kn_n_per_m,
+            s.ks_n_per_m
+        )?;
+        writeln!(
+            f,
+            "infinite lattice (periodic): E = {}, nu = {:.4} (y {:.4}, z {:.4})",
+            mpa(s.periodic.young_modulus_pa),
+            s.periodic.poisson_ratio,
+            s.periodic.poisson_ratio_y,
+            s.periodic.poisson_ratio_z
+        )?;
+        if let Some(c) = &s.closed_form {
+            writeln!(
+                f,
+                "closed form [100]:           E = {}, nu = {:.4}",
+                mpa(c.young_modulus_pa),
+                c.poisson_ratio
+            )?;
+        }
+        let m = &s.measurements;
+        writeln!(
+                f,
+            "finite specimen, {:?} grips, strain {:+.3} %: E = {}, nu (eq. 2) = {:.4} (y {:.4}, z {:.4})",
+            exp.test.grips,
+            100.0 * exp.test.strain,
+            mpa(m.young_modulus_pa),
+            m.poisson_ratio,
+            m.poisson_ratio_y,
+            m.poisson_ratio_z
+        )?;
+        writeln!(
+                f,
+            "  other conventions: E from grip force / D0^2 = {}, / occupied area = {}, E from sphere strain = {}, nu from sphere strain = {:.4}",
+            mpa(m.young_modulus_grip_pa),
+            mpa(m.young_modulus_grip_occupied_pa),
+            mpa(m.young_modulus_sphere_strain_pa),
+            0.5 * (m.poisson_ratio_sphere_y + m.poisson_ratio_sphere_z)
+        )?;
+        // A run always has its target point (the path is never empty).
+        let Some(last) = s.specimen.path.last() else {
+            return Ok(());
+        };
+        match (s.specimen.time_step_s, s.specimen.critical_time_step_s, s.specimen.explicit_steps) {
+            (Some(dt), Some(dc), Some(n)) => writeln!(
+                f,
+                "solver: explicit, dt = {dt:.4e} s (critical {dc:.4e} s), {n} steps, final unbalanced-force ratio {:.2e}; {:.3} s",
+                last.unbalanced_ratio, s.metadata.wall_time_s
+            ),
+            _ => writeln!(
+                f,
+                "solver: {} Newton iterations, {} factorisations, final unbalanced-force ratio {:.2e}; {:.3} s",
+                s.specimen.newton_iterations, s.specimen.factorizations, last.unbalanced_ratio, s.metadata.wall_time_s
+            ),
+        }
+    }
+}

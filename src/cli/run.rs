@@ -81,69 +81,7 @@ pub fn execute(args: Args) -> Result<()> {
     };
     spinner.finish();
     io::check_finite(&s)?;
-    let sp = &exp.specimen;
-    println!(
-        "specimen: {} {:.4} x {:.4} x {:.4} m, R = {:.3e} m, overlap {:.2} %: {} particles, {} bonds, coordination {:.3}",
-        sp.packing,
-        sp.length_m,
-        sp.width_m,
-        sp.width_m,
-        sp.radius_m,
-        100.0 * sp.overlap,
-        s.particles,
-        s.bonds,
-        s.coordination
-    );
-    println!(
-        "law: {}, E* = {}, kn/ks = {} -> kn = {:.4e} N/m, ks = {:.4e} N/m",
-        exp.law.name,
-        mpa(exp.law.estar_pa),
-        exp.law.kn_over_ks,
-        s.kn_n_per_m,
-        s.ks_n_per_m
-    );
-    println!(
-        "infinite lattice (periodic): E = {}, nu = {:.4} (y {:.4}, z {:.4})",
-        mpa(s.periodic.young_modulus_pa),
-        s.periodic.poisson_ratio,
-        s.periodic.poisson_ratio_y,
-        s.periodic.poisson_ratio_z
-    );
-    if let Some(c) = &s.closed_form {
-        println!(
-            "closed form [100]:           E = {}, nu = {:.4}",
-            mpa(c.young_modulus_pa),
-            c.poisson_ratio
-        );
-    }
-    let m = &s.measurements;
-    println!(
-        "finite specimen, {:?} grips, strain {:+.3} %: E = {}, nu (eq. 2) = {:.4} (y {:.4}, z {:.4})",
-        exp.test.grips,
-        100.0 * exp.test.strain,
-        mpa(m.young_modulus_pa),
-        m.poisson_ratio,
-        m.poisson_ratio_y,
-        m.poisson_ratio_z
-    );
-    println!(
-        "  other conventions: E from grip force / D0^2 = {}, / occupied area = {}, E from sphere strain = {}, nu from sphere strain = {:.4}",
-        mpa(m.young_modulus_grip_pa),
-        mpa(m.young_modulus_grip_occupied_pa),
-        mpa(m.young_modulus_sphere_strain_pa),
-        0.5 * (m.poisson_ratio_sphere_y + m.poisson_ratio_sphere_z)
-    );
-    let last = s.specimen.path.last().expect("path");
-    match (s.specimen.time_step_s, s.specimen.critical_time_step_s, s.specimen.explicit_steps) {
-        (Some(dt), Some(dc), Some(n)) => println!(
-            "solver: explicit, dt = {dt:.4e} s (critical {dc:.4e} s), {n} steps, final unbalanced-force ratio {:.2e}; {:.3} s",
-            last.unbalanced_ratio, s.metadata.wall_time_s
-        ),
-        _ => println!(
-            "solver: {} Newton iterations, {} factorisations, final unbalanced-force ratio {:.2e}; {:.3} s",
-            s.specimen.newton_iterations, s.specimen.factorizations, last.unbalanced_ratio, s.metadata.wall_time_s
-        ),
-    }
+    print!("{s}");
     stage_json(&mut out, json.as_ref(), &s)?;
     if let Some(p) = &csv {
         out.stage(p, io::path_csv(&s.specimen.path).as_bytes())?;

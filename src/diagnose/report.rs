@@ -7,7 +7,7 @@ use crate::error::Result;
 use crate::io;
 use crate::render::doc::{self, Block};
 use crate::render::plot::{self, Quantity};
-use crate::study::{FigureId, Point, Series, SeriesKind, Sweep};
+use crate::sweep::{FigureId, Point, Series, SeriesKind, Sweep};
 use std::path::Path;
 
 fn stress_series(label: &str, kind: SeriesKind, data: &Dataset, values: &[f64]) -> Series {

@@ -4,7 +4,7 @@
 //! line with filled markers, the paper's stated values = large hollow red
 //! circles, reconstructed data = thick black line.
 
-use crate::study::{MidPlane, Point, SeriesKind, Sweep};
+use crate::sweep::{MidPlane, Point, SeriesKind, Sweep};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};

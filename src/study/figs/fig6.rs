@@ -2,14 +2,6 @@
 
 use super::super::*;
 
-/// Displacements of the particles in the mid-plane z = D0/2 (Fig. 7):
-/// (x, y, u_x, u_y) [m].
-#[derive(Debug, Clone, Serialize)]
-pub struct MidPlane {
-    pub strain: f64,
-    pub points: Vec<[f64; 4]>,
-}
-
 /// Fig. 6 and 7: tension vs compression on the paper's cube and a strain
 /// sweep of both signs, with the mid-plane displacement field.
 pub fn fig6_tension_compression(
