@@ -345,6 +345,19 @@ impl Features {
         }
     }
 
+    /// The data's own estimate of `cause`'s main parameter, in the
+    /// optimiser's coordinates (a start for the fit): the whole-bond
+    /// compression ratio is the specimen's (ln r_c).
+    pub fn estimate(&self, cause: Cause) -> Option<Vec<f64>> {
+        match cause {
+            Cause::TensionCompressionAsymmetry => self
+                .compression_over_tension
+                .filter(|m| m.value > 0.0)
+                .map(|m| vec![m.value.ln()]),
+            _ => None,
+        }
+    }
+
     /// The significant signatures, in words, for the summary.
     pub fn describe(&self) -> String {
         let mut parts = Vec::new();

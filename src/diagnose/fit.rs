@@ -145,6 +145,7 @@ pub(super) fn fit_candidate(
     c: &Candidate,
     ratio0: f64,
     noise: (f64, f64),
+    estimate: Option<Vec<f64>>,
 ) -> Result<Fit> {
     let n = data.len();
     let fit_ratio = data.has_lateral() && c.kn_over_ks.is_none();
@@ -169,17 +170,43 @@ pub(super) fn fit_candidate(
     };
     // Full fit, from a few starts of the extension's main parameter.
     let full = problem(&all);
-    let mut best = minimize(&full, &x0, 300);
+    let mut starts = vec![x0.clone()];
     if !c.params.is_empty() {
         for shift in [-2.0, 2.0] {
             let mut s = x0.clone();
             s[0] += shift;
-            let cand = minimize(&full, &s, 300);
-            if full.cost(&cand).unwrap_or(1e300) < full.cost(&best).unwrap_or(1e300) {
-                best = cand;
-            }
+            starts.push(s);
+        }
+        // The data's own estimate of the main parameter (features).
+        if let Some(e) = estimate.filter(|e| e.len() <= x0.len()) {
+            let mut s = x0.clone();
+            s[..e.len()].copy_from_slice(&e);
+            starts.push(s);
         }
     }
+    let results: Vec<(Vec<f64>, f64)> = starts
+        .iter()
+        .map(|s| {
+            let x = minimize(&full, s, 300);
+            let cost = full.cost(&x).unwrap_or(1e300);
+            (x, cost)
+        })
+        .collect();
+    let (lo, hi) = results
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| {
+            (a.min(r.1), b.max(r.1))
+        });
+    let start_spread = if lo > 0.0 && hi < 1e300 {
+        (hi - lo) / lo
+    } else {
+        0.0
+    };
+    let best = results
+        .iter()
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|r| r.0.clone())
+        .unwrap_or_default();
     let (estar, _, predicted) = full
         .evaluate(&best)
         .ok_or_else(|| Error::Solver(format!("{}: the fitted law does not run", c.law)))?;
@@ -242,6 +269,8 @@ pub(super) fn fit_candidate(
         heldout_rmse_lateral: heldout_lat,
         aic: n as f64 * (sse / n as f64).max(1e-300).ln() + 2.0 * k as f64,
         gain: 1.0,
+        starts: starts.len(),
+        start_spread,
         predicted,
     })
 }

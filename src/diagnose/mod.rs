@@ -25,6 +25,7 @@ use crate::law::{self, LawParams};
 use crate::specimen::SpecimenParams;
 use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::neldermead::NelderMead;
+pub use candidates::Fit;
 use candidates::*;
 use data::Dataset;
 use fit::*;
@@ -182,6 +183,7 @@ pub fn diagnose(data: &Dataset, specimen: &SpecimenParams, law: &LawParams) -> R
             &CANDIDATES[0],
             law.kn_over_ks,
             (provisional, nl),
+            None,
         )?;
         let res: Vec<f64> = data
             .rows()
@@ -196,6 +198,7 @@ pub fn diagnose(data: &Dataset, specimen: &SpecimenParams, law: &LawParams) -> R
             provisional
         }
     };
+    let features = features::measure(data, ns, nl);
     let mut not_identifiable: Vec<Unidentifiable> = CANDIDATES
         .iter()
         .filter_map(|c| {
@@ -210,7 +213,16 @@ pub fn diagnose(data: &Dataset, specimen: &SpecimenParams, law: &LawParams) -> R
     let fits: Vec<Result<Fit>> = CANDIDATES
         .par_iter()
         .filter(|c| identifiable(data, c.cause).is_ok())
-        .map(|c| fit_candidate(data, specimen, c, law.kn_over_ks, (ns, nl)))
+        .map(|c| {
+            fit_candidate(
+                data,
+                specimen,
+                c,
+                law.kn_over_ks,
+                (ns, nl),
+                features.estimate(c.cause),
+            )
+        })
         .collect();
     // The baseline must fit; an extension whose fit failed is listed with
     // the reason, not named.
@@ -250,7 +262,6 @@ pub fn diagnose(data: &Dataset, specimen: &SpecimenParams, law: &LawParams) -> R
         .collect();
     ranking.sort_by(|a, b| b.gain.total_cmp(&a.gain));
     let stats = statistics(data, &base, (ns, nl));
-    let features = features::measure(data, ns, nl);
     // The best extension whose effect the data show (its signature), if it
     // also explains the misfit; a fit alone names nothing.
     let explains = |r: &RankEntry| {
