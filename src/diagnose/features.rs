@@ -36,6 +36,11 @@ impl Measure {
         (value.is_finite() && sigma.is_finite() && sigma > 0.0).then_some(m)
     }
 
+    /// A feature with no null value to test against (z = 0).
+    fn descriptive(value: f64, sigma: f64) -> Option<Measure> {
+        Measure::against(value, sigma, value)
+    }
+
     /// Significant against its null value.
     pub fn significant(&self) -> bool {
         self.z >= SIGNATURE_Z
@@ -193,7 +198,6 @@ pub fn measure(data: &Dataset, noise_pa: f64, lateral_noise: f64) -> Features {
         let value = b.0 * em_signed / a.0;
         let sigma = (b.1 * em / a.0.abs()).hypot(value * a.1 / a.0.abs());
         f.loading_curvature = Measure::against(value, sigma, 0.0);
-        let _ = em;
     }
     // Loops and what the last unloading leaves.
     let mut best_loop: Option<Measure> = None;
@@ -307,8 +311,7 @@ pub fn measure(data: &Dataset, noise_pa: f64, lateral_noise: f64) -> Features {
         .filter(|p| p.0 != 0.0)
         .collect();
     if let Some(q) = lsq(&lateral, &[lin], lateral_noise) {
-        f.poisson_ratio =
-            Measure::against(q[0].0, q[0].1, f64::NAN).map(|m| Measure { z: 0.0, ..m });
+        f.poisson_ratio = Measure::descriptive(q[0].0, q[0].1);
     }
     if let Some(q) = lsq(&lateral, &[lin, sq], lateral_noise) {
         let em = lateral.iter().map(|p| p.0.abs()).fold(0.0, f64::max);
