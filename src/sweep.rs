@@ -103,6 +103,9 @@ pub enum FigureId {
     /// The volumetric extension's calibration.
     #[serde(rename = "incompressible")]
     Incompressible,
+    /// `diagnose` on measured data of a real rubber (reference/).
+    #[serde(rename = "kawabata1981")]
+    RealRubber,
     /// `rubberdem diagnose`: the fits and their residuals.
     #[serde(rename = "fit")]
     DiagnoseFit,
@@ -126,6 +129,7 @@ impl FigureId {
             FigureId::Fig11b => "fig11b",
             FigureId::Rubber => "rubber",
             FigureId::Incompressible => "incompressible",
+            FigureId::RealRubber => "kawabata1981",
             FigureId::DiagnoseFit => "fit",
             FigureId::DiagnoseResiduals => "residuals",
         }

@@ -336,3 +336,61 @@ fn confusion_matrix_over_generated_datasets() {
     assert!(matrix[0][0] >= 19, "controls: {:?}", matrix[0]);
     assert!(right * 100 >= 95 * total, "{right}/{total}");
 }
+
+/// Real rubber, not a model: Kawabata et al. (1981)'s isoprene vulcanizate
+/// in uniaxial tension to 30 % (reference/). Its nominal stress softens the
+/// way a neo-Hookean solid's does, P = G (λ − λ⁻²), and the one-parameter
+/// neo-Hookean least-squares fit, computed here in closed form, is the
+/// independent yardstick: the diagnosis must name the smooth nonlinearity
+/// (the data have no unloading, no compression, one rate), and its
+/// extended lattice must fit the stress about as well as that continuum
+/// model, where the linear bond misses by several times more.
+#[test]
+fn real_rubber_kawabata_1981_is_named_nonlinear_and_fitted_as_well_as_neo_hooke() {
+    let data = Dataset::parse(rubberdem::study::reference::KAWABATA1981_UNIAXIAL).unwrap();
+    let rows: Vec<_> = data.rows().cloned().collect();
+    assert_eq!(rows.len(), 10);
+    let basis: Vec<f64> = rows
+        .iter()
+        .map(|r| {
+            let l = 1.0 + r.strain;
+            l - 1.0 / (l * l)
+        })
+        .collect();
+    let g = basis
+        .iter()
+        .zip(&rows)
+        .map(|(b, r)| b * r.stress_pa)
+        .sum::<f64>()
+        / basis.iter().map(|b| b * b).sum::<f64>();
+    let neo_hooke_rmse = (basis
+        .iter()
+        .zip(&rows)
+        .map(|(b, r)| (r.stress_pa - g * b).powi(2))
+        .sum::<f64>()
+        / rows.len() as f64)
+        .sqrt();
+    // The yardstick itself is a rubber's: shear modulus near 0.4 MPa.
+    assert!((0.3e6..0.5e6).contains(&g), "neo-Hooke G = {g:.4e} Pa");
+    let d = diagnose::diagnose(&data, &SpecimenParams::default(), &LawParams::default()).unwrap();
+    assert_eq!(d.cause, Cause::NonlinearElasticity, "{}", d.summary);
+    let curvature = d.features.loading_curvature.as_ref().expect("curvature");
+    assert!(
+        curvature.value < 0.0 && curvature.significant(),
+        "softening expected: {}",
+        d.features.describe()
+    );
+    let extended = d.fits.iter().find(|f| f.cause == d.cause).unwrap();
+    assert!(
+        extended.train_rmse_pa <= 1.5 * neo_hooke_rmse,
+        "extended {:.0} Pa vs neo-Hooke {:.0} Pa",
+        extended.train_rmse_pa,
+        neo_hooke_rmse
+    );
+    assert!(
+        d.baseline.train_rmse_pa >= 3.0 * neo_hooke_rmse,
+        "baseline {:.0} Pa vs neo-Hooke {:.0} Pa",
+        d.baseline.train_rmse_pa,
+        neo_hooke_rmse
+    );
+}

@@ -25,8 +25,60 @@ fn stress_series(label: &str, kind: SeriesKind, data: &Dataset, values: &[f64]) 
     )
 }
 
-fn model(f: &Fit) -> Vec<f64> {
-    f.predicted.iter().map(|p| p.0).collect()
+/// The data and the models as a figure: measured stress (and ν where the
+/// data have lateral strain) beside the baseline and the named extension,
+/// with the secant modulus stress/strain so a softening or stiffening
+/// shows as a slope. Shared by `diagnose --report` and `rubberdem report`.
+pub fn fit_sweep(d: &Diagnosis, id: FigureId, title: &str) -> Sweep {
+    let mut fit = Sweep::new(id, title, "axial strain [%]", 100.0, String::new());
+    let series =
+        |label: &str, kind: SeriesKind, values: &mut dyn Iterator<Item = (f64, Option<f64>)>| {
+            Series::new(
+                label,
+                kind,
+                d.data
+                    .rows()
+                    .zip(values)
+                    .map(|(r, (stress, lateral))| Point {
+                        x: r.strain,
+                        stress_pa: Some(stress),
+                        // Secant modulus and eq. 2's ratio; undefined at zero strain.
+                        young_modulus_pa: (r.strain != 0.0).then(|| stress / r.strain),
+                        poisson_ratio: lateral.filter(|_| r.strain != 0.0).map(|l| -l / r.strain),
+                        ..Point::default()
+                    })
+                    .collect(),
+            )
+        };
+    let has_lateral = d.data.rows().any(|r| r.lateral_strain.is_some());
+    let model = |f: &Fit| -> Vec<(f64, Option<f64>)> {
+        f.predicted
+            .iter()
+            .map(|p| (p.0, has_lateral.then_some(p.1)))
+            .collect()
+    };
+    fit.series.push(series(
+        "measured",
+        SeriesKind::Measured,
+        &mut d.data.rows().map(|r| (r.stress_pa, r.lateral_strain)),
+    ));
+    fit.series.push(series(
+        "baseline (paper's model)",
+        SeriesKind::Finite,
+        &mut model(&d.baseline).into_iter(),
+    ));
+    if let Some(chosen) = d
+        .fits
+        .iter()
+        .find(|f| f.cause == d.cause && f.cause != super::Cause::None)
+    {
+        fit.series.push(series(
+            &format!("extended: {}", chosen.law),
+            SeriesKind::Finite,
+            &mut model(chosen).into_iter(),
+        ));
+    }
+    fit
 }
 
 /// The readable folder's files, named relative to it: `index.html`,
@@ -39,33 +91,7 @@ pub fn files(d: &Diagnosis) -> Vec<(String, String)> {
         .iter()
         .find(|f| f.cause == d.cause)
         .unwrap_or(&d.baseline);
-    let mut fit = Sweep::new(
-        FigureId::DiagnoseFit,
-        "measured data and the models",
-        "axial strain [%]",
-        100.0,
-        String::new(),
-    );
-    fit.series.push(stress_series(
-        "measured",
-        SeriesKind::Measured,
-        data,
-        &measured,
-    ));
-    fit.series.push(stress_series(
-        "baseline (paper's model)",
-        SeriesKind::Finite,
-        data,
-        &model(&d.baseline),
-    ));
-    if d.cause != super::Cause::None {
-        fit.series.push(stress_series(
-            &format!("extended: {}", chosen.law),
-            SeriesKind::Finite,
-            data,
-            &model(chosen),
-        ));
-    }
+    let fit = fit_sweep(d, FigureId::DiagnoseFit, "measured data and the models");
     let residual = |f: &Fit| -> Vec<f64> {
         measured
             .iter()

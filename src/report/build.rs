@@ -209,6 +209,13 @@ pub fn build(opts: &ReportOptions, progress: &dyn Progress) -> Result<Report> {
     let tyre_diagnosis = timed("fig10 diagnosis", &mut t, progress, || {
         diagnose_tyre(&tyre::reconstructed_curve()?)
     })?;
+    let real_rubber_diagnosis = timed("real rubber diagnosis", &mut t, progress, || {
+        diagnose::diagnose(
+            &diagnose::data::Dataset::parse(reference::KAWABATA1981_UNIAXIAL)?,
+            &SpecimenParams::default(),
+            &LawParams::default(),
+        )
+    })?;
     sweeps.push(timed("fig11a chart", &mut t, progress, || {
         design::fig11a_chart(&so)
     })?);
@@ -301,6 +308,7 @@ pub fn build(opts: &ReportOptions, progress: &dyn Progress) -> Result<Report> {
         midplane,
         tyre,
         tyre_diagnosis,
+        real_rubber_diagnosis,
         inverse,
         anisotropy,
         rubber,

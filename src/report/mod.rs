@@ -84,6 +84,8 @@ pub struct Report {
     pub tyre: TyreStudy,
     /// `diagnose` on the reconstructed tyre curve: one law, one parameter set.
     pub tyre_diagnosis: Diagnosis,
+    /// `diagnose` on a real rubber's measured curve (Kawabata et al. 1981).
+    pub real_rubber_diagnosis: Diagnosis,
     pub inverse: Vec<InverseRow>,
     pub anisotropy: Vec<AnisotropyRow>,
     /// "Can a bonded lattice be rubber?"

@@ -57,8 +57,58 @@ pub(super) fn incompressible_section(r: &Report, panels: &mut Vec<(String, Strin
     b
 }
 
-/// The diagnosis of the reconstructed tyre curve (the paper's specimen
-/// packing, Table 2's kn/ks).
+/// The diagnosis of a real rubber's measured curve: the one data set here
+/// that no model made, neither the paper's nor rubberdem's.
+pub(super) fn real_rubber_section(r: &Report, panels: &mut Vec<(String, String)>) -> Vec<Block> {
+    let d = &r.real_rubber_diagnosis;
+    let s = crate::diagnose::report::fit_sweep(
+        d,
+        FigureId::RealRubber,
+        "Real rubber: Kawabata et al. (1981), isoprene vulcanizate in uniaxial tension, diagnosed",
+    );
+    let lateral = d
+        .anisotropy
+        .as_ref()
+        .map(|a| {
+            format!(
+                " To match the lateral strain at all, the linear lattice needs kn/ks = {:.3} (Zener ratio {:.2}, nu[111] = {:.3}): a rubber's nu of about 0.5 is out of an isotropic bonded lattice's reach (see \"Can a bonded lattice be rubber?\").",
+                a.baseline_kn_over_ks, a.baseline_zener, a.baseline_nu_111
+            )
+        })
+        .unwrap_or_default();
+    vec![
+        heading(2, &s.title, s.id.as_str()),
+        Block::Paragraph(format!(
+            "Measured data, not made by any model here: the {} uniaxial states of Kawabata et al. (Macromolecules 14, 1981, 154-162) up to 30 % strain, nominal stress and lateral strain as tabulated (reference/kawabata1981_uniaxial.csv cites the source). `rubberdem diagnose` fits the paper's BCC specimen with the linear contact bond (the baseline) and every candidate extension, as it does for a user's file.",
+            d.points
+        )),
+        figure(&s, panels),
+        Block::List(vec![
+            format!(
+                "Named cause: {} (held-out RMSE {:.4} -> {:.4} MPa, gain {:.2}). Ranking: {}.",
+                d.cause.name(),
+                1e-6 * d.baseline_rmse_pa,
+                1e-6 * d.extended_rmse_pa,
+                d.gain,
+                d.confidence
+            ),
+            format!("Model-free features of the data: {}.", d.features.describe()),
+            format!(
+                "What this protocol cannot tell: {}.{lateral}",
+                if d.not_identifiable.is_empty() {
+                    "nothing".to_string()
+                } else {
+                    d.not_identifiable
+                        .iter()
+                        .map(|u| u.cause.name())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                }
+            ),
+        ]),
+    ]
+}
+
 pub(super) fn periodic_value(
     report: &Report,
     id: FigureId,
@@ -489,6 +539,7 @@ pub fn document(r: &Report) -> (String, Vec<Block>, Vec<(String, String)>) {
             })
             .collect(),
     });
+    b.extend(real_rubber_section(r, &mut panels));
     // Fig. 11.
     b.push(heading(2, "Fig. 11: design chart and its inverse", "fig11"));
     for s in r.sweeps.iter().filter(|s| s.id.is_fig11()) {

@@ -7,6 +7,9 @@ use serde::Deserialize;
 
 const VALUES: &str = include_str!("../../reference/paper_values.toml");
 const TABLE2: &str = include_str!("../../reference/paper_table2.csv");
+/// Measured uniaxial tension of a real rubber (Kawabata et al. 1981), in
+/// `diagnose`'s CSV format; the file's header cites the source.
+pub const KAWABATA1981_UNIAXIAL: &str = include_str!("../../reference/kawabata1981_uniaxial.csv");
 
 /// One value the paper states in its text.
 #[derive(Debug, Clone, Deserialize)]
