@@ -320,11 +320,17 @@ fn two_effects_both_top_the_ranking() {
     ];
     let d = run(&generate(&law, &protocol, 7, false));
     let top: Vec<Cause> = d.ranking.iter().take(2).map(|r| r.cause).collect();
-    assert!(top.contains(&Cause::NonlinearElasticity), "{:?}", d.ranking);
+    assert!(
+        top.contains(&Cause::NonlinearElasticity),
+        "{:?} {}",
+        d.ranking,
+        d.features.describe()
+    );
     assert!(
         top.contains(&Cause::TensionCompressionAsymmetry),
-        "{:?}",
-        d.ranking
+        "{:?} {}",
+        d.ranking,
+        d.features.describe()
     );
 }
 

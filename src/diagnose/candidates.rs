@@ -68,10 +68,14 @@ pub(super) const CANDIDATES: &[Candidate] = &[
     Candidate {
         cause: Cause::Hysteresis,
         law: "mullins_bond",
-        params: &[("damage", sigmoid, false)],
-        init: &[-1.0],
+        params: &[
+            ("damage", sigmoid, false),
+            ("damage_shape", exp, false),
+            ("saturation_stretch", exp, false),
+        ],
+        init: &[-1.0, 0.0, 0.0],
         kn_over_ks: None,
-        what: "Mullins softening of the whole bond below its largest past energy (damage d)",
+        what: "Mullins softening of the whole bond below its largest past energy (damage d, Ogden-Roxburgh's shape m), on a virgin path that may soften (saturation stretch)",
     },
     Candidate {
         cause: Cause::PermanentSet,

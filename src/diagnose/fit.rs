@@ -1,6 +1,7 @@
 //! Fitting a candidate to the data: the periodic path's response, the objective, Nelder-Mead (argmin), the noise estimate and the finite-specimen confirmation.
 
 use super::*;
+use rayon::prelude::*;
 
 /// Unit responses: (nominal stress per unit E* [-], lateral strain) at every
 /// data point, by the engine.
@@ -87,6 +88,19 @@ impl CostFunction for Problem<'_> {
     }
 }
 
+/// Nelder–Mead stops when the objective's spread over the simplex falls
+/// below this. The objective is χ² in noise units, where a change of 1 is
+/// one standard deviation of the fit: 1e-3 is far below anything the data
+/// can tell apart, and tighter only spends evaluations (each a run of the
+/// lattice along the whole path).
+const SD_TOLERANCE: f64 = 1e-3;
+
+/// Nelder–Mead iterations from each start, then for the best of them.
+const EXPLORE_ITERATIONS: u64 = 60;
+const POLISH_ITERATIONS: u64 = 300;
+/// Refit of each held-out fold, from the full fit.
+const FOLD_ITERATIONS: u64 = 60;
+
 /// Nelder–Mead from `x0` (simplex steps of 0.5 in θ), or x0 itself if
 /// there is nothing to search.
 pub(super) fn minimize(p: &Problem, x0: &[f64], iters: u64) -> Vec<f64> {
@@ -99,7 +113,7 @@ pub(super) fn minimize(p: &Problem, x0: &[f64], iters: u64) -> Vec<f64> {
         v[k] += 0.5;
         simplex.push(v);
     }
-    let Ok(solver) = NelderMead::new(simplex).with_sd_tolerance(1e-8) else {
+    let Ok(solver) = NelderMead::new(simplex).with_sd_tolerance(SD_TOLERANCE) else {
         return x0.to_vec();
     };
     match Executor::new(p.clone(), solver)
@@ -184,10 +198,15 @@ pub(super) fn fit_candidate(
             starts.push(s);
         }
     }
+    // Explore from every start, then polish the best: a many-parameter
+    // candidate is the long pole of the diagnosis, and its starts need only
+    // find the right basin. Starts and folds run in parallel, each
+    // independent and collected in order, so the result does not depend on
+    // the thread count.
     let results: Vec<(Vec<f64>, f64)> = starts
-        .iter()
+        .par_iter()
         .map(|s| {
-            let x = minimize(&full, s, 300);
+            let x = minimize(&full, s, EXPLORE_ITERATIONS);
             let cost = full.cost(&x).unwrap_or(1e300);
             (x, cost)
         })
@@ -202,11 +221,12 @@ pub(super) fn fit_candidate(
     } else {
         0.0
     };
-    let best = results
+    let explored = results
         .iter()
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .map(|r| r.0.clone())
         .unwrap_or_default();
+    let best = minimize(&full, &explored, POLISH_ITERATIONS);
     let (estar, _, predicted) = full
         .evaluate(&best)
         .ok_or_else(|| Error::Solver(format!("{}: the fitted law does not run", c.law)))?;
@@ -216,18 +236,19 @@ pub(super) fn fit_candidate(
         .map(|(r, p)| (r.stress_pa - p.0).powi(2))
         .sum();
     // Held-out: interleaved 5-fold, each fold refitted from the full fit.
-    let mut held = vec![(0.0, 0.0); n];
-    for fold in 0..5 {
-        let train: Vec<bool> = (0..n).map(|i| i % 5 != fold).collect();
-        let p = problem(&train);
-        let x = minimize(&p, &best, 120);
-        let Some((_, _, pred)) = p.evaluate(&x).or_else(|| p.evaluate(&best)) else {
-            return Err(Error::Solver(format!("{}: held-out fit failed", c.law)));
-        };
-        for i in (0..n).filter(|i| i % 5 == fold) {
-            held[i] = pred[i];
-        }
-    }
+    let folds: Vec<Vec<(f64, f64)>> = (0..5)
+        .into_par_iter()
+        .map(|fold| {
+            let train: Vec<bool> = (0..n).map(|i| i % 5 != fold).collect();
+            let p = problem(&train);
+            let x = minimize(&p, &best, FOLD_ITERATIONS);
+            p.evaluate(&x)
+                .or_else(|| p.evaluate(&best))
+                .map(|(_, _, pred)| pred)
+                .ok_or_else(|| Error::Solver(format!("{}: held-out fit failed", c.law)))
+        })
+        .collect::<Result<_>>()?;
+    let held: Vec<(f64, f64)> = (0..n).map(|i| folds[i % 5][i]).collect();
     let heldout = (rows
         .iter()
         .zip(&held)

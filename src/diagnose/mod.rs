@@ -250,7 +250,7 @@ pub fn diagnose(data: &Dataset, specimen: &SpecimenParams, law: &LawParams) -> R
     for f in fits.iter_mut() {
         f.gain = base.heldout_rmse_pa / f.heldout_rmse_pa.max(1e-300);
     }
-    let mut ranking: Vec<RankEntry> = fits
+    let ranking: Vec<RankEntry> = fits
         .iter()
         .filter(|f| f.cause != Cause::None)
         .map(|f| RankEntry {
@@ -260,7 +260,36 @@ pub fn diagnose(data: &Dataset, specimen: &SpecimenParams, law: &LawParams) -> R
             delta_aic: f.aic - base.aic,
         })
         .collect();
-    ranking.sort_by(|a, b| b.gain.total_cmp(&a.gain));
+    // Effect first: the extensions whose signature the data show, then the
+    // rest, each by gain. A richer extension can contain a poorer one (the
+    // Mullins bond with no damage is the softening bond) and tie its gain
+    // on data without its own effect: one that fits no better (held-out
+    // RMSE within 1 %) than an extension with fewer parameters and a lower
+    // AIC adds nothing of its own, and ranks after the others.
+    let redundant = |r: &RankEntry| {
+        let k = |c: Cause| {
+            fits.iter()
+                .find(|f| f.cause == c)
+                .map_or(0, |f| f.parameters.len())
+        };
+        ranking.iter().any(|o| {
+            o.cause != r.cause
+                && k(o.cause) < k(r.cause)
+                && o.heldout_rmse_pa <= 1.01 * r.heldout_rmse_pa
+                && o.delta_aic < r.delta_aic
+        })
+    };
+    let keys: Vec<(bool, bool)> = ranking
+        .iter()
+        .map(|r| (features.signature(r.cause) == Some(true), !redundant(r)))
+        .collect();
+    let mut order: Vec<usize> = (0..ranking.len()).collect();
+    order.sort_by(|&a, &b| {
+        keys[b]
+            .cmp(&keys[a])
+            .then(ranking[b].gain.total_cmp(&ranking[a].gain))
+    });
+    let ranking: Vec<RankEntry> = order.into_iter().map(|i| ranking[i].clone()).collect();
     let stats = statistics(data, &base, (ns, nl));
     // The best extension whose effect the data show (its signature), if it
     // also explains the misfit; a fit alone names nothing.

@@ -27,7 +27,7 @@ pub const ENTRY: LawEntry = LawEntry {
     },
 };
 
-const SATURATION_STRETCH: ParamSpec = ParamSpec {
+pub(super) const SATURATION_STRETCH: ParamSpec = ParamSpec {
     name: "saturation_stretch",
     unit: "",
     default: f64::INFINITY,
@@ -40,6 +40,17 @@ const SATURATION_STRETCH: ParamSpec = ParamSpec {
 #[derive(Debug, Clone)]
 pub struct SofteningBond {
     pub saturation_stretch: f64,
+}
+
+impl SofteningBond {
+    /// The softened energy Wc ln(1 + W/Wc) of the linear bond's energy W.
+    pub fn softened_energy(&self, phys: &BondPhysics, w: f64) -> f64 {
+        if self.saturation_stretch.is_infinite() {
+            return w;
+        }
+        let wc = 0.5 * phys.kn * (self.saturation_stretch * phys.length0).powi(2);
+        wc * (w / wc).ln_1p()
+    }
 }
 
 impl Part for SofteningBond {
