@@ -338,8 +338,9 @@ fn report_builds_without_peers_and_its_html_parses() {
         assert!(svgs >= 1, "figure {fig} has no plot");
     }
     for table in [
+        "summary",
+        "verification",
         "table-glance",
-        "table-verification",
         "table-crosscheck",
         "table-fig4",
         "table-fig10",
@@ -352,6 +353,23 @@ fn report_builds_without_peers_and_its_html_parses() {
         assert!(ids.contains(&table), "table {table} missing");
     }
     assert!(ids.contains(&"discrepancies"));
+    // Findings first, figures next, the verification tables last (grouped,
+    // each folded unless a check in it failed).
+    let at = |needle: &str| {
+        html.find(needle)
+            .unwrap_or_else(|| panic!("{needle} missing"))
+    };
+    assert!(at("id=\"summary\"") < at("id=\"figure-fig2\""));
+    assert!(at("id=\"figure-fig11b\"") < at("id=\"verification\""));
+    let groups = ids
+        .iter()
+        .filter(|i| i.starts_with("table-verification-"))
+        .count();
+    assert!(groups >= 3, "verification groups: {groups}");
+    assert!(
+        !html.contains("<details class=\"failed\""),
+        "no check failed, none open"
+    );
     assert!(
         html.contains("not installed"),
         "peer rows must say not installed"

@@ -113,6 +113,15 @@ pub fn yade() -> Option<Peer> {
         })
 }
 
+/// Headless Chromium, which checks the report as a reader's browser shows
+/// it: `RUBBERDEM_CHROMIUM`, else `chromium` on PATH. Not a peer, but
+/// provisioned with them (Debian's `chromium`).
+pub fn chromium() -> Option<PathBuf> {
+    std::env::var_os("RUBBERDEM_CHROMIUM")
+        .map(PathBuf::from)
+        .or_else(|| which("chromium"))
+}
+
 /// The installed code that runs `model`, if any.
 pub fn installed(model: PeerModel) -> Option<Peer> {
     match model {

@@ -71,8 +71,9 @@ fn on_path(name: &str) -> bool {
         .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(name).is_file()))
 }
 
-/// Installs every missing peer: apt-get `lammps yade` (as root, where
-/// apt-get exists), then the LAMMPS wheel in [`venv_dir`]. `say` hears what
+/// Installs every missing peer: apt-get `lammps yade` and `chromium` (the
+/// report's browser check; as root, where apt-get exists), then the LAMMPS
+/// wheel in [`venv_dir`]. `say` hears what
 /// is being installed (it takes minutes). Peers given by environment
 /// variables (`RUBBERDEM_LMP_BPM`, `RUBBERDEM_LMP`, `RUBBERDEM_YADE`) are
 /// never installed over.
@@ -99,9 +100,11 @@ pub fn provision(say: &mut dyn FnMut(&str)) -> Result<Provisioned> {
     // Each part is tried even if the other fails; the failures are
     // reported together at the end.
     let mut failures: Vec<String> = Vec::new();
-    if (lammps_central().is_none() || yade().is_none()) && on_path("apt-get") {
+    if (lammps_central().is_none() || yade().is_none() || super::chromium().is_none())
+        && on_path("apt-get")
+    {
         if is_root() {
-            say("installing Debian's lammps and yade (apt-get; a few minutes, once)");
+            say("installing Debian's lammps, yade and chromium (apt-get; a few minutes, once)");
             let apt = run_logged(
                 Command::new("apt-get").args(["update", "-qq"]),
                 &log,
@@ -110,10 +113,10 @@ pub fn provision(say: &mut dyn FnMut(&str)) -> Result<Provisioned> {
             .and_then(|()| {
                 run_logged(
                     Command::new("apt-get")
-                        .args(["install", "-y", "-qq", "lammps", "yade"])
+                        .args(["install", "-y", "-qq", "lammps", "yade", "chromium"])
                         .env("DEBIAN_FRONTEND", "noninteractive"),
                     &log,
-                    "apt-get install -y lammps yade",
+                    "apt-get install -y lammps yade chromium",
                 )
             });
             if let Err(e) = apt {
@@ -121,7 +124,7 @@ pub fn provision(say: &mut dyn FnMut(&str)) -> Result<Provisioned> {
             }
         } else {
             failures.push(
-                "LAMMPS (Debian) or YADE is missing and installing them needs root: apt-get install -y lammps yade".into(),
+                "LAMMPS (Debian), YADE or Chromium is missing and installing them needs root: apt-get install -y lammps yade chromium".into(),
             );
         }
     }
@@ -163,6 +166,7 @@ pub fn provision(say: &mut dyn FnMut(&str)) -> Result<Provisioned> {
         ("LAMMPS (BPM)", lammps_bpm().map(|p| p.program)),
         ("LAMMPS (Debian)", lammps_central().map(|p| p.program)),
         ("YADE", yade().map(|p| p.program)),
+        ("Chromium", super::chromium()),
     ] {
         p.lines.push(match found {
             Some(path) => format!("{name}: {}", path.display()),

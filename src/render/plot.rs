@@ -1,8 +1,13 @@
 //! SVG plots of the sweeps (plotters, SVG backend: text stays text, no
-//! system fonts needed). Line styles say where a series comes from:
-//! periodic cell = line, exact theory = crosses on it, finite specimen =
-//! line with filled markers, the paper's stated values = large hollow red
-//! circles, reconstructed data = thick black line.
+//! system fonts needed). One colour per source, the same in every figure
+//! of the report, from Okabe & Ito's colour-blind-safe palette: exact
+//! theory is a black line (continuous), rubberdem's periodic cell blue
+//! hollow markers and its finite specimen vermillion filled markers
+//! (discrete runs), LAMMPS bluish green, YADE orange, the paper's stated
+//! values large reddish-purple rings, reconstructed data a thick grey line,
+//! measured data small dark dots. Within a source, the marker's shape (and
+//! a theory line's dash) tells the series apart — the packing, or loading
+//! and unloading.
 
 use crate::sweep::{MidPlane, Point, SeriesKind, Sweep};
 use plotters::coord::Shift;
@@ -45,17 +50,68 @@ impl Quantity {
     }
 }
 
-const PALETTE: [RGBColor; 8] = [
-    RGBColor(31, 119, 180),
-    RGBColor(44, 160, 44),
-    RGBColor(255, 127, 14),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(23, 190, 207),
-    RGBColor(127, 127, 127),
-];
-const PAPER: RGBColor = RGBColor(214, 39, 40);
+/// The sources' colours (Okabe & Ito 2008, safe for the common colour
+/// vision deficiencies).
+pub const THEORY: RGBColor = RGBColor(0, 0, 0);
+pub const PERIODIC: RGBColor = RGBColor(0, 114, 178);
+pub const FINITE: RGBColor = RGBColor(213, 94, 0);
+pub const LAMMPS: RGBColor = RGBColor(0, 158, 115);
+pub const YADE: RGBColor = RGBColor(230, 159, 0);
+pub const PAPER: RGBColor = RGBColor(204, 121, 167);
+const REFERENCE: RGBColor = RGBColor(110, 110, 110);
+const MEASURED: RGBColor = RGBColor(60, 60, 60);
+
+/// The colour of a kind of series.
+pub fn colour(kind: SeriesKind) -> RGBColor {
+    match kind {
+        SeriesKind::Periodic => PERIODIC,
+        SeriesKind::Theory => THEORY,
+        SeriesKind::Finite => FINITE,
+        SeriesKind::Paper => PAPER,
+        SeriesKind::Reference => REFERENCE,
+        SeriesKind::Measured => MEASURED,
+    }
+}
+
+/// A marker: circle, square, triangle, diamond, cross (by `shape`),
+/// `size` pixels from its centre, at pixel `at` of `area`.
+pub fn glyph<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    at: (i32, i32),
+    shape: usize,
+    size: i32,
+    style: ShapeStyle,
+) -> Result<(), Box<dyn std::error::Error + 'static>>
+where
+    DB::ErrorType: 'static,
+{
+    let (x, y) = at;
+    match shape % 5 {
+        0 => area.draw(&Circle::new(at, size, style))?,
+        1 => area.draw(&Rectangle::new(
+            [(x - size, y - size), (x + size, y + size)],
+            style,
+        ))?,
+        2 | 3 => {
+            let s = size + 1;
+            let mut corners = if shape % 5 == 2 {
+                vec![(x, y - s), (x + s, y + size), (x - s, y + size)]
+            } else {
+                vec![(x, y - s), (x + s, y), (x, y + s), (x - s, y)]
+            };
+            if style.filled {
+                area.draw(&Polygon::new(corners, style))?;
+            } else {
+                // plotters fills every polygon: a hollow one is its outline.
+                corners.push(corners[0]);
+                area.draw(&PathElement::new(corners, style))?;
+            }
+        }
+        _ => area.draw(&Cross::new(at, size + 1, style))?,
+    }
+    Ok(())
+}
+
 const WIDTH: u32 = 400;
 const LEGEND: u32 = 200;
 const HEIGHT: u32 = 320;
@@ -172,7 +228,7 @@ fn draw_panel(
     yr: (f64, f64),
 ) -> Result<(), Box<dyn std::error::Error>> {
     root.fill(&WHITE)?;
-    let (left, right) = root.split_horizontally(WIDTH);
+    let (left, _legend) = root.split_horizontally(WIDTH);
     let log_x = sweep.log_x;
     let mut chart = ChartBuilder::on(&left)
         .caption(format!("{}: {}", sweep.id, q.label()), ("sans-serif", 15))
@@ -230,147 +286,147 @@ fn draw_panel(
             )))?;
         }
     }
-    let mut groups: Vec<&str> = Vec::new();
-    let mut legend: Vec<(String, RGBColor, SeriesKind, usize)> = Vec::new();
-    let mut finite_in_group: Vec<(String, usize)> = Vec::new();
+    // Within a source, the series differ by marker shape (theory lines by
+    // dash): by group (the packing, the first word of the label), and a
+    // second series of one group (unloading after loading) hollow or dashed.
+    let mut seen: Vec<(SeriesKind, String)> = Vec::new();
+    let mut legend: Vec<(String, Look)> = Vec::new();
     for (k, pts) in data {
         let s = &sweep.series[*k];
-        let g = group(&s.label);
-        let ci = groups.iter().position(|x| *x == g).unwrap_or_else(|| {
-            groups.push(g);
-            groups.len() - 1
-        });
-        let color = PALETTE[ci % PALETTE.len()];
-        let mut shape = 0;
-        if s.kind == SeriesKind::Finite {
-            match finite_in_group.iter_mut().find(|(n, _)| n == g) {
-                Some((_, c)) => {
-                    *c += 1;
-                    shape = *c;
+        let g = group(&s.label).to_string();
+        let mut groups: Vec<&String> = Vec::new();
+        for (kind, name) in &seen {
+            if *kind == s.kind && !groups.contains(&name) {
+                groups.push(name);
+            }
+        }
+        let shape = groups.iter().position(|n| **n == g).unwrap_or(groups.len());
+        let variant = seen
+            .iter()
+            .filter(|(kind, n)| *kind == s.kind && *n == g)
+            .count();
+        seen.push((s.kind, g));
+        let look = Look::of(s.kind, shape, variant);
+        let pixels: Vec<(i32, i32)> = pts.iter().map(|p| chart.backend_coord(p)).collect();
+        if let Some(width) = look.line {
+            let style = look.colour.stroke_width(width);
+            match look.dash {
+                None => {
+                    chart.draw_series(LineSeries::new(pts.clone(), style))?;
                 }
-                None => finite_in_group.push((g.to_string(), 0)),
+                Some((on, off)) => {
+                    chart.draw_series(DashedLineSeries::new(pts.clone(), on, off, style))?;
+                }
             }
         }
-        let pts = pts.clone();
-        match s.kind {
-            SeriesKind::Periodic => {
-                chart.draw_series(LineSeries::new(pts, color.stroke_width(2)))?;
-            }
-            SeriesKind::Theory => {
-                chart.draw_series(
-                    pts.into_iter()
-                        .map(|p| Cross::new(p, 4, color.stroke_width(1))),
-                )?;
-            }
-            SeriesKind::Reference => {
-                chart.draw_series(LineSeries::new(pts, BLACK.stroke_width(3)))?;
-            }
-            SeriesKind::Measured => {
-                chart.draw_series(
-                    pts.into_iter()
-                        .map(|p| Circle::new(p, 2, RGBColor(90, 90, 90).filled())),
-                )?;
-            }
-            SeriesKind::Paper => {
-                // Hollow in the packing's colour with a red centre: "the
-                // paper" at a glance, and whose value.
-                chart.draw_series(
-                    pts.iter()
-                        .map(|&p| Circle::new(p, 7, color.stroke_width(2))),
-                )?;
-                chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 2, PAPER.filled())))?;
-            }
-            SeriesKind::Finite => {
-                chart.draw_series(LineSeries::new(pts.clone(), color.stroke_width(1)))?;
-                draw_markers(&mut chart, &pts, color, shape)?;
+        if let Some((shape, size, filled)) = look.marker {
+            for &at in &pixels {
+                glyph(root, at, shape, size, look.marker_style(filled))?;
+                if look.ring {
+                    root.draw(&Circle::new(at, 2, look.colour.filled()))?;
+                }
             }
         }
-        legend.push((s.label.clone(), color, s.kind, shape));
+        legend.push((s.label.clone(), look));
     }
     // Legend to the right of the plot, so it never hides data.
     let mut y = 24;
-    for (label, color, kind, shape) in legend {
-        let x0 = 8;
-        match kind {
-            SeriesKind::Periodic => right.draw(&PathElement::new(
-                vec![(x0, y), (x0 + 22, y)],
-                color.stroke_width(2),
-            ))?,
-            SeriesKind::Theory => {
-                right.draw(&Cross::new((x0 + 11, y), 4, color.stroke_width(1)))?
+    for (label, look) in legend {
+        let x0 = WIDTH as i32 + 8;
+        if let Some(width) = look.line {
+            let style = look.colour.stroke_width(width);
+            let seg = vec![(x0, y), (x0 + 22, y)];
+            match look.dash {
+                None => root.draw(&PathElement::new(seg, style))?,
+                Some(_) => {
+                    for (a, b) in [(0, 6), (9, 15), (18, 22)] {
+                        root.draw(&PathElement::new(vec![(x0 + a, y), (x0 + b, y)], style))?;
+                    }
+                }
             }
-            SeriesKind::Reference => right.draw(&PathElement::new(
-                vec![(x0, y), (x0 + 22, y)],
-                BLACK.stroke_width(3),
-            ))?,
-            SeriesKind::Paper => {
-                right.draw(&Circle::new((x0 + 11, y), 6, color.stroke_width(2)))?;
-                right.draw(&Circle::new((x0 + 11, y), 2, PAPER.filled()))?;
-            }
-            SeriesKind::Measured => {
-                right.draw(&Circle::new((x0 + 11, y), 2, RGBColor(90, 90, 90).filled()))?
-            }
-            SeriesKind::Finite => {
-                right.draw(&PathElement::new(
-                    vec![(x0, y), (x0 + 22, y)],
-                    color.stroke_width(1),
-                ))?;
-                marker_at(&right, (x0 + 11, y), color, shape)?;
+        }
+        if let Some((shape, size, filled)) = look.marker {
+            glyph(root, (x0 + 11, y), shape, size, look.marker_style(filled))?;
+            if look.ring {
+                root.draw(&Circle::new((x0 + 11, y), 2, look.colour.filled()))?;
             }
         }
         let text: String = label.chars().take(34).collect();
-        right.draw(&Text::new(text, (x0 + 30, y - 6), ("sans-serif", 11)))?;
+        root.draw(&Text::new(text, (x0 + 30, y - 6), ("sans-serif", 11)))?;
         y += 18;
     }
     Ok(())
 }
 
-fn marker_at(
-    area: &DrawingArea<SVGBackend, Shift>,
-    at: (i32, i32),
-    color: RGBColor,
-    shape: usize,
-) -> Result<(), Box<dyn std::error::Error>> {
-    match shape % 3 {
-        0 => area.draw(&Circle::new(at, 3, color.filled()))?,
-        1 => area.draw(&TriangleMarker::new(at, 4, color.filled()))?,
-        _ => area.draw(&Rectangle::new(
-            [(at.0 - 3, at.1 - 3), (at.0 + 3, at.1 + 3)],
-            color.filled(),
-        ))?,
-    }
-    Ok(())
+/// How a series is drawn.
+#[derive(Debug, Clone, Copy)]
+struct Look {
+    colour: RGBColor,
+    /// Line width, if the series is joined.
+    line: Option<u32>,
+    dash: Option<(u32, u32)>,
+    /// (shape, size, filled), if the series has markers.
+    marker: Option<(usize, i32, bool)>,
+    /// The paper's ring with a dot in its centre.
+    ring: bool,
 }
 
-type Chart<'a, 'b> = ChartContext<
-    'a,
-    SVGBackend<'b>,
-    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
->;
-
-fn draw_markers(
-    chart: &mut Chart,
-    pts: &[(f64, f64)],
-    color: RGBColor,
-    shape: usize,
-) -> Result<(), Box<dyn std::error::Error>> {
-    match shape % 3 {
-        0 => {
-            chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))?;
-        }
-        1 => {
-            chart.draw_series(
-                pts.iter()
-                    .map(|&p| TriangleMarker::new(p, 4, color.filled())),
-            )?;
-        }
-        _ => {
-            chart.draw_series(pts.iter().map(|&p| {
-                EmptyElement::at(p) + Rectangle::new([(-3, -3), (3, 3)], color.filled())
-            }))?;
+impl Look {
+    fn of(kind: SeriesKind, shape: usize, variant: usize) -> Look {
+        let colour = colour(kind);
+        let second = variant % 2 == 1;
+        let base = Look {
+            colour,
+            line: None,
+            dash: None,
+            marker: None,
+            ring: false,
+        };
+        match kind {
+            // Continuous: a line, dashed per group.
+            SeriesKind::Theory => Look {
+                line: Some(2),
+                dash: match shape % 3 {
+                    0 => None,
+                    1 => Some((7, 4)),
+                    _ => Some((2, 3)),
+                },
+                ..base
+            },
+            // Discrete runs: markers.
+            SeriesKind::Periodic => Look {
+                marker: Some((shape, 4, second)),
+                ..base
+            },
+            SeriesKind::Finite => Look {
+                line: Some(1),
+                dash: second.then_some((4, 3)),
+                marker: Some((shape, 3, !second)),
+                ..base
+            },
+            SeriesKind::Paper => Look {
+                marker: Some((0, 7, false)),
+                ring: true,
+                ..base
+            },
+            SeriesKind::Reference => Look {
+                line: Some(3),
+                ..base
+            },
+            SeriesKind::Measured => Look {
+                marker: Some((0, 2, true)),
+                ..base
+            },
         }
     }
-    Ok(())
+
+    fn marker_style(&self, filled: bool) -> ShapeStyle {
+        if filled {
+            self.colour.filled()
+        } else {
+            self.colour.stroke_width(2)
+        }
+    }
 }
 
 /// Fig. 7: the mid-plane particles at rest (grey) and their displacements
@@ -419,14 +475,14 @@ pub fn midplane(field: &MidPlane, magnify: f64) -> Option<String> {
                         (1e3 * p[0], 1e3 * p[1]),
                         (1e3 * (p[0] + magnify * p[2]), 1e3 * (p[1] + magnify * p[3])),
                     ],
-                    PALETTE[0].stroke_width(1),
+                    PERIODIC.stroke_width(1),
                 )
             }))?;
             chart.draw_series(field.points.iter().map(|p| {
                 Circle::new(
                     (1e3 * (p[0] + magnify * p[2]), 1e3 * (p[1] + magnify * p[3])),
                     2,
-                    PALETTE[0].filled(),
+                    PERIODIC.filled(),
                 )
             }))?;
             root.present()?;

@@ -109,6 +109,201 @@ pub(super) fn real_rubber_section(r: &Report, panels: &mut Vec<(String, String)>
     ]
 }
 
+/// The three or four findings that matter, each with the section that
+/// shows it.
+fn findings(r: &Report) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    let exact = periodic_value(r, FigureId::Fig4, "BCC theory", 4.5).and_then(|p| p.poisson_ratio);
+    if let (Ok(paper), Some(exact)) = (reference::value("bcc_nu_estar"), exact) {
+        out.push((
+            format!("The paper's BCC nu = {paper} (stated for E* 0.5-28 MPa) is not the lattice's: exact theory gives nu = {exact:.4} along [100] at kn/ks 4.5, and E* cannot change nu. Where the two differ and why:"),
+            "discrepancies".to_string(),
+        ));
+    }
+    let peer_rows: Vec<&crate::crosscheck::Row> = r
+        .peer_cases
+        .iter()
+        .flat_map(|c| &c.rows)
+        .filter(|row| row.status == "ok")
+        .collect();
+    if peer_rows.is_empty() {
+        out.push((
+            "LAMMPS and YADE were not run in this report (the crosscheck table says why)."
+                .to_string(),
+            "crosscheck".to_string(),
+        ));
+    } else {
+        let worst = |f: fn(&crate::crosscheck::Row) -> Option<f64>| {
+            peer_rows
+                .iter()
+                .filter_map(|row| f(row))
+                .fold(0.0f64, |a, v| a.max(v.abs()))
+        };
+        out.push((
+            format!(
+                "LAMMPS and YADE, run from rubberdem's generated inputs, agree with rubberdem within {:.3} % in E and {:.3} % in nu over {} runs of {} cases.",
+                100.0 * worst(|row| row.rel_diff_e),
+                100.0 * worst(|row| row.rel_diff_nu),
+                peer_rows.len(),
+                r.peer_cases.len()
+            ),
+            "crosscheck".to_string(),
+        ));
+    }
+    let d = &r.tyre_diagnosis;
+    out.push((
+        format!(
+            "The tyre curve (Fig. 10, reconstructed from Table 2's four switched inputs) is one law: `diagnose` names {} (held-out RMSE gain {:.2} over the linear bond).",
+            d.cause.name(),
+            d.gain
+        ),
+        FigureId::Fig10.as_str().to_string(),
+    ));
+    let d = &r.real_rubber_diagnosis;
+    out.push((
+        format!(
+            "Real rubber (Kawabata et al. 1981, measured): `diagnose` names {}, held-out RMSE {:.4} -> {:.4} MPa (gain {:.2}); the rubber's nu near 0.5 is out of the bonded lattice's reach without the volumetric extension.",
+            d.cause.name(),
+            1e-6 * d.baseline_rmse_pa,
+            1e-6 * d.extended_rmse_pa,
+            d.gain
+        ),
+        FigureId::RealRubber.as_str().to_string(),
+    ));
+    out
+}
+
+/// The kind of a check, from its name: the report's checks are named by
+/// what they verify ("BCC kn/ks 2: periodic cell E = closed form", "fig4:
+/// ...", "inverse design ...", "incompressible: ...").
+fn check_group(name: &str) -> &'static str {
+    let first = name.split([' ', ':']).next().unwrap_or("");
+    match first {
+        "SC" | "BCC" | "FCC" | "HCP" => {
+            "closed forms: periodic cell vs the lattice's closed-form E and nu"
+        }
+        f if f.starts_with("fig") => {
+            "figures: periodic cell vs exact theory, finite specimen invariants"
+        }
+        "inverse" => "inverse design: the designed E* and kn/ks run forward again",
+        "incompressible" => "volumetric extension: calibration and closed forms",
+        "rubber" => "rubber limit: directional E and nu of every packing",
+        "explicit" => "explicit dynamics vs the static solver",
+        f if ["lammps", "yade"]
+            .iter()
+            .any(|p| f.to_ascii_lowercase().starts_with(p)) =>
+        {
+            "crosscheck: LAMMPS and YADE vs rubberdem"
+        }
+        _ => "other checks",
+    }
+}
+
+/// The verification at the end: every check grouped by kind, then the
+/// crosscheck table.
+pub(super) fn verification(r: &Report) -> Vec<Block> {
+    let mut b = vec![heading(2, "Verification", "verification")];
+    b.push(Block::Paragraph("Every check of the report: its value, the independent reference it is compared with (a closed form, exact theory, another code), their relative difference and the tolerance, grouped by kind. A group with a failure is open and highlighted; the others are folded.".into()));
+    let header: Vec<String> = [
+        "check",
+        "value",
+        "reference",
+        "rel. diff",
+        "tolerance",
+        "result",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let mut groups: Vec<(&'static str, Vec<&Check>)> = Vec::new();
+    for c in &r.checks {
+        let g = check_group(&c.name);
+        match groups.iter_mut().find(|(name, _)| *name == g) {
+            Some((_, v)) => v.push(c),
+            None => groups.push((g, vec![c])),
+        }
+    }
+    for (g, checks) in groups {
+        let failed = checks.iter().filter(|c| !c.passed).count();
+        b.push(Block::Details {
+            summary: format!(
+                "{g}: {} of {} pass{}",
+                checks.len() - failed,
+                checks.len(),
+                if failed > 0 { " — FAILED" } else { "" }
+            ),
+            open: failed > 0,
+            blocks: vec![Block::Table {
+                id: format!("table-verification-{}", g.split(' ').next().unwrap_or(g)),
+                caption: g.to_string(),
+                header: header.clone(),
+                rows: checks
+                    .iter()
+                    .map(|c| {
+                        vec![
+                            c.name.clone(),
+                            sci(c.value),
+                            c.reference.map_or("-".to_string(), sci),
+                            format!("{:.2e}", c.deviation),
+                            format!("{:.0e}", c.tolerance),
+                            pass(c.passed),
+                        ]
+                    })
+                    .collect(),
+            }],
+        });
+    }
+    b.push(heading(3, "Crosscheck with LAMMPS and YADE", "crosscheck"));
+    let mut rows = Vec::new();
+    for c in &r.peer_cases {
+        for row in &c.rows {
+            rows.push(vec![
+                row.code.clone(),
+                row.version.clone(),
+                row.case.clone(),
+                mpa(row.young_modulus_pa),
+                num(row.poisson_ratio),
+                row.rel_diff_e
+                    .map_or("-".into(), |v| format!("{:+.3} %", 100.0 * v)),
+                row.rel_diff_nu
+                    .map_or("-".into(), |v| format!("{:+.3} %", 100.0 * v)),
+                row.status.clone(),
+            ]);
+        }
+    }
+    if rows.is_empty() {
+        rows.push(vec![
+            "LAMMPS, YADE".into(),
+            "-".into(),
+            "-".into(),
+            "-".into(),
+            "-".into(),
+            "-".into(),
+            "-".into(),
+            "not run".into(),
+        ]);
+    }
+    b.push(Block::Table {
+        id: "table-crosscheck".into(),
+        caption: "The same specimen run by each code, measured by rubberdem's definitions".into(),
+        header: [
+            "code",
+            "version",
+            "case",
+            "E [MPa]",
+            "nu",
+            "rel. diff E",
+            "rel. diff nu",
+            "status",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect(),
+        rows,
+    });
+    b
+}
+
 pub(super) fn periodic_value(
     report: &Report,
     id: FigureId,
@@ -286,14 +481,37 @@ pub fn document(r: &Report) -> (String, Vec<Block>, Vec<(String, String)>) {
         .to_string();
     let mut panels = Vec::new();
     let mut b = Vec::new();
-    let failed = r.checks.iter().filter(|c| !c.passed).count();
     b.push(Block::Paragraph(format!(
-        "rubberdem {} ({:?} run). The paper models rubber tyre strips in PFC3D as regular sphere packings joined by linear contact bonds and measures E and nu in uniaxial tension. Every figure below is run three ways: rubberdem's periodic cell (the infinite lattice), exact lattice theory, and rubberdem's finite gripped specimen measured as PFC does (6 mm measurement sphere, eq. 2); LAMMPS and YADE run the crosscheck cases where they are installed; the paper's stated values are red circles. {} of {} verification checks pass.",
-        r.version,
-        r.fidelity,
-        r.checks.len() - failed,
-        r.checks.len()
+        "rubberdem {} ({:?} run). The paper models rubber tyre strips in PFC3D as regular sphere packings joined by linear contact bonds and measures E and nu in uniaxial tension. Every figure below is run three ways: rubberdem's periodic cell (the infinite lattice, blue rings), exact lattice theory (black lines) and rubberdem's finite gripped specimen measured as PFC does (6 mm measurement sphere, eq. 2; vermillion dots); LAMMPS and YADE run the crosscheck cases; the paper's stated values are purple rings.",
+        r.version, r.fidelity,
     )));
+    b.push(heading(2, "Summary", "summary"));
+    let failures: Vec<&str> = r
+        .checks
+        .iter()
+        .filter(|c| !c.passed)
+        .map(|c| c.name.as_str())
+        .collect();
+    let mut verdict = vec![if failures.is_empty() {
+        format!("Verdict: all {} verification checks pass.", r.checks.len())
+    } else {
+        format!(
+            "Verdict: {} of {} verification checks FAIL: {}.",
+            failures.len(),
+            r.checks.len(),
+            failures.join("; ")
+        )
+    }];
+    verdict.push(format!(
+        "Peers: {}.",
+        r.peers
+            .iter()
+            .map(|(name, status)| format!("{name} {status}"))
+            .collect::<Vec<_>>()
+            .join("; ")
+    ));
+    b.push(Block::List(verdict));
+    b.push(Block::Links(findings(r)));
     // At a glance: the Table 1 point by every source.
     let paper = |id: &str| reference::value(id).map(short).unwrap_or_default();
     let f6 = r.sweeps.iter().find(|s| s.id == FigureId::Fig6);
@@ -359,84 +577,6 @@ pub fn document(r: &Report) -> (String, Vec<Block>, Vec<(String, String)>) {
         rows: glance,
     });
     b.push(Block::Paragraph("The finite specimens' E differs from the infinite lattice's by design: the paper's E is the sphere stress over the grip strain of a clamped cube, which the grips stiffen (Figs. 8, 9). The crosscheck rows compare the same 3 mm specimen in every code, measured with identical definitions (grip reaction / occupied area, eq. 2); the periodic rows run the infinite lattice in each peer (four box strains relaxed at fixed box, virial stress, E and nu from the inverted normal block) against rubberdem's periodic cell.".into()));
-    b.push(heading(2, "Verification", "verification"));
-    b.push(Block::Table {
-        id: "table-verification".into(),
-        caption: "Every check: value, independent reference, relative difference, tolerance".into(),
-        header: [
-            "check",
-            "value",
-            "reference",
-            "rel. diff",
-            "tolerance",
-            "result",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect(),
-        rows: r
-            .checks
-            .iter()
-            .map(|c| {
-                vec![
-                    c.name.clone(),
-                    sci(c.value),
-                    c.reference.map_or("-".to_string(), sci),
-                    format!("{:.2e}", c.deviation),
-                    format!("{:.0e}", c.tolerance),
-                    pass(c.passed),
-                ]
-            })
-            .collect(),
-    });
-    b.push(heading(3, "Crosscheck with LAMMPS and YADE", "crosscheck"));
-    let mut rows = Vec::new();
-    for c in &r.peer_cases {
-        for row in &c.rows {
-            rows.push(vec![
-                row.code.clone(),
-                row.version.clone(),
-                row.case.clone(),
-                mpa(row.young_modulus_pa),
-                num(row.poisson_ratio),
-                row.rel_diff_e
-                    .map_or("-".into(), |v| format!("{:+.3} %", 100.0 * v)),
-                row.rel_diff_nu
-                    .map_or("-".into(), |v| format!("{:+.3} %", 100.0 * v)),
-                row.status.clone(),
-            ]);
-        }
-    }
-    if rows.is_empty() {
-        rows.push(vec![
-            "LAMMPS, YADE".into(),
-            "-".into(),
-            "-".into(),
-            "-".into(),
-            "-".into(),
-            "-".into(),
-            "-".into(),
-            "not run".into(),
-        ]);
-    }
-    b.push(Block::Table {
-        id: "table-crosscheck".into(),
-        caption: "The same specimen run by each code, measured by rubberdem's definitions".into(),
-        header: [
-            "code",
-            "version",
-            "case",
-            "E [MPa]",
-            "nu",
-            "rel. diff E",
-            "rel. diff nu",
-            "status",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect(),
-        rows,
-    });
     for s in r.sweeps.iter().filter(|s| !s.id.is_fig11()) {
         b.extend(sweep_blocks(s, &mut panels));
         if s.id == FigureId::Fig6 {
@@ -625,6 +765,7 @@ pub fn document(r: &Report) -> (String, Vec<Block>, Vec<(String, String)>) {
     });
     b.extend(incompressible_section(r, &mut panels));
     b.extend(discrepancies(r));
+    b.extend(verification(r));
     b.push(heading(2, "Versions, machine and run time", "versions"));
     let mut rows = vec![vec!["rubberdem".to_string(), r.version.to_string()]];
     rows.extend(r.peers.iter().map(|(a, b)| vec![a.clone(), b.clone()]));
