@@ -23,6 +23,10 @@ pub enum SeriesKind {
     Reference,
     /// A user's measured data (diagnosis).
     Measured,
+    /// LAMMPS, run from rubberdem's generated input.
+    Lammps,
+    /// YADE, run from rubberdem's generated script.
+    Yade,
 }
 
 /// One point of a series; a quantity is None where the series has none
@@ -34,6 +38,11 @@ pub struct Point {
     pub poisson_ratio: Option<f64>,
     pub coordination: Option<f64>,
     pub stress_pa: Option<f64>,
+    /// A peer's E and ν relative to rubberdem's (the crosscheck picture).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub difference_e: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub difference_nu: Option<f64>,
     pub note: Option<String>,
 }
 
@@ -106,6 +115,9 @@ pub enum FigureId {
     /// `diagnose` on measured data of a real rubber (reference/).
     #[serde(rename = "kawabata1981")]
     RealRubber,
+    /// The crosscheck: each peer's E and ν against rubberdem's, per case.
+    #[serde(rename = "crosscheck")]
+    Crosscheck,
     /// `rubberdem diagnose`: the fits and their residuals.
     #[serde(rename = "fit")]
     DiagnoseFit,
@@ -130,6 +142,7 @@ impl FigureId {
             FigureId::Rubber => "rubber",
             FigureId::Incompressible => "incompressible",
             FigureId::RealRubber => "kawabata1981",
+            FigureId::Crosscheck => "crosscheck",
             FigureId::DiagnoseFit => "fit",
             FigureId::DiagnoseResiduals => "residuals",
         }

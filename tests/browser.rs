@@ -4,7 +4,8 @@
 //! screenshot and the console — not our own markup. Every figure must
 //! hold a rendered SVG with drawn content, no resource may fail to load,
 //! the console must stay free of errors, and the page must stay within
-//! reason. Runs on the quick report it builds; set `RUBBERDEM_REPORT_DIR`
+//! reason. Runs on the quick report it builds with the peers, as the
+//! README's main command does (so the crosscheck picture is in it); set `RUBBERDEM_REPORT_DIR`
 //! to a folder written by `rubberdem report --full` to check that one too.
 #![cfg(feature = "crosscheck")]
 
@@ -118,12 +119,19 @@ fn check(dir: &Path) {
 #[test]
 fn the_report_renders_in_a_real_browser() {
     let dir = std::env::temp_dir().join(format!("rubberdem-browser-{}", std::process::id()));
+    chromium();
+    rubberdem::peers::provision::provision(&mut |m| eprintln!("{m}")).expect("peers installed");
     let status = Command::new(env!("CARGO_BIN_EXE_rubberdem"))
-        .args(["report", "--no-peers", "--out"])
+        .args(["report", "--out"])
         .arg(&dir)
         .status()
         .unwrap();
     assert!(status.success());
+    let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    assert!(
+        html.contains("id=\"figure-crosscheck\""),
+        "the crosscheck picture is missing (peers not run?)"
+    );
     check(&dir);
     let _ = std::fs::remove_dir_all(&dir);
     if let Some(full) = std::env::var_os("RUBBERDEM_REPORT_DIR") {

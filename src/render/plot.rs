@@ -21,6 +21,10 @@ pub enum Quantity {
     PoissonRatio,
     Coordination,
     Stress,
+    /// A peer's E relative to rubberdem's.
+    DifferenceE,
+    /// A peer's ν relative to rubberdem's.
+    DifferenceNu,
 }
 
 impl Quantity {
@@ -30,6 +34,8 @@ impl Quantity {
             Quantity::PoissonRatio => "nu",
             Quantity::Coordination => "coordination",
             Quantity::Stress => "stress",
+            Quantity::DifferenceE => "dE",
+            Quantity::DifferenceNu => "dnu",
         }
     }
     fn label(self) -> &'static str {
@@ -38,6 +44,8 @@ impl Quantity {
             Quantity::PoissonRatio => "Poisson's ratio [-]",
             Quantity::Coordination => "mean coordination number [-]",
             Quantity::Stress => "axial stress [MPa]",
+            Quantity::DifferenceE => "E vs rubberdem's [%]",
+            Quantity::DifferenceNu => "nu vs rubberdem's [%]",
         }
     }
     fn of(self, p: &Point) -> Option<f64> {
@@ -46,6 +54,8 @@ impl Quantity {
             Quantity::PoissonRatio => p.poisson_ratio,
             Quantity::Coordination => p.coordination,
             Quantity::Stress => p.stress_pa.map(|v| 1e-6 * v),
+            Quantity::DifferenceE => p.difference_e.map(|v| 100.0 * v),
+            Quantity::DifferenceNu => p.difference_nu.map(|v| 100.0 * v),
         }
     }
 }
@@ -70,6 +80,8 @@ pub fn colour(kind: SeriesKind) -> RGBColor {
         SeriesKind::Paper => PAPER,
         SeriesKind::Reference => REFERENCE,
         SeriesKind::Measured => MEASURED,
+        SeriesKind::Lammps => LAMMPS,
+        SeriesKind::Yade => YADE,
     }
 }
 
@@ -122,6 +134,10 @@ const HEIGHT: u32 = 320;
 /// 20.04 MPa, would otherwise repeat labels).
 fn tick(v: f64, span: f64) -> String {
     let step = span / 8.0;
+    // A tick at zero lands on a round-off residue (-2.2e-16): it is 0.
+    if step > 0.0 && v.abs() < 1e-9 * step {
+        return "0".into();
+    }
     if step <= 0.0 || !step.is_finite() || v.abs() < 0.01 * step {
         return short(v);
     }
@@ -415,6 +431,10 @@ impl Look {
             },
             SeriesKind::Measured => Look {
                 marker: Some((0, 2, true)),
+                ..base
+            },
+            SeriesKind::Lammps | SeriesKind::Yade => Look {
+                marker: Some((shape, 4, !second)),
                 ..base
             },
         }

@@ -273,6 +273,7 @@ pub fn build(opts: &ReportOptions, progress: &dyn Progress) -> Result<Report> {
             }
             peer_cases.push(PeerCase {
                 case,
+                tolerance: r.tolerance,
                 passed: r.passed,
                 rows: r.rows,
             });

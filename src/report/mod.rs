@@ -63,6 +63,8 @@ pub struct AnisotropyRow {
 #[derive(Debug, Clone, Serialize)]
 pub struct PeerCase {
     pub case: String,
+    /// The crosscheck's tolerance on E and ν (relative).
+    pub tolerance: f64,
     pub rows: Vec<Row>,
     pub passed: bool,
 }

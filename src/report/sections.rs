@@ -2,6 +2,7 @@
 //! with the paper and the volumetric extension.
 
 use super::*;
+use crate::sweep::{Point, Series};
 
 pub(super) fn incompressible_section(r: &Report, panels: &mut Vec<(String, String)>) -> Vec<Block> {
     let s = &r.incompressible.sweep;
@@ -199,9 +200,80 @@ fn check_group(name: &str) -> &'static str {
     }
 }
 
+/// The crosscheck as a picture: every peer's E and ν against rubberdem's
+/// on each case, inside the tolerance band. None without peer results.
+fn crosscheck_figure(r: &Report, panels: &mut Vec<(String, String)>) -> Option<Block> {
+    let mut s = Sweep::new(
+        FigureId::Crosscheck,
+        "Crosscheck: each peer's E and nu against rubberdem's on the same specimen",
+        "crosscheck case",
+        1.0,
+        String::new(),
+    );
+    let mut cases = Vec::new();
+    for (k, c) in r.peer_cases.iter().enumerate() {
+        let x = (k + 1) as f64;
+        cases.push(format!("{} = {}", k + 1, c.case));
+        for row in c.rows.iter().filter(|row| row.status == "ok") {
+            let lower = row.code.to_ascii_lowercase();
+            let kind = if lower.starts_with("lammps") {
+                SeriesKind::Lammps
+            } else if lower.starts_with("yade") {
+                SeriesKind::Yade
+            } else {
+                continue;
+            };
+            let point = Point {
+                x,
+                difference_e: row.rel_diff_e,
+                difference_nu: row.rel_diff_nu,
+                ..Point::default()
+            };
+            match s.series.iter_mut().find(|q| q.label == row.code) {
+                Some(q) => q.points.push(point),
+                None => s
+                    .series
+                    .push(Series::new(row.code.clone(), kind, vec![point])),
+            }
+        }
+        for (label, sign) in [("tolerance +", 1.0), ("tolerance -", -1.0)] {
+            let point = Point {
+                x,
+                difference_e: Some(sign * c.tolerance),
+                difference_nu: Some(sign * c.tolerance),
+                ..Point::default()
+            };
+            match s.series.iter_mut().find(|q| q.label == label) {
+                Some(q) => q.points.push(point),
+                None => s
+                    .series
+                    .push(Series::new(label, SeriesKind::Theory, vec![point])),
+            }
+        }
+    }
+    let mut fig = Vec::new();
+    for q in [Quantity::DifferenceE, Quantity::DifferenceNu] {
+        if s.series.iter().any(|x| x.kind != SeriesKind::Theory) {
+            if let Some(svg) = plot::panel(&s, q) {
+                let name = format!("{}_{}", s.id, q.name());
+                panels.push((name.clone(), svg.clone()));
+                fig.push((name, svg));
+            }
+        }
+    }
+    (!fig.is_empty()).then(|| Block::Figure {
+        id: "figure-crosscheck".into(),
+        caption: format!(
+            "What to look at: every LAMMPS and YADE marker inside the black band (the crosscheck tolerance around rubberdem's value, 0 %). Cases: {}.",
+            cases.join("; ")
+        ),
+        panels: fig,
+    })
+}
+
 /// The verification at the end: every check grouped by kind, then the
 /// crosscheck table.
-pub(super) fn verification(r: &Report) -> Vec<Block> {
+pub(super) fn verification(r: &Report, panels: &mut Vec<(String, String)>) -> Vec<Block> {
     let mut b = vec![heading(2, "Verification", "verification")];
     b.push(Block::Paragraph("Every check of the report: its value, the independent reference it is compared with (a closed form, exact theory, another code), their relative difference and the tolerance, grouped by kind. A group with a failure is open and highlighted; the others are folded.".into()));
     let header: Vec<String> = [
@@ -254,6 +326,7 @@ pub(super) fn verification(r: &Report) -> Vec<Block> {
         });
     }
     b.push(heading(3, "Crosscheck with LAMMPS and YADE", "crosscheck"));
+    b.extend(crosscheck_figure(r, panels));
     let mut rows = Vec::new();
     for c in &r.peer_cases {
         for row in &c.rows {
@@ -765,7 +838,7 @@ pub fn document(r: &Report) -> (String, Vec<Block>, Vec<(String, String)>) {
     });
     b.extend(incompressible_section(r, &mut panels));
     b.extend(discrepancies(r));
-    b.extend(verification(r));
+    b.extend(verification(r, &mut panels));
     b.push(heading(2, "Versions, machine and run time", "versions"));
     let mut rows = vec![vec!["rubberdem".to_string(), r.version.to_string()]];
     rows.extend(r.peers.iter().map(|(a, b)| vec![a.clone(), b.clone()]));
