@@ -128,8 +128,9 @@ pub struct Fit {
     /// Nelder–Mead starts tried for the full fit (the law's own, shifted
     /// ones, and where the features give one, the data's estimate).
     pub starts: usize,
-    /// (worst − best) / best objective over the starts: 0 when every start
-    /// found the same minimum; large when the objective has several.
+    /// (worst − best) / best objective over the starts after their
+    /// exploration (before the best is polished): 0 when every start found
+    /// the same minimum; large when the objective has several.
     pub start_spread: f64,
     /// Model stress and lateral strain at every data point (time order).
     #[serde(skip)]

@@ -96,10 +96,10 @@ impl CostFunction for Problem<'_> {
 const SD_TOLERANCE: f64 = 1e-3;
 
 /// Nelder–Mead iterations from each start, then for the best of them.
-const EXPLORE_ITERATIONS: u64 = 60;
+const EXPLORE_ITERATIONS: u64 = 40;
 const POLISH_ITERATIONS: u64 = 300;
 /// Refit of each held-out fold, from the full fit.
-const FOLD_ITERATIONS: u64 = 60;
+const FOLD_ITERATIONS: u64 = 40;
 
 /// Nelder–Mead from `x0` (simplex steps of 0.5 in θ), or x0 itself if
 /// there is nothing to search.

@@ -145,6 +145,26 @@ pub(super) fn lattice_table(s: &Sweep) -> Block {
     }
 }
 
+/// What a reader should compare in a figure: the caption's second half.
+fn what_to_look_at(id: FigureId) -> &'static str {
+    match id {
+        FigureId::Fig2 => "whether the finite specimen's dots sit on the periodic cell's rings and the theory line (sliding grips: the cube behaves as the infinite lattice), and whether unloading retraces loading",
+        FigureId::Fig3 => "E rising in proportion to E* while nu stays flat: E* scales the stiffness, not nu; the paper's stated nu against the flat line",
+        FigureId::Fig4 => "nu of each packing against kn/ks (one marker shape per packing), and the paper's stated values (purple rings) against the lines",
+        FigureId::Fig5 => "the jump of E, nu and the coordination number at the overlap where new contacts bond, against the paper's stated threshold (dashed line)",
+        FigureId::Fig6 => "tension (right) against compression (left) for the same cube: symmetric at small strain, and the clamped cube's E above the infinite lattice's",
+        FigureId::Fig8 => "how little the clamped cube's E changes with D0/R (more, smaller particles) and how far it stays above the periodic cell's: the grips, not the particle count, set that gap; the paper's D0/R threshold is the dashed line",
+        FigureId::Fig9 => "the clamped grips' stiffening fading as the specimen gets longer",
+        FigureId::Fig10 => "the one diagnosed law against the reconstructed curve (grey), which the paper produced by switching E* and kn/ks four times",
+        FigureId::Fig11a | FigureId::Fig11b => "nu set by kn/ks alone (any E*), so a target nu fixes kn/ks and a target E then fixes E*",
+        FigureId::Rubber => "how far each packing's nu falls from 0.5 along [110] and [111] when it is near 0.5 along [100]",
+        FigureId::Incompressible => "nu approaching 0.5 with the volumetric term while E stays at its target",
+        FigureId::RealRubber => "the measured points (dark) bending away from the paper's linear bond, the extended law following them, and the measured nu near 0.5 against the lattice's",
+        FigureId::Crosscheck => "every peer marker inside the black tolerance band around rubberdem's value (0 %)",
+        FigureId::DiagnoseFit | FigureId::DiagnoseResiduals => "the residuals of the extended law against the baseline's",
+    }
+}
+
 pub(super) fn figure(s: &Sweep, panels: &mut Vec<(String, String)>) -> Block {
     let mut fig = Vec::new();
     // Coordination only where it changes along x (the overlap sweep's jump).
@@ -171,7 +191,7 @@ pub(super) fn figure(s: &Sweep, panels: &mut Vec<(String, String)>) -> Block {
     }
     Block::Figure {
         id: format!("figure-{}", s.id),
-        caption: s.title.clone(),
+        caption: format!("{}. What to look at: {}.", s.title, what_to_look_at(s.id)),
         panels: fig,
     }
 }

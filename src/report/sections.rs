@@ -264,7 +264,8 @@ fn crosscheck_figure(r: &Report, panels: &mut Vec<(String, String)>) -> Option<B
     (!fig.is_empty()).then(|| Block::Figure {
         id: "figure-crosscheck".into(),
         caption: format!(
-            "What to look at: every LAMMPS and YADE marker inside the black band (the crosscheck tolerance around rubberdem's value, 0 %). Cases: {}.",
+            "{}. What to look at: every LAMMPS and YADE marker inside the black band (the crosscheck tolerance around rubberdem's value, 0 %). Cases: {}.",
+            s.title,
             cases.join("; ")
         ),
         panels: fig,
