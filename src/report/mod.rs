@@ -6,10 +6,12 @@
 mod build;
 mod format;
 mod sections;
+mod verification;
 
 pub use build::build;
 use format::*;
 pub use sections::document;
+use verification::verification;
 
 use crate::crosscheck::{self, Row};
 use crate::diagnose::{self, Diagnosis};
