@@ -151,6 +151,11 @@ pub struct DynamicsRow {
     pub ms_per_step: f64,
     pub bond_updates_per_s: f64,
     pub time_step_s: f64,
+    /// Wall time per step in each phase [ms]: integration (kick, drift,
+    /// rotation), bond loop, particle pass (gather, ratio, kick, FIRE).
+    pub integrate_ms: f64,
+    pub bonds_ms: f64,
+    pub particles_ms: f64,
 }
 
 pub fn run_dynamics(cells: usize, steps: usize) -> Result<DynamicsRow> {
@@ -175,11 +180,13 @@ pub fn run_dynamics(cells: usize, steps: usize) -> Result<DynamicsRow> {
     }
     let mut state = State::reference(specimen.len());
     ex.step(&mut system, &mut state);
+    ex.phases = Default::default();
     let t = Instant::now();
     for _ in 0..steps {
         ex.step(&mut system, &mut state);
     }
     let secs = t.elapsed().as_secs_f64();
+    let per_step = |s: f64| 1e3 * s / steps as f64;
     Ok(DynamicsRow {
         cells,
         particles: specimen.len(),
@@ -189,6 +196,9 @@ pub fn run_dynamics(cells: usize, steps: usize) -> Result<DynamicsRow> {
         ms_per_step: 1e3 * secs / steps as f64,
         bond_updates_per_s: specimen.bonds.len() as f64 * steps as f64 / secs,
         time_step_s: ex.dt,
+        integrate_ms: per_step(ex.phases.integrate_s),
+        bonds_ms: per_step(ex.phases.bonds_s),
+        particles_ms: per_step(ex.phases.particles_s),
     })
 }
 

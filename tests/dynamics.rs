@@ -531,3 +531,94 @@ fn fire_is_refused_for_a_law_with_history_and_auto_falls_back_to_local_damping()
     let de = (a.young_modulus_pa - b.young_modulus_pa).abs() / a.young_modulus_pa;
     assert!(de < 5e-3, "dE {de:e}");
 }
+
+/// A small free BCC cube (every particle free, rotations included), set
+/// vibrating from random displacements and rotations, keeps its total
+/// energy without damping: velocity Verlet is symplectic, so the energy
+/// oscillates by O((ω dt)²) and does not drift. Over 10⁵ steps at 1/500 of
+/// the critical step the largest relative change must stay below 1e-6.
+#[test]
+fn a_free_specimen_conserves_its_energy_over_a_hundred_thousand_steps() {
+    let s = Specimen::build(&SpecimenParams {
+        length_m: 2.0e-3,
+        width_m: 2.0e-3,
+        ..SpecimenParams::default()
+    })
+    .unwrap();
+    let n = s.len();
+    assert!(n >= 16 && s.bonds.len() >= 40, "{n} particles");
+    let law = law();
+    let mut sys = System::new(&s, law.as_ref());
+    let mut ex = Explicit::new(&sys, vec![false; 6 * n], &undamped()).unwrap();
+    ex.set_time_step_unchecked(2e-3 * ex.dt_critical);
+    let mut state = State::reference(n);
+    // A deterministic spread of displacements (1e-3 of R) and rotations.
+    let mut seed = 12345u64;
+    let mut next = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    for p in 0..n {
+        state.u[p] = Vector3::new(next(), next(), next()) * 3e-7;
+        state.q[p] =
+            nalgebra::UnitQuaternion::from_scaled_axis(Vector3::new(next(), next(), next()) * 1e-3);
+    }
+    let e0 = sys.energy(&state).unwrap();
+    assert!(e0 > 0.0);
+    let mut worst = 0.0f64;
+    for k in 0..100_000 {
+        ex.advance(&mut sys, &mut state).unwrap();
+        if k % 97 == 0 {
+            let e = sys.energy(&state).unwrap() + ex.kinetic_energy();
+            worst = worst.max((e - e0).abs() / e0);
+        }
+    }
+    eprintln!("{n} particles, E0 {e0:e} J, largest relative energy change {worst:e}");
+    assert!(worst < 1e-6, "largest relative energy change {worst:e}");
+}
+
+/// The explicit step's bond loop (the linear contact bond in SIMD lanes,
+/// runs of 64 bonds) gives the same bits as the law's loads bond by bond,
+/// and the forces of the full response the statics use, on a displaced and
+/// rotated cube.
+#[test]
+fn the_bond_loop_in_lanes_equals_the_bond_by_bond_loads() {
+    let s = Specimen::build(&SpecimenParams {
+        length_m: 3e-3,
+        width_m: 3e-3,
+        ..SpecimenParams::default()
+    })
+    .unwrap();
+    assert!(s.bonds.len() > 200, "several runs and a partial one");
+    let law = law();
+    let sys = System::new(&s, law.as_ref());
+    let mut state = State::reference(s.len());
+    for p in 0..s.len() {
+        let x = p as f64;
+        state.u[p] = Vector3::new((0.7 * x).sin(), (1.3 * x).cos(), (0.3 * x).sin()) * 1e-6;
+        state.q[p] = nalgebra::UnitQuaternion::from_scaled_axis(
+            Vector3::new((1.1 * x).cos(), (0.5 * x).sin(), (2.3 * x).cos()) * 0.02,
+        );
+    }
+    let lanes = sys.bond_loads(&state);
+    let full = sys.responses(&state, false);
+    for (b, load) in lanes.iter().enumerate() {
+        let kin = sys.kinematics(&state, b);
+        let single = law.loads(&sys.physics[b], &kin, &[]);
+        let bits = |v: &Vector3<f64>| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&load.force_i), bits(&single.force_i), "bond {b}");
+        assert_eq!(bits(&load.torque_i), bits(&single.torque_i), "bond {b}");
+        assert_eq!(bits(&load.torque_j), bits(&single.torque_j), "bond {b}");
+        let f = full[b].force_i().norm().max(1e-300);
+        assert!(
+            (load.force_i - full[b].force_i()).norm() / f < 1e-12,
+            "bond {b}"
+        );
+        assert!(
+            (load.torque_j - full[b].torque_j()).norm() / (f * 3e-4) < 1e-12,
+            "bond {b}"
+        );
+    }
+}

@@ -68,14 +68,14 @@ pub fn execute(args: Args) -> Result<()> {
         return Ok(());
     }
     if let Some(steps) = dynamics_steps {
-        println!("| cells | particles | bonds | threads | steps | ms/step | bond updates/s | dt s |\n|---|---|---|---|---|---|---|---|");
+        println!("| cells | particles | bonds | threads | steps | ms/step | bond updates/s | dt s | integrate ms | bonds ms | particles ms |\n|---|---|---|---|---|---|---|---|---|---|---|");
         for n in cells {
             for threads in [1, 2] {
                 let r = rubberdem::solver::with_threads(threads, || {
                     rubberdem::bench::run_dynamics(n, steps)
                 })?;
                 println!(
-                    "| {} | {} | {} | {} | {} | {:.3} | {:.3e} | {:.3e} |",
+                    "| {} | {} | {} | {} | {} | {:.3} | {:.3e} | {:.3e} | {:.3} | {:.3} | {:.3} |",
                     r.cells,
                     r.particles,
                     r.bonds,
@@ -83,7 +83,10 @@ pub fn execute(args: Args) -> Result<()> {
                     r.steps,
                     r.ms_per_step,
                     r.bond_updates_per_s,
-                    r.time_step_s
+                    r.time_step_s,
+                    r.integrate_ms,
+                    r.bonds_ms,
+                    r.particles_ms
                 );
             }
         }

@@ -67,13 +67,84 @@ pub struct ParticleResponse {
 
 /// The forces and torques of one bond on its two particles, and its energy:
 /// what explicit dynamics and measurements need (no tangent, 13 numbers).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct BondLoad {
     pub force_i: Vector3<f64>,
     pub torque_i: Vector3<f64>,
     pub force_j: Vector3<f64>,
     pub torque_j: Vector3<f64>,
     pub energy: Option<f64>,
+}
+
+/// The geometry of a run of consecutive bonds, as the explicit step hands
+/// it to [`BondLaw::loads_batch`]: per bond of the run its two ends, its
+/// reference branch vector and unit direction; the particles' displacements
+/// and rotations; the periodic box's displacement gradient (None for a
+/// finite specimen); and the clock of rate-dependent laws. A law gathers
+/// what it needs itself, so that a lane kernel reads the particles straight
+/// into its lanes.
+pub struct BondRun<'a> {
+    pub ends: &'a [[u32; 2]],
+    pub r0: &'a [Vector3<f64>],
+    pub n0: &'a [Vector3<f64>],
+    pub u: &'a [Vector3<f64>],
+    pub q: &'a [UnitQuaternion<f64>],
+    pub box_gradient: Option<&'a Matrix3<f64>>,
+    pub dt: f64,
+}
+
+impl BondRun<'_> {
+    /// Bonds in the run.
+    pub fn len(&self) -> usize {
+        self.ends.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.ends.is_empty()
+    }
+
+    /// The current branch vector x_j − x_i of bond `k` of the run.
+    #[inline(always)]
+    pub fn branch(&self, k: usize) -> Vector3<f64> {
+        let [i, j] = self.ends[k];
+        branch_vector(
+            &self.r0[k],
+            self.box_gradient,
+            &self.u[i as usize],
+            &self.u[j as usize],
+        )
+    }
+
+    /// The kinematics of bond `k` of the run.
+    #[inline]
+    pub fn kinematics(&self, k: usize) -> BondKinematics {
+        let [i, j] = self.ends[k];
+        BondKinematics {
+            dt: self.dt,
+            ..BondKinematics::from_branch(
+                &self.n0[k],
+                self.branch(k),
+                &self.q[i as usize],
+                &self.q[j as usize],
+            )
+        }
+    }
+}
+
+/// The branch vector x_j − x_i = (I + H) r0 + u_j − u_i of a bond with
+/// reference branch `r0` (H the periodic box's displacement gradient, None
+/// for a finite specimen), in one order for every solver.
+#[inline(always)]
+pub fn branch_vector(
+    r0: &Vector3<f64>,
+    box_gradient: Option<&Matrix3<f64>>,
+    u_i: &Vector3<f64>,
+    u_j: &Vector3<f64>,
+) -> Vector3<f64> {
+    match box_gradient {
+        Some(h) => r0 + h * r0 + u_j - u_i,
+        None => r0 + u_j - u_i,
+    }
 }
 
 /// Access to a bond's forces, shared by [`BondLoad`] and [`ParticleResponse`].
@@ -186,6 +257,94 @@ pub fn scale_by_energy(
     r
 }
 
+/// The kinematics and the first order of the chain rule on plain numbers
+/// (`[f64; 3]`, quaternions as `[w, x, y, z]`), without branches or
+/// library types: what [`BondKinematics::from_branch`] and
+/// [`BondKinematics::loads_from_gradient`] compute, written so that a law's
+/// lane loop (the linear contact bond's) vectorises across bonds and gives
+/// the same bits as the bond-by-bond path, which calls the same code.
+pub mod plain {
+    #[inline(always)]
+    pub fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+        a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    }
+
+    #[inline(always)]
+    pub fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    }
+
+    /// The bond's carried reference direction ā and half relative rotation
+    /// (c, v).
+    pub struct Mean {
+        pub a: [f64; 3],
+        pub half_c: f64,
+        pub half_v: [f64; 3],
+    }
+
+    /// With unit q_i, q_j and p = q_i q̄_j (q_j's sign chosen so that p's
+    /// scalar q_i·q_j ≥ 0, the nearer of q and −q), the mean rotation is
+    /// m/|m| with m = q_i + q_j, |m|² = 2(1 + p_w), and the half relative
+    /// rotation q_i m̄/|m| = (1 + p_w, p_v)/|m|: one square root and two
+    /// reciprocals, where normalising m, inverting it and taking the
+    /// product would take eight divisions (the explicit step's dominant
+    /// cost). ā = n0 + (2/|m|²)(m_w m_v × n0 + m_v × (m_v × n0)).
+    #[inline(always)]
+    pub fn mean_rotation(n0: [f64; 3], qi: [f64; 4], qj: [f64; 4]) -> Mean {
+        let d = qi[0] * qj[0] + qi[1] * qj[1] + qi[2] * qj[2] + qi[3] * qj[3];
+        // ±1: a multiplication, not a branch, so that lanes vectorise.
+        let s = if d < 0.0 { -1.0 } else { 1.0 };
+        let qj = [s * qj[0], s * qj[1], s * qj[2], s * qj[3]];
+        let (vi, vj) = ([qi[1], qi[2], qi[3]], [qj[1], qj[2], qj[3]]);
+        // p = q_i q̄_j: p_w = q_i·q_j, p_v = w_j v_i − w_i v_j − v_i × v_j.
+        let p_w = s * d;
+        let x = cross(vi, vj);
+        let p_v = [
+            qj[0] * vi[0] - qi[0] * vj[0] - x[0],
+            qj[0] * vi[1] - qi[0] * vj[1] - x[1],
+            qj[0] * vi[2] - qi[0] * vj[2] - x[2],
+        ];
+        let m_w = qi[0] + qj[0];
+        let m_v = [vi[0] + vj[0], vi[1] + vj[1], vi[2] + vj[2]];
+        let one_plus = 1.0 + p_w;
+        let k = 1.0 / one_plus;
+        let t = cross(m_v, n0);
+        let u = cross(m_v, t);
+        let inv_norm = 1.0 / (2.0 * one_plus).sqrt();
+        Mean {
+            a: [
+                n0[0] + k * (m_w * t[0] + u[0]),
+                n0[1] + k * (m_w * t[1] + u[1]),
+                n0[2] + k * (m_w * t[2] + u[2]),
+            ],
+            half_c: one_plus * inv_norm,
+            half_v: [p_v[0] * inv_norm, p_v[1] * inv_norm, p_v[2] * inv_norm],
+        }
+    }
+
+    /// The torques on i and j of the generalised force ∂E/∂ā = `g_a`:
+    /// with w = ā × g_a, A_iᵀ w = ½ w + v × w/(2c) and A_jᵀ w = ½ w − v ×
+    /// w/(2c) ([v]×ᵀ = −[v]×), each torque minus that.
+    #[inline(always)]
+    pub fn torques(a: [f64; 3], g_a: [f64; 3], c: f64, v: [f64; 3]) -> ([f64; 3], [f64; 3]) {
+        let w = cross(a, g_a);
+        let vw = cross(v, w);
+        let h = 0.5 / c;
+        let (vw, w) = (
+            [vw[0] * h, vw[1] * h, vw[2] * h],
+            [0.5 * w[0], 0.5 * w[1], 0.5 * w[2]],
+        );
+        (
+            [-(w[0] + vw[0]), -(w[1] + vw[1]), -(w[2] + vw[2])],
+            [-(w[0] - vw[0]), -(w[1] - vw[1]), -(w[2] - vw[2])],
+        )
+    }
+}
+
 /// Skew matrix [a]× with [a]× v = a × v.
 pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
@@ -206,26 +365,20 @@ impl BondKinematics {
 
     /// As [`BondKinematics::new`], from the current branch vector.
     /// `n0` is the unit reference direction r0/|r0|.
+    #[inline]
     pub fn from_branch(
         n0: &Vector3<f64>,
         r: Vector3<f64>,
         q_i: &UnitQuaternion<f64>,
         q_j: &UnitQuaternion<f64>,
     ) -> Self {
-        let qi = q_i.quaternion();
-        // q and −q are the same rotation: take the nearer representative.
-        let qj = if qi.dot(q_j.quaternion()) < 0.0 {
-            -q_j.quaternion()
-        } else {
-            *q_j.quaternion()
-        };
-        let mean = UnitQuaternion::new_normalize(qi + qj);
-        let half = UnitQuaternion::new_unchecked(*qi) * mean.inverse();
+        let q = |q: &UnitQuaternion<f64>| [q.w, q.i, q.j, q.k];
+        let mean = plain::mean_rotation([n0.x, n0.y, n0.z], q(q_i), q(q_j));
         BondKinematics {
             r,
-            a: mean * n0,
-            half_c: half.w,
-            half_v: half.imag(),
+            a: mean.a.into(),
+            half_c: mean.half_c,
+            half_v: mean.half_v.into(),
             dt: 0.0,
         }
     }
@@ -244,17 +397,31 @@ impl BondKinematics {
     /// Forces and torques on the two particles from a law's response (the
     /// first-order part of [`BondKinematics::to_particles`]).
     pub fn loads(&self, resp: &BondResponse) -> BondLoad {
-        let (c, v) = (self.half_c, self.half_v);
-        let g_r = resp.grad.fixed_rows::<3>(0).into_owned();
-        let w = self.a.cross(&resp.grad.fixed_rows::<3>(3).into_owned());
-        // A_iᵀ w = ½w + (v × w)/(2c)... with [v]×ᵀ = −[v]×: A_iᵀ w = ½ w + v × w/(2c).
-        let vw = v.cross(&w) / (2.0 * c);
+        self.loads_from_gradient(
+            resp.energy,
+            resp.grad.fixed_rows::<3>(0).into_owned(),
+            resp.grad.fixed_rows::<3>(3).into_owned(),
+        )
+    }
+
+    /// As [`BondKinematics::loads`], from the energy and the two halves of
+    /// the generalised force ∂E/∂r and ∂E/∂ā: what a law's closed-form
+    /// [`BondLaw::loads`] hands over without building a response.
+    #[inline]
+    pub fn loads_from_gradient(
+        &self,
+        energy: Option<f64>,
+        g_r: Vector3<f64>,
+        g_a: Vector3<f64>,
+    ) -> BondLoad {
+        let (torque_i, torque_j) =
+            plain::torques(self.a.into(), g_a.into(), self.half_c, self.half_v.into());
         BondLoad {
             force_i: g_r,
-            torque_i: -(0.5 * w + vw),
+            torque_i: torque_i.into(),
             force_j: -g_r,
-            torque_j: -(0.5 * w - vw),
-            energy: resp.energy,
+            torque_j: torque_j.into(),
+            energy,
         }
     }
 
@@ -444,6 +611,34 @@ pub trait BondLaw: Send + Sync + std::fmt::Debug {
         state: &[f64],
         with_tangent: bool,
     ) -> BondResponse;
+
+    /// Forces, torques and energy only: what each explicit step needs. The
+    /// default goes through [`BondLaw::evaluate`] without a tangent; a law
+    /// whose force has a short closed form overrides it so that the step
+    /// neither builds nor copies the 6 × 6 Jacobian (the validation suite
+    /// checks that both paths give the same forces).
+    fn loads(&self, phys: &BondPhysics, kin: &BondKinematics, state: &[f64]) -> BondLoad {
+        kin.loads(&self.evaluate(phys, kin, state, false))
+    }
+
+    /// [`BondLaw::loads`] of a run of consecutive bonds (`state` holds
+    /// their histories, `state_len()` each): one virtual call per run
+    /// instead of per bond, so that a law's loop is inlined and can run
+    /// across bonds (the linear contact bond's runs in SIMD lanes). Laws
+    /// override `loads`, rarely this; an override must give the same bits
+    /// as `loads` bond by bond (tests/dynamics.rs checks the linear bond's).
+    fn loads_batch(
+        &self,
+        phys: &[BondPhysics],
+        run: &BondRun,
+        state: &[f64],
+        out: &mut [BondLoad],
+    ) {
+        let m = self.state_len();
+        for (k, load) in out.iter_mut().enumerate() {
+            *load = self.loads(&phys[k], &run.kinematics(k), &state[k * m..(k + 1) * m]);
+        }
+    }
 
     /// Updates the history variables once a load step has converged.
     fn commit(&self, _phys: &BondPhysics, _kin: &BondKinematics, _state: &mut [f64]) {}

@@ -9,6 +9,7 @@ use crate::error::{Error, Result};
 use nalgebra::{UnitQuaternion, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::time::Instant;
 
 /// Damping of the explicit solver.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
@@ -53,6 +54,150 @@ const FIRE_F_INC: f64 = 1.1;
 const FIRE_F_DEC: f64 = 0.5;
 const FIRE_ALPHA_START: f64 = 0.1;
 const FIRE_F_ALPHA: f64 = 0.99;
+
+/// Sums the particle pass collects per chunk: Σ unbalanced load, the
+/// particles counted, Σ |bond force|, FIRE's power and four squared norms.
+const SUMS: usize = 8;
+
+/// FIRE's velocity mixing, decided at the end of a step and applied at the
+/// start of the next: v ← keep v + along_force F (and ω with the torque).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Mix {
+    keep: f64,
+    along_force: f64,
+    along_torque: f64,
+}
+
+impl Mix {
+    const NONE: Mix = Mix {
+        keep: 1.0,
+        along_force: 0.0,
+        along_torque: 0.0,
+    };
+}
+
+/// Wall time spent in each phase of the explicit steps so far [s]: where
+/// the time goes (`bench --dynamics-steps` prints it).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct PhaseTimes {
+    /// First half kick, drift and rotation update (per particle).
+    pub integrate_s: f64,
+    /// The bond loop: kinematics and law of every bond (and dashpots).
+    pub bonds_s: f64,
+    /// Gather of each particle's bonds, the ratio's sums, second half kick
+    /// and FIRE's sums.
+    pub particles_s: f64,
+}
+
+/// The damping a half kick applies to a force, resolved once per pass.
+#[derive(Debug, Clone, Copy)]
+enum Damping {
+    /// PFC's local damping with its α.
+    Local(f64),
+    /// Viscous damping: the rate 2 ζ ω_max [1/s].
+    Viscous(f64),
+    /// Nothing at the particles (none, FIRE, or dashpots in the bonds).
+    Free,
+}
+
+impl Damping {
+    fn of(options: &DynamicsOptions, lambda_max: f64) -> Self {
+        match options.damping {
+            DampingKind::Local => Damping::Local(options.local_damping),
+            DampingKind::Viscous => {
+                Damping::Viscous(2.0 * options.viscous_damping * lambda_max.sqrt())
+            }
+            DampingKind::Bond | DampingKind::None | DampingKind::Fire | DampingKind::Auto => {
+                Damping::Free
+            }
+        }
+    }
+
+    /// The damped force on a degree of freedom of mass `m` moving at `v`.
+    #[inline]
+    fn apply(&self, f: &Vector3<f64>, v: &Vector3<f64>, m: f64) -> Vector3<f64> {
+        match *self {
+            Damping::Local(a) => Vector3::from_fn(|k, _| {
+                f[k] - a * f[k].abs() * v[k].signum() * (v[k] != 0.0) as i32 as f64
+            }),
+            Damping::Viscous(rate) => f - rate * m * v,
+            Damping::Free => *f,
+        }
+    }
+}
+
+/// The unit quaternion of the rotation vector φ, exp(φ/2) (re-normalised by
+/// the caller after the product). A step turns a particle by far less than
+/// 1e-2 rad, where the series of cos(θ/2) and sin(θ/2)/θ to θ⁴ is exact to
+/// rounding (the next terms, θ⁶/46080 and θ⁶/322560, are below 2⁻⁵³) and
+/// needs no square root or sine; larger turns take the sine and cosine.
+#[inline]
+fn rotation(phi: Vector3<f64>) -> nalgebra::Quaternion<f64> {
+    let theta2 = phi.norm_squared();
+    let (c, s_over_theta) = if theta2 < 1e-4 {
+        let x2 = 0.25 * theta2;
+        (
+            1.0 - x2 / 2.0 + x2 * x2 / 24.0,
+            0.5 * (1.0 - x2 / 6.0 + x2 * x2 / 120.0),
+        )
+    } else {
+        let theta = theta2.sqrt();
+        let (sin, cos) = (0.5 * theta).sin_cos();
+        (cos, sin / theta)
+    };
+    nalgebra::Quaternion::from_parts(c, phi * s_over_theta)
+}
+
+/// Half a kick of one particle: v += h F/m and ω += h T/I on the free
+/// degrees of freedom (damped); fixed translations take their prescribed
+/// velocity and fixed rotations stay at rest.
+#[inline]
+fn half_kick(
+    v: &mut Vector3<f64>,
+    w: &mut Vector3<f64>,
+    (f, t): (&Vector3<f64>, &Vector3<f64>),
+    fixed: &[bool],
+    prescribed: &Vector3<f64>,
+    kick: &Kick,
+) {
+    let fd = kick.damping.apply(f, v, kick.mass);
+    let td = kick.damping.apply(t, w, kick.inertia);
+    for a in 0..3 {
+        if fixed[a] {
+            v[a] = prescribed[a];
+        } else {
+            v[a] += kick.h_over_mass * fd[a];
+        }
+        if fixed[3 + a] {
+            w[a] = 0.0;
+        } else {
+            w[a] += kick.h_over_inertia * td[a];
+        }
+    }
+}
+
+/// What a half kick needs, resolved once per pass: the damping, the masses
+/// and h/m, h/I for the half step h (products where a division per degree
+/// of freedom would cost more than the kick).
+struct Kick {
+    damping: Damping,
+    mass: f64,
+    inertia: f64,
+    h_over_mass: f64,
+    h_over_inertia: f64,
+}
+
+impl Kick {
+    fn new(explicit: &Explicit, h: f64) -> Self {
+        Kick {
+            damping: Damping::of(&explicit.options, explicit.lambda_max),
+            mass: explicit.mass,
+            inertia: explicit.inertia,
+            h_over_mass: h / explicit.mass,
+            h_over_inertia: h / explicit.inertia,
+        }
+    }
+}
 
 /// FIRE's running state.
 #[derive(Debug, Clone, Copy)]
@@ -189,6 +334,14 @@ pub struct Explicit {
     pub prescribed_v: Vec<Vector3<f64>>,
     pub steps: usize,
     loads: Vec<(Vector3<f64>, Vector3<f64>)>,
+    /// Each bond's loads of the last step (kept: the step allocates nothing).
+    bond_loads: Vec<crate::law::BondLoad>,
+    /// Chunk sums of the particle pass.
+    sums: Vec<[f64; SUMS]>,
+    /// FIRE's mixing for the next step (`Mix::NONE` otherwise).
+    fire_mix: Mix,
+    /// Where the steps' time went.
+    pub phases: PhaseTimes,
     pub ratio: f64,
     /// The ratio round-off alone leaves (`System::round_off_ratio`).
     round_off: f64,
@@ -300,6 +453,17 @@ pub fn dashpot_bound(system: &System, mass: f64, inertia: f64, zeta: f64) -> f64
     rows.into_iter().fold(0.0, f64::max)
 }
 
+/// The time step the explicit solver takes for `system` without damping or
+/// density scaling: the default safety factor times the Gershgorin bound
+/// 2/√λ_max of M⁻¹K [s]. The generated LAMMPS inputs step with it too, so
+/// that every code's step is safe by the same argument.
+pub fn default_time_step(system: &System) -> f64 {
+    let mass = system.specimen.particle_mass();
+    let r = system.specimen.radius();
+    let lambda_max = gershgorin_bound(system, mass, 0.4 * mass * r * r);
+    DynamicsOptions::default().safety_factor * 2.0 / lambda_max.sqrt()
+}
+
 impl Explicit {
     /// Sets up masses and the time step; refuses a user time step above the
     /// critical one.
@@ -376,6 +540,10 @@ impl Explicit {
             prescribed_v: vec![Vector3::zeros(); n],
             steps: 0,
             loads: Vec::new(),
+            bond_loads: Vec::new(),
+            sums: Vec::new(),
+            fire_mix: Mix::NONE,
+            phases: PhaseTimes::default(),
             ratio: f64::INFINITY,
             round_off: 0.0,
             lambda_max,
@@ -392,15 +560,90 @@ impl Explicit {
         self.dt = dt;
     }
 
+    /// The force loop outside a step (before the first one and when a
+    /// relaxation starts): loads and ratio, no kick.
     fn refresh_loads(&mut self, system: &System, state: &State) {
-        let mut resp = system.bond_loads(state);
+        self.forces(system, state, None);
+    }
+
+    /// The step's force loop, in two parallel passes that allocate nothing
+    /// after the first step. First every bond's loads (with its dashpots)
+    /// into the kept buffer, each bond its own slot. Then the particles in
+    /// chunks of fixed size: each gathers its bonds in bond order, adds its
+    /// share of the unbalanced-force ratio and, with `kick` (the step's
+    /// dt), takes the second half kick and FIRE's power and norms; the
+    /// chunks' sums are added in chunk order. So the bits do not depend on
+    /// the thread count, and the ratio and FIRE cost no pass of their own.
+    fn forces(&mut self, system: &System, state: &State, kick: Option<f64>) {
+        let clock = Instant::now();
+        let mut bonds = std::mem::take(&mut self.bond_loads);
+        system.bond_loads_into(state, &mut bonds);
         if self.options.damping == DampingKind::Bond {
-            self.add_dashpots(system, state, &mut resp);
+            self.add_dashpots(system, state, &mut bonds);
         }
-        self.loads = system.particle_loads(&resp);
+        let gathered = Instant::now();
+        self.phases.bonds_s += (gathered - clock).as_secs_f64();
+        let n = system.specimen.len();
+        self.loads.resize(n, (Vector3::zeros(), Vector3::zeros()));
         let ell = system.specimen.radius();
-        self.ratio = system.unbalanced_ratio(&self.loads, &resp, &self.fixed, ell);
-        self.round_off = system.round_off_ratio(&resp);
+        let fire = self.options.damping == DampingKind::Fire;
+        let kick = kick.map(|dt| Kick::new(self, 0.5 * dt));
+        let Explicit {
+            v,
+            w,
+            loads,
+            fixed,
+            prescribed_v,
+            sums,
+            ..
+        } = self;
+        loads
+            .par_chunks_mut(super::ORDERED_CHUNK)
+            .zip(v.par_chunks_mut(super::ORDERED_CHUNK))
+            .zip(w.par_chunks_mut(super::ORDERED_CHUNK))
+            .enumerate()
+            .map(|(c, ((lc, vc), wc))| {
+                // Σ unbalanced, count, Σ |f_bond|, then FIRE's
+                // power F·v + T·ω, |v|², |F|², |ω|², |T|².
+                let mut acc = [0.0; SUMS];
+                for (k, ((load, vp), wp)) in lc.iter_mut().zip(vc).zip(wc).enumerate() {
+                    let p = c * super::ORDERED_CHUNK + k;
+                    let (gathered, own) = system.particle_load(&bonds, p);
+                    *load = gathered;
+                    let (f, t) = gathered;
+                    let fx = &fixed[6 * p..6 * p + 6];
+                    if let Some(u) = super::unbalanced_load(&f, &t, fx, ell) {
+                        acc[0] += u;
+                        acc[1] += 1.0;
+                    }
+                    acc[2] += own;
+                    let Some(kick) = &kick else { continue };
+                    half_kick(vp, wp, (&f, &t), fx, &prescribed_v[p], kick);
+                    if fire {
+                        for a in 0..3 {
+                            if !fx[a] {
+                                acc[3] += f[a] * vp[a];
+                                acc[4] += vp[a] * vp[a];
+                                acc[5] += f[a] * f[a];
+                            }
+                            if !fx[3 + a] {
+                                acc[3] += t[a] * wp[a];
+                                acc[6] += wp[a] * wp[a];
+                                acc[7] += t[a] * t[a];
+                            }
+                        }
+                    }
+                }
+                acc
+            })
+            .collect_into_vec(sums);
+        let [unbalanced, count, bond_force, power, v2, f2, w2, t2] = super::sum_chunks(sums);
+        (self.ratio, self.round_off) = system.ratio_of_sums(unbalanced, count, bond_force);
+        self.bond_loads = bonds;
+        if fire && kick.is_some() {
+            self.fire_decide(power, (v2, f2), (w2, t2));
+        }
+        self.phases.particles_s += gathered.elapsed().as_secs_f64();
     }
 
     /// Bond dashpots: forces on i and j from the relative velocity at the
@@ -432,97 +675,55 @@ impl Explicit {
             });
     }
 
-    fn damped(&self, f: &Vector3<f64>, v: &Vector3<f64>, m: f64) -> Vector3<f64> {
-        match self.options.damping {
-            DampingKind::Local => {
-                let a = self.options.local_damping;
-                Vector3::from_fn(|k, _| {
-                    f[k] - a * f[k].abs() * v[k].signum() * (v[k] != 0.0) as i32 as f64
-                })
-            }
-            DampingKind::Viscous => {
-                f - 2.0 * self.options.viscous_damping * self.lambda_max.sqrt() * m * v
-            }
-            DampingKind::Bond | DampingKind::None | DampingKind::Fire | DampingKind::Auto => *f,
-        }
-    }
-
-    /// FIRE's velocity update after a full step: the power P = F·v + T·ω
-    /// over the free degrees of freedom (a sequential sum in particle
-    /// order: the same bits for any thread count), then the mixing or the
-    /// restart, and the step's growth or cut.
-    fn fire_update(&mut self) {
-        let free = |this: &Self, p: usize, a: usize| !this.fixed[6 * p + a];
-        let (mut power, mut v2, mut f2, mut w2, mut t2) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        for p in 0..self.v.len() {
-            let (f, t) = &self.loads[p];
-            for a in 0..3 {
-                if free(self, p, a) {
-                    power += f[a] * self.v[p][a];
-                    v2 += self.v[p][a] * self.v[p][a];
-                    f2 += f[a] * f[a];
-                }
-                if free(self, p, 3 + a) {
-                    power += t[a] * self.w[p][a];
-                    w2 += self.w[p][a] * self.w[p][a];
-                    t2 += t[a] * t[a];
-                }
-            }
-        }
+    /// FIRE's decision after a step's second half kick, from the power
+    /// and the squared norms (velocities, forces) of translations and
+    /// rotations: positive power turns the velocities towards the forces,
+    /// v ← (1 − α) v + α |v| F/|F|, and after N_min such steps lets the
+    /// step grow and α decay; else the free velocities stop, α restarts and
+    /// the step is halved. The mixing itself is applied at the start of
+    /// the next step, whose first half kick is the only reader of v (so it
+    /// costs no pass of its own).
+    fn fire_decide(&mut self, power: f64, (v2, f2): (f64, f64), (w2, t2): (f64, f64)) {
         let s = &mut self.fire;
-        if power > 0.0 {
+        self.fire_mix = if power > 0.0 {
             let alpha = s.alpha;
-            let (cv, cw) = (
-                if f2 > 0.0 {
-                    alpha * (v2 / f2).sqrt()
+            let c = |x2: f64, g2: f64| {
+                if g2 > 0.0 {
+                    alpha * (x2 / g2).sqrt()
                 } else {
                     0.0
-                },
-                if t2 > 0.0 {
-                    alpha * (w2 / t2).sqrt()
-                } else {
-                    0.0
-                },
-            );
-            for p in 0..self.v.len() {
-                let (f, t) = self.loads[p];
-                for a in 0..3 {
-                    if !self.fixed[6 * p + a] {
-                        self.v[p][a] = (1.0 - alpha) * self.v[p][a] + cv * f[a];
-                    }
-                    if !self.fixed[6 * p + 3 + a] {
-                        self.w[p][a] = (1.0 - alpha) * self.w[p][a] + cw * t[a];
-                    }
                 }
-            }
+            };
             s.positive_steps += 1;
             if s.positive_steps > FIRE_N_MIN {
                 self.dt = (self.dt * FIRE_F_INC).min(s.dt_max);
                 s.alpha *= FIRE_F_ALPHA;
             }
-        } else {
-            for p in 0..self.v.len() {
-                for a in 0..3 {
-                    if !self.fixed[6 * p + a] {
-                        self.v[p][a] = 0.0;
-                    }
-                    if !self.fixed[6 * p + 3 + a] {
-                        self.w[p][a] = 0.0;
-                    }
-                }
+            Mix {
+                keep: 1.0 - alpha,
+                along_force: c(v2, f2),
+                along_torque: c(w2, t2),
             }
+        } else {
             self.dt *= FIRE_F_DEC;
             s.alpha = FIRE_ALPHA_START;
             s.positive_steps = 0;
-        }
+            Mix {
+                keep: 0.0,
+                along_force: 0.0,
+                along_torque: 0.0,
+            }
+        };
     }
 
-    /// One velocity-Verlet step. Fixed degrees of freedom move at their
-    /// prescribed velocity (rotations of fixed particles stay put).
     /// One velocity-Verlet step. A law with history is integrated with it:
     /// the forces at the new positions see the time step as the bond's
     /// clock (`System::step_duration_s`) and the history is committed after
     /// every step, as PFC, LAMMPS and YADE update their contact state.
+    /// Fixed degrees of freedom move at their prescribed velocity
+    /// (rotations of fixed particles stay put). Three parallel passes: the
+    /// first half kick with the drift (and FIRE's pending mixing), the
+    /// bonds, the particles' gather with the second half kick.
     pub fn step(&mut self, system: &mut System, state: &mut State) {
         let history = system.law.state_len() > 0;
         if history {
@@ -531,62 +732,47 @@ impl Explicit {
         if self.loads.len() != state.u.len() {
             self.refresh_loads(system, state);
         }
+        let clock = Instant::now();
         let dt = self.dt;
-        let (m, inertia) = (self.mass, self.inertia);
-        let half_kick = |this: &Self, v: &mut [Vector3<f64>], w: &mut [Vector3<f64>]| {
-            v.par_iter_mut()
-                .zip(w.par_iter_mut())
-                .enumerate()
-                .with_min_len(2048)
-                .for_each(|(p, (vp, wp))| {
-                    let (f, t) = &this.loads[p];
-                    let fd = this.damped(f, vp, m);
-                    let td = this.damped(t, wp, inertia);
-                    for a in 0..3 {
-                        if this.fixed[6 * p + a] {
-                            vp[a] = this.prescribed_v[p][a];
-                        } else {
-                            vp[a] += 0.5 * dt * fd[a] / m;
-                        }
-                        if this.fixed[6 * p + 3 + a] {
-                            wp[a] = 0.0;
-                        } else {
-                            wp[a] += 0.5 * dt * td[a] / inertia;
-                        }
-                    }
-                });
-        };
-        let (mut v, mut w) = (std::mem::take(&mut self.v), std::mem::take(&mut self.w));
-        half_kick(self, &mut v, &mut w);
+        let kick = Kick::new(self, 0.5 * dt);
+        let mix = std::mem::replace(&mut self.fire_mix, Mix::NONE);
+        let Explicit {
+            v,
+            w,
+            loads,
+            fixed,
+            prescribed_v,
+            ..
+        } = self;
         state
             .u
             .par_iter_mut()
-            .zip(&v)
-            .with_min_len(4096)
-            .for_each(|(u, vp)| *u += dt * vp);
-        state
-            .q
-            .par_iter_mut()
-            .zip(&w)
-            .with_min_len(4096)
-            .for_each(|(q, wp)| {
+            .zip(state.q.par_iter_mut())
+            .zip(v.par_iter_mut().zip(w.par_iter_mut()))
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(p, ((u, q), (vp, wp)))| {
+                let (f, t) = &loads[p];
+                let fx = &fixed[6 * p..6 * p + 6];
+                if mix != Mix::NONE {
+                    for a in 0..3 {
+                        if !fx[a] {
+                            vp[a] = mix.keep * vp[a] + mix.along_force * f[a];
+                        }
+                        if !fx[3 + a] {
+                            wp[a] = mix.keep * wp[a] + mix.along_torque * t[a];
+                        }
+                    }
+                }
+                half_kick(vp, wp, (f, t), fx, &prescribed_v[p], &kick);
+                *u += dt * *vp;
                 if *wp != Vector3::zeros() {
-                    *q = UnitQuaternion::new_normalize(
-                        (UnitQuaternion::from_scaled_axis(wp * dt) * *q).into_inner(),
-                    );
+                    let turned = rotation(*wp * dt) * q.into_inner();
+                    *q = UnitQuaternion::new_unchecked(turned * (1.0 / turned.norm()));
                 }
             });
-        // The dashpots read the velocities: put them back before the forces.
-        self.v = v;
-        self.w = w;
-        self.refresh_loads(system, state);
-        let (mut v, mut w) = (std::mem::take(&mut self.v), std::mem::take(&mut self.w));
-        half_kick(self, &mut v, &mut w);
-        self.v = v;
-        self.w = w;
-        if self.options.damping == DampingKind::Fire {
-            self.fire_update();
-        }
+        self.phases.integrate_s += clock.elapsed().as_secs_f64();
+        self.forces(system, state, Some(dt));
         if history {
             system.commit(state);
         }

@@ -9,7 +9,9 @@ pub mod sparse;
 pub mod statics;
 
 use crate::law::star::{Star, StarTension, StarTerm};
-use crate::law::{BondForces, BondKinematics, BondLaw, BondLoad, BondPhysics, ParticleResponse};
+use crate::law::{
+    BondForces, BondKinematics, BondLaw, BondLoad, BondPhysics, BondRun, ParticleResponse,
+};
 use crate::specimen::Specimen;
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use rayon::prelude::*;
@@ -170,7 +172,10 @@ pub struct System<'a> {
     pub physics: Vec<BondPhysics>,
     /// History variables, `law.state_len()` per bond.
     pub history: Vec<f64>,
-    /// Unit reference direction of each bond.
+    /// Each bond's two ends, reference branch vector and unit direction,
+    /// one array each: what the explicit step's bond loop reads, in order.
+    ends: Vec<[u32; 2]>,
+    r0: Vec<Vector3<f64>>,
     directions: Vec<Vector3<f64>>,
     /// Time from the committed state to the state being evaluated [s]: the
     /// clock of rate-dependent laws (0 = no clock; see `BondKinematics::dt`).
@@ -181,6 +186,8 @@ pub struct System<'a> {
     /// Reference stars (volume proxy and represented volume) of every
     /// particle, when the law has a star term.
     stars0: Vec<Star>,
+    /// Mean kn L0 over the bonds [N]: the force scale of the ratio's floor.
+    mean_kn_length0: f64,
 }
 
 /// The star term evaluated in one state: each bond's current length and
@@ -228,12 +235,21 @@ impl<'a> System<'a> {
             law,
             physics,
             history: vec![0.0; law.state_len() * specimen.bonds.len()],
+            ends: specimen
+                .bonds
+                .iter()
+                .map(|b| [b.i.index() as u32, b.j.index() as u32])
+                .collect(),
+            r0: specimen.bonds.iter().map(|b| b.r0).collect(),
             directions: specimen.bonds.iter().map(|b| b.r0.normalize()).collect(),
             step_duration_s: 0.0,
             incident,
             incident_start,
             stars0: Vec::new(),
+            mean_kn_length0: 0.0,
         };
+        let nb = specimen.bonds.len().max(1) as f64;
+        system.mean_kn_length0 = system.physics.iter().map(|p| p.kn * p.length0).sum::<f64>() / nb;
         if law.star_term().is_some() {
             let lengths: Vec<f64> = specimen.bonds.iter().map(|b| b.length0()).collect();
             let v0 = system.star_volumes(&lengths);
@@ -393,8 +409,13 @@ impl<'a> System<'a> {
     /// box's affine part).
     fn branch(&self, state: &State, b: usize) -> Vector3<f64> {
         let bond = &self.specimen.bonds[b];
-        let r0 = bond.r0;
-        r0 + state.box_gradient * r0 + state.u[bond.j.index()] - state.u[bond.i.index()]
+        let h = (state.box_gradient != Matrix3::zeros()).then_some(&state.box_gradient);
+        crate::law::branch_vector(
+            &bond.r0,
+            h,
+            &state.u[bond.i.index()],
+            &state.u[bond.j.index()],
+        )
     }
 
     /// Kinematics of bond `b` in `state`.
@@ -454,18 +475,41 @@ impl<'a> System<'a> {
 
     /// Every bond's forces and torques (no tangent), in parallel, in bond order.
     pub fn bond_loads(&self, state: &State) -> Vec<BondLoad> {
-        let mut out: Vec<BondLoad> = (0..self.specimen.bonds.len())
-            .into_par_iter()
-            .with_min_len(1024)
-            .map(|b| {
-                let kin = self.kinematics(state, b);
-                kin.loads(
-                    &self
-                        .law
-                        .evaluate(&self.physics[b], &kin, self.history_of(b), false),
-                )
-            })
-            .collect();
+        let mut out = Vec::new();
+        self.bond_loads_into(state, &mut out);
+        out
+    }
+
+    /// As [`System::bond_loads`], into `out` (resized to the bonds, its
+    /// storage reused): the explicit step's bond loop, which allocates
+    /// nothing for a law without a star term. Each bond reads its two
+    /// particles and writes its own slot, so the bits do not depend on the
+    /// thread count.
+    pub fn bond_loads_into(&self, state: &State, out: &mut Vec<BondLoad>) {
+        out.resize(self.specimen.bonds.len(), BondLoad::default());
+        let box_gradient = (state.box_gradient != Matrix3::zeros()).then_some(&state.box_gradient);
+        let m = self.law.state_len();
+        out.par_chunks_mut(BOND_RUN)
+            .enumerate()
+            .with_min_len(8)
+            .for_each(|(c, run)| {
+                let bonds = c * BOND_RUN..c * BOND_RUN + run.len();
+                let geometry = BondRun {
+                    ends: &self.ends[bonds.clone()],
+                    r0: &self.r0[bonds.clone()],
+                    n0: &self.directions[bonds.clone()],
+                    u: &state.u,
+                    q: &state.q,
+                    box_gradient,
+                    dt: self.step_duration_s,
+                };
+                self.law.loads_batch(
+                    &self.physics[bonds.clone()],
+                    &geometry,
+                    &self.history[bonds.start * m..bonds.end * m],
+                    run,
+                );
+            });
         if let (Some(term), Some(st)) = (self.law.star_term(), self.star_state(state)) {
             let energies = self.star_energy_per_bond(term, &st);
             for (b, load) in out.iter_mut().enumerate() {
@@ -476,7 +520,6 @@ impl<'a> System<'a> {
                 load.energy = load.energy.zip(energies[b]).map(|(a, e)| a + e);
             }
         }
-        out
     }
 
     /// Total stored energy [J] (None if the law has no energy).
@@ -491,24 +534,47 @@ impl<'a> System<'a> {
         &self,
         responses: &[T],
     ) -> Vec<(Vector3<f64>, Vector3<f64>)> {
-        (0..self.specimen.len())
-            .into_par_iter()
+        let mut out = Vec::new();
+        self.particle_loads_into(responses, &mut out);
+        out
+    }
+
+    /// As [`System::particle_loads`], into `out` (its storage reused).
+    pub fn particle_loads_into<T: BondForces>(
+        &self,
+        responses: &[T],
+        out: &mut Vec<(Vector3<f64>, Vector3<f64>)>,
+    ) {
+        out.resize(self.specimen.len(), (Vector3::zeros(), Vector3::zeros()));
+        out.par_iter_mut()
+            .enumerate()
             .with_min_len(2048)
-            .map(|p| {
-                let (mut f, mut t) = (Vector3::zeros(), Vector3::zeros());
-                for &(b, is_i) in self.bonds_of(p) {
-                    let r = &responses[b as usize];
-                    if is_i {
-                        f += r.force_i();
-                        t += r.torque_i();
-                    } else {
-                        f += r.force_j();
-                        t += r.torque_j();
-                    }
-                }
-                (f, t)
-            })
-            .collect()
+            .for_each(|(p, load)| *load = self.particle_load(responses, p).0);
+    }
+
+    /// The net force and torque of particle `p`'s bonds (gathered in bond
+    /// order), and Σ |f| over the bonds whose `i` end `p` is: summed over
+    /// the particles that counts every bond once, which is how the explicit
+    /// step gets the ratio's mean bond force without a pass of its own.
+    #[inline]
+    pub fn particle_load<T: BondForces>(
+        &self,
+        responses: &[T],
+        p: usize,
+    ) -> ((Vector3<f64>, Vector3<f64>), f64) {
+        let (mut f, mut t, mut own) = (Vector3::zeros(), Vector3::zeros(), 0.0);
+        for &(b, is_i) in self.bonds_of(p) {
+            let r = &responses[b as usize];
+            if is_i {
+                f += r.force_i();
+                t += r.torque_i();
+                own += r.force_j().norm();
+            } else {
+                f += r.force_j();
+                t += r.torque_j();
+            }
+        }
+        ((f, t), own)
     }
 
     /// PFC's unbalanced-force ratio: mean over particles with a free degree
@@ -523,34 +589,53 @@ impl<'a> System<'a> {
         fixed: &[bool],
         ell: f64,
     ) -> f64 {
-        let (mut sum, mut count) = (0.0, 0usize);
-        for (p, (f, t)) in loads.iter().enumerate() {
-            let (mut uf, mut ut) = (Vector3::zeros(), Vector3::zeros());
-            let mut any = false;
-            for a in 0..3 {
-                if !fixed[6 * p + a] {
-                    uf[a] = f[a];
-                    any = true;
-                }
-                if !fixed[6 * p + 3 + a] {
-                    ut[a] = t[a] / ell;
-                    any = true;
-                }
+        self.ratios(loads, responses, fixed, ell, &mut Vec::new()).0
+    }
+
+    /// The unbalanced-force ratio ([`System::unbalanced_ratio`]) and its
+    /// round-off floor ([`System::round_off_ratio`]) in one pass over the
+    /// particles and one over the bonds, each an [`ordered_sums`] (the same
+    /// bits on any thread count); `scratch` holds the chunk sums.
+    pub fn ratios<T: BondForces>(
+        &self,
+        loads: &[(Vector3<f64>, Vector3<f64>)],
+        responses: &[T],
+        fixed: &[bool],
+        ell: f64,
+        scratch: &mut Vec<[f64; 2]>,
+    ) -> (f64, f64) {
+        let [sum, count] = ordered_sums(loads.len(), scratch, |p| {
+            let (f, t) = &loads[p];
+            match unbalanced_load(f, t, &fixed[6 * p..6 * p + 6], ell) {
+                Some(u) => [u, 1.0],
+                None => [0.0, 0.0],
             }
-            if any {
-                sum += uf.norm().max(ut.norm());
-                count += 1;
-            }
-        }
-        let nb = responses.len().max(1) as f64;
-        let floor = 1e-6 * self.physics.iter().map(|p| p.kn * p.length0).sum::<f64>() / nb;
-        let bond_mean = (responses.iter().map(|r| r.force_j().norm()).sum::<f64>() / nb).max(floor);
-        let unbal = sum / count.max(1) as f64;
-        if bond_mean > 0.0 {
-            unbal / bond_mean
+        });
+        let [bond_sum, _] = ordered_sums(responses.len(), scratch, |b| {
+            [responses[b].force_j().norm(), 0.0]
+        });
+        self.ratio_of_sums(sum, count, bond_sum)
+    }
+
+    /// The ratio and its round-off floor from the sums: Σ unbalanced load
+    /// over the `count` particles with a free degree of freedom, and
+    /// Σ |f| over the bonds.
+    pub fn ratio_of_sums(
+        &self,
+        unbalanced_sum: f64,
+        count: f64,
+        bond_force_sum: f64,
+    ) -> (f64, f64) {
+        let nb = self.specimen.bonds.len().max(1) as f64;
+        let kl = self.mean_kn_length0;
+        let floored = (bond_force_sum / nb).max(1e-6 * kl);
+        let unbal = unbalanced_sum / count.max(1.0);
+        let ratio = if floored > 0.0 {
+            unbal / floored
         } else {
             unbal
-        }
+        };
+        (ratio, 64.0 * f64::EPSILON * kl / floored)
     }
 
     /// The unbalanced-force ratio that round-off alone leaves in a state of
@@ -563,11 +648,10 @@ impl<'a> System<'a> {
     /// (64 is a dozen bonds with headroom; at 1 % strain the floor is 1e-12,
     /// below the default tolerance, so ordinary runs are unchanged).
     pub fn round_off_ratio<T: BondForces>(&self, responses: &[T]) -> f64 {
-        let nb = responses.len().max(1) as f64;
-        let kl = self.physics.iter().map(|p| p.kn * p.length0).sum::<f64>() / nb;
-        let bond_mean =
-            (responses.iter().map(|r| r.force_j().norm()).sum::<f64>() / nb).max(1e-6 * kl);
-        64.0 * f64::EPSILON * kl / bond_mean
+        let [bond_sum, _] = ordered_sums(responses.len(), &mut Vec::new(), |b| {
+            [responses[b].force_j().norm(), 0.0]
+        });
+        self.ratio_of_sums(0.0, 0.0, bond_sum).1
     }
 
     /// The whole tangent ∂²E/∂q² as a dense 6n × 6n matrix (q = (u, ω) per
@@ -625,6 +709,75 @@ impl<'a> System<'a> {
         }
         self.step_duration_s = 0.0;
     }
+}
+
+/// Bonds per call of [`BondLaw::loads_batch`] in the explicit step: their
+/// gathered geometry (about 5 KiB) stays in the first-level cache.
+const BOND_RUN: usize = 64;
+
+/// A particle's unbalanced load on its free degrees of freedom (`fixed`:
+/// its six flags): the force, or the torque / `ell`, whichever is larger;
+/// None if every degree of freedom is fixed.
+#[inline]
+pub fn unbalanced_load(
+    f: &Vector3<f64>,
+    t: &Vector3<f64>,
+    fixed: &[bool],
+    ell: f64,
+) -> Option<f64> {
+    let (mut uf, mut ut) = (0.0, 0.0);
+    let mut any = false;
+    for a in 0..3 {
+        if !fixed[a] {
+            uf += f[a] * f[a];
+            any = true;
+        }
+        if !fixed[3 + a] {
+            ut += t[a] * t[a];
+            any = true;
+        }
+    }
+    any.then(|| uf.max(ut / (ell * ell)).sqrt())
+}
+
+/// Adds each chunk's sums, in chunk order.
+pub fn sum_chunks<const N: usize>(chunks: &[[f64; N]]) -> [f64; N] {
+    let mut total = [0.0; N];
+    for chunk in chunks {
+        for (a, x) in total.iter_mut().zip(chunk) {
+            *a += x;
+        }
+    }
+    total
+}
+
+/// Elements per chunk of [`ordered_sums`]: fixed, so that the chunks (and
+/// therefore the rounding of the sums) do not depend on the thread count.
+pub const ORDERED_CHUNK: usize = 2048;
+
+/// Σ f(k) over k in 0..n, componentwise: each chunk of [`ORDERED_CHUNK`]
+/// summed in order in parallel, then the chunk sums in order. The same bits
+/// for any number of threads (a rayon `sum` would split where the pool
+/// does); `scratch` keeps the chunk sums' storage between calls.
+pub fn ordered_sums<const N: usize>(
+    n: usize,
+    scratch: &mut Vec<[f64; N]>,
+    f: impl Fn(usize) -> [f64; N] + Sync,
+) -> [f64; N] {
+    (0..n.div_ceil(ORDERED_CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let mut acc = [0.0; N];
+            for k in c * ORDERED_CHUNK..((c + 1) * ORDERED_CHUNK).min(n) {
+                let v = f(k);
+                for (a, x) in acc.iter_mut().zip(v) {
+                    *a += x;
+                }
+            }
+            acc
+        })
+        .collect_into_vec(scratch);
+    sum_chunks(scratch)
 }
 
 /// Runs `f` on a rayon pool with `threads` workers (0 = all cores).

@@ -179,6 +179,67 @@ fn balance(law: &dyn BondLaw, g: &mut Lcg, cases: usize) -> Check {
     )
 }
 
+/// The explicit step's force path ([`BondLaw::loads`], and
+/// [`BondLaw::loads_batch`] over a run of all the cases) must give the
+/// forces and torques of the full response, which the statics use: a law
+/// that overrides either with a closed form is held to its own energy's
+/// gradient. Value: the largest difference over the largest load.
+fn force_paths(law: &dyn BondLaw, g: &mut Lcg, cases: usize) -> Check {
+    use crate::law::{BondLoad, BondRun};
+    let cases: Vec<Case> = (0..cases.max(1))
+        .map(|_| Case::random(g, 0.05, 1.0))
+        .collect();
+    let history = vec![0.0; law.state_len() * cases.len()];
+    let phys: Vec<_> = cases.iter().map(|c| law.physics(R, c.r0.norm())).collect();
+    let ends: Vec<[u32; 2]> = (0..cases.len() as u32)
+        .map(|k| [2 * k, 2 * k + 1])
+        .collect();
+    let r0: Vec<Vector3<f64>> = cases.iter().map(|c| c.r0).collect();
+    let n0: Vec<Vector3<f64>> = r0.iter().map(|r| r.normalize()).collect();
+    let u: Vec<Vector3<f64>> = cases.iter().flat_map(|c| [c.xi, c.xj - c.r0]).collect();
+    let q: Vec<UnitQuaternion<f64>> = cases.iter().flat_map(|c| [c.qi, c.qj]).collect();
+    let run = BondRun {
+        ends: &ends,
+        r0: &r0,
+        n0: &n0,
+        u: &u,
+        q: &q,
+        box_gradient: None,
+        dt: 0.0,
+    };
+    let mut batch = vec![BondLoad::default(); cases.len()];
+    law.loads_batch(&phys, &run, &history, &mut batch);
+    let mut worst = 0.0f64;
+    for (k, c) in cases.iter().enumerate() {
+        let full = c.response(law, false);
+        let kin = BondKinematics::new(&c.r0, &c.xi, &c.xj, &c.qi, &c.qj);
+        let single = law.loads(&phys[k], &kin, &history[..law.state_len()]);
+        let scale = full
+            .force_i()
+            .norm()
+            .max(full.torque_i().norm() / R)
+            .max(1e-300);
+        for load in [&single, &batch[k]] {
+            let d = (load.force_i - full.force_i())
+                .norm()
+                .max((load.force_j - full.force_j()).norm())
+                .max((load.torque_i - full.torque_i()).norm() / R)
+                .max((load.torque_j - full.torque_j()).norm() / R);
+            worst = worst.max(if d.is_finite() {
+                d / scale
+            } else {
+                f64::INFINITY
+            });
+        }
+    }
+    check(
+        "force_paths",
+        worst,
+        1e-12,
+        "the explicit step's loads (bond by bond and in a run) against the full response's forces and torques, over random states",
+    )
+}
+
 fn objectivity(law: &dyn BondLaw, g: &mut Lcg, cases: usize) -> Check {
     let mut worst = 0.0f64;
     for _ in 0..cases {
@@ -523,6 +584,7 @@ pub fn validate_law_observed(
         gates::reference_equilibrium(law, &mut g, options.cases),
         gates::positive_stiffness(law, &mut g, options.cases),
         balance(law, &mut g, options.cases),
+        force_paths(law, &mut g, options.cases),
         objectivity(law, &mut g, options.cases),
     ] {
         add(c, &mut checks);
