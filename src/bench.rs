@@ -411,3 +411,187 @@ pub fn run_diagnose() -> Result<DiagnoseBench> {
         gain: d.gain,
     })
 }
+
+/// One row of `bench --time-to-result`: a code and protocol from start to
+/// a quasi-static E and ν of the same gripped cube, measured alike (grip
+/// reaction over the occupied cross-section, eq. 2 for ν).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct TimeToResultRow {
+    pub code: String,
+    pub protocol: String,
+    pub steps: Option<usize>,
+    pub wall_s: f64,
+    pub young_modulus_pa: Option<f64>,
+    pub poisson_ratio: Option<f64>,
+    /// Relative differences from rubberdem static.
+    pub rel_diff_e: Option<f64>,
+    pub rel_diff_nu: Option<f64>,
+    pub note: String,
+}
+
+/// Steps the paper's literal protocol may take in its one load step here
+/// before the bench gives up (it needs hundreds of thousands on the
+/// paper's cube: BENCHMARKS.md).
+const PAPER_PROTOCOL_CAP: usize = 50_000;
+
+/// Time to result on the BCC cube of `cells` cells (14: the paper's),
+/// 1 % clamped tension in one load step: rubberdem static, rubberdem
+/// explicit with the default protocol (FIRE) and with the paper's literal
+/// one (local damping 0.7, grips at 1 mm/s, ratio 1e-6; capped), then, with
+/// `peers`, the generated LAMMPS bpm/rotational and YADE inputs, each on
+/// one core, in this one run. Every E and ν is measured with the same
+/// definitions and compared with the static solver's.
+pub fn run_time_to_result(cells: usize, peers: bool) -> Result<Vec<TimeToResultRow>> {
+    use crate::solver::dynamics::{DampingKind, DynamicsOptions};
+    use crate::solver::SolverMethod;
+    let sp = bcc_cube(cells);
+    let specimen = Specimen::build(&sp)?;
+    let law = law::build(&LawParams::default())?;
+    let strain = 0.01;
+    let test = TestParams {
+        strain,
+        steps: 1,
+        measurement_sphere_diameter_m: 0.6 * sp.width_m,
+        ..TestParams::default()
+    };
+    let measure = |r: &uniaxial::UniaxialResult| {
+        (
+            r.summary.young_modulus_grip_occupied_pa,
+            r.summary.poisson_ratio,
+        )
+    };
+    let t = Instant::now();
+    let stat = uniaxial::run(&specimen, law.as_ref(), &test, &SolverOptions::default())?;
+    let static_s = t.elapsed().as_secs_f64();
+    let (e0, nu0) = measure(&stat.result);
+    let row = |code: &str, protocol: &str, steps, wall_s, found: Option<(f64, f64)>, note| {
+        TimeToResultRow {
+            code: code.into(),
+            protocol: protocol.into(),
+            steps,
+            wall_s,
+            young_modulus_pa: found.map(|f| f.0),
+            poisson_ratio: found.map(|f| f.1),
+            rel_diff_e: found.map(|f| (f.0 - e0) / e0),
+            rel_diff_nu: found.map(|f| (f.1 - nu0) / nu0),
+            note,
+        }
+    };
+    let threads = rayon::current_num_threads();
+    let mut rows = vec![row(
+        "rubberdem static",
+        "Newton, sparse Cholesky",
+        None,
+        static_s,
+        Some((e0, nu0)),
+        format!("{threads} threads; the reference"),
+    )];
+    for (protocol, dynamics) in [
+        ("explicit, default (FIRE)", DynamicsOptions::default()),
+        (
+            "explicit, the paper's (local damping 0.7, 1 mm/s, ratio 1e-6)",
+            DynamicsOptions {
+                damping: DampingKind::Local,
+                max_steps: PAPER_PROTOCOL_CAP,
+                ..DynamicsOptions::default()
+            },
+        ),
+    ] {
+        let options = SolverOptions {
+            method: SolverMethod::Explicit,
+            dynamics,
+            ..SolverOptions::default()
+        };
+        let t = Instant::now();
+        let run = uniaxial::run(&specimen, law.as_ref(), &test, &options);
+        let wall = t.elapsed().as_secs_f64();
+        rows.push(match run {
+            Ok(run) => row(
+                "rubberdem",
+                protocol,
+                run.result.explicit_steps,
+                wall,
+                Some(measure(&run.result)),
+                format!("{threads} threads"),
+            ),
+            Err(e) => row(
+                "rubberdem",
+                protocol,
+                None,
+                wall,
+                None,
+                format!("no result within {PAPER_PROTOCOL_CAP} steps of its load step: {e}"),
+            ),
+        });
+    }
+    if !peers {
+        return Ok(rows);
+    }
+    let cap = crate::crosscheck::relax_steps(specimen.len());
+    let timeout = std::time::Duration::from_secs(1800);
+    let probes = &stat.probes;
+    let halt = format!(
+        "viscous damping, halted at max free force {:.0e} kn eps L0 (cap {cap} steps), 1 core",
+        crate::peers::lammps::HALT_RATIO
+    );
+    let t = Instant::now();
+    let lammps =
+        crate::crosscheck::lammps_gripped(&specimen, law.as_ref(), probes, strain, cap, 1, timeout);
+    let lammps_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let yade =
+        crate::crosscheck::yade_gripped(&specimen, law.as_ref(), probes, strain, cap, timeout);
+    let yade_s = t.elapsed().as_secs_f64();
+    for (code, protocol, run, wall) in [
+        (
+            PeerModel::LammpsBpmRotational.label(),
+            halt.clone(),
+            lammps,
+            lammps_s,
+        ),
+        (
+            PeerModel::YadeCohFrictMat.label(),
+            halt.replace("viscous damping", "affine ramp, local damping 0.7"),
+            yade,
+            yade_s,
+        ),
+    ] {
+        rows.push(match run {
+            Ok(r) => row(
+                code,
+                &protocol,
+                r.steps,
+                wall,
+                Some((r.young_modulus_pa, r.poisson_ratio)),
+                format!(
+                    "{}; final ratio {:.1e}",
+                    r.version,
+                    r.unbalanced_ratio.unwrap_or(f64::NAN)
+                ),
+            ),
+            Err(e) => row(code, &protocol, None, wall, None, e.to_string()),
+        });
+    }
+    Ok(rows)
+}
+
+/// Markdown table of the time-to-result rows (a missing number is "-").
+pub fn time_to_result_table(rows: &[TimeToResultRow]) -> String {
+    let opt = |v: Option<f64>, f: &dyn Fn(f64) -> String| v.map_or("-".into(), f);
+    let mut s = String::from("| code | protocol | steps | wall s | E MPa | ν | ΔE vs static | Δν vs static | note |\n|---|---|---|---|---|---|---|---|---|\n");
+    for r in rows {
+        s += &format!(
+            "| {} | {} | {} | {:.2} | {} | {} | {} | {} | {} |\n",
+            r.code,
+            r.protocol,
+            r.steps.map_or("-".into(), |n| n.to_string()),
+            r.wall_s,
+            opt(r.young_modulus_pa, &|v| format!("{:.4}", v / 1e6)),
+            opt(r.poisson_ratio, &|v| format!("{v:.4}")),
+            opt(r.rel_diff_e, &|v| format!("{:.3} %", 100.0 * v)),
+            opt(r.rel_diff_nu, &|v| format!("{:.3} %", 100.0 * v)),
+            r.note.replace('\n', " ").replace('|', "/")
+        );
+    }
+    s
+}

@@ -44,14 +44,24 @@ pub struct Table {
     pub tolerance: f64,
 }
 
-/// What a peer's gripped run gives, measured by rubberdem: E [Pa], ν, the
-/// peer's version line, and its final unbalanced ratio (largest force on a
-/// free particle over the bond force of the applied strain, kn ε L0).
-pub type PeerRun = (f64, f64, String, Option<f64>);
+/// What a peer's gripped run gives, measured by rubberdem.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PeerRun {
+    pub young_modulus_pa: f64,
+    pub poisson_ratio: f64,
+    /// The peer's version line.
+    pub version: String,
+    /// The final unbalanced ratio: largest force on a free particle over
+    /// the bond force of the applied strain, kn ε L0.
+    pub unbalanced_ratio: Option<f64>,
+    /// The step the peer stopped at (its last result row).
+    pub steps: Option<usize>,
+}
 
-/// Relaxation steps for a specimen of `n` particles (damped waves must
-/// cross it many times).
-fn relax_steps(n: usize) -> usize {
+/// The cap on a peer's relaxation steps for a specimen of `n` particles
+/// (damped waves must cross it many times); the runs stop earlier, at the
+/// halt ratio.
+pub fn relax_steps(n: usize) -> usize {
     (40_000.0 * (n as f64 / 91.0).cbrt()) as usize
 }
 
@@ -262,17 +272,18 @@ fn run_lammps_input(
     ) {
         (Some(r), Some(pos)) => {
             let (e, nu) = measured(probes, &pos, 0.5 * (r.grip_n.0 - r.grip_n.1), strain);
-            Ok((
-                e,
-                nu,
-                lammps_version(&out),
-                Some(unbalanced(
+            Ok(PeerRun {
+                young_modulus_pa: e,
+                poisson_ratio: nu,
+                version: lammps_version(&out),
+                unbalanced_ratio: Some(unbalanced(
                     &specimen.params,
                     law,
                     strain,
                     r.max_free_force_n,
                 )),
-            ))
+                steps: Some(r.step as usize),
+            })
         }
         _ => Err(Error::Solver(format!(
             "could not read {}'s result file ({}) or final positions",
@@ -349,14 +360,14 @@ impl Job<'_> {
             return missing(code, self.case, install.to_string());
         }
         match run() {
-            Ok((e, nu, version, ratio)) => Row {
-                unbalanced_ratio: ratio,
+            Ok(run) => Row {
+                unbalanced_ratio: run.unbalanced_ratio,
                 ..compare(
                     code,
-                    version,
+                    run.version,
                     self.case,
-                    e,
-                    nu,
+                    run.young_modulus_pa,
+                    run.poisson_ratio,
                     self.reference,
                     self.tolerance,
                 )
@@ -388,51 +399,68 @@ impl Job<'_> {
 
     /// YADE with CohFrictMat.
     fn yade(&self) -> Result<PeerRun> {
-        let peer = peers::yade().ok_or_else(|| Error::Solver("YADE is not installed".into()))?;
-        let script = peers::yade::gripped_script(
+        yade_gripped(
             self.specimen,
             self.law,
-            &self.probes.left_grip,
-            &self.probes.right_grip,
+            self.probes,
             self.strain,
             self.steps,
-        );
-        let (out, dir) = peers::run_file(
-            &peer,
-            "grip.py",
-            &script,
-            &["-n", "-x", "-j1", "grip.py"],
             self.timeout,
-        )?;
-        // YADE's O.forces on a blocked body is the force the bonds exert on
-        // it: + on the left grip in tension, − on the right.
-        let last = peers::read_result(dir.path())
-            .into_iter()
-            .rev()
-            .find(|r| r.kind == "gripped");
-        let (Some(r), Some(pos)) = (
-            last,
-            peers::yade::parse_positions(&out, self.specimen.len()),
-        ) else {
-            return Err(Error::Solver(format!(
-                "could not read YADE's result file ({}) or final positions",
-                peers::RESULT_FILE
-            )));
-        };
-        let (e, nu) = measured(
-            self.probes,
-            &pos,
-            0.5 * (r.grip_n.0 - r.grip_n.1),
-            self.strain,
-        );
-        let ratio = unbalanced(
-            &self.specimen.params,
-            self.law,
-            self.strain,
-            r.max_free_force_n,
-        );
-        Ok((e, nu, "YADE 2023.02a".into(), Some(ratio)))
+        )
     }
+}
+
+/// E and ν of the gripped test run by YADE with CohFrictMat (one core),
+/// measured with rubberdem's definitions.
+pub fn yade_gripped(
+    specimen: &Specimen,
+    law: &dyn BondLaw,
+    probes: &Probes,
+    strain: f64,
+    steps: usize,
+    timeout: Duration,
+) -> Result<PeerRun> {
+    let peer = peers::yade().ok_or_else(|| not_installed(PeerModel::YadeCohFrictMat))?;
+    let script = peers::yade::gripped_script(
+        specimen,
+        law,
+        &probes.left_grip,
+        &probes.right_grip,
+        strain,
+        steps,
+    );
+    let (out, dir) = peers::run_file(
+        &peer,
+        "grip.py",
+        &script,
+        &["-n", "-x", "-j1", "grip.py"],
+        timeout,
+    )?;
+    // YADE's O.forces on a blocked body is the force the bonds exert on
+    // it: + on the left grip in tension, − on the right.
+    let last = peers::read_result(dir.path())
+        .into_iter()
+        .rev()
+        .find(|r| r.kind == "gripped");
+    let (Some(r), Some(pos)) = (last, peers::yade::parse_positions(&out, specimen.len())) else {
+        return Err(Error::Solver(format!(
+            "could not read YADE's result file ({}) or final positions",
+            peers::RESULT_FILE
+        )));
+    };
+    let (e, nu) = measured(probes, &pos, 0.5 * (r.grip_n.0 - r.grip_n.1), strain);
+    Ok(PeerRun {
+        young_modulus_pa: e,
+        poisson_ratio: nu,
+        version: "YADE 2023.02a".into(),
+        unbalanced_ratio: Some(unbalanced(
+            &specimen.params,
+            law,
+            strain,
+            r.max_free_force_n,
+        )),
+        steps: Some(r.step as usize),
+    })
 }
 
 /// What a peer's periodic cell gives: E and ν along x from its normal

@@ -100,10 +100,12 @@ fn mpi_run_equals_the_serial_run() {
     let probes = Probes::new(&specimen, exp.test.measurement_sphere_diameter_m);
     let steps = 200_000;
     let t = Duration::from_secs(900);
-    let (e1, n1, _, _) =
+    let serial =
         crosscheck::lammps_gripped(&specimen, law.as_ref(), &probes, 1e-3, steps, 1, t).unwrap();
-    let (e2, n2, _, _) =
+    let mpi =
         crosscheck::lammps_gripped(&specimen, law.as_ref(), &probes, 1e-3, steps, 2, t).unwrap();
+    let (e1, n1) = (serial.young_modulus_pa, serial.poisson_ratio);
+    let (e2, n2) = (mpi.young_modulus_pa, mpi.poisson_ratio);
     assert!((e1 - e2).abs() / e1 < 1e-6, "E serial {e1} vs 2 ranks {e2}");
     assert!((n1 - n2).abs() < 1e-6, "nu serial {n1} vs 2 ranks {n2}");
 }

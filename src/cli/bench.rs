@@ -17,7 +17,7 @@ pub struct Args {
     /// 1e7) on each cube, on 1 and on 2 threads.
     #[arg(long)]
     pub dynamics_steps: Option<usize>,
-    /// With --dynamics-steps: also time LAMMPS (bpm/rotational) and YADE
+    /// With --dynamics-steps or --time-to-result: also run LAMMPS (bpm/rotational) and YADE
     /// (CohFrictMat) on the same specimen, from generated inputs.
     #[arg(long)]
     pub peers: bool,
@@ -29,6 +29,11 @@ pub struct Args {
     /// sliding grips).
     #[arg(long)]
     pub volumetric: bool,
+    /// Time to a quasi-static E and ν on each cube: rubberdem static,
+    /// rubberdem explicit (default protocol and the paper's, capped), and
+    /// with --peers LAMMPS BPM and YADE from generated inputs, in one run
+    #[arg(long)]
+    pub time_to_result: bool,
 }
 
 pub fn execute(args: Args) -> Result<()> {
@@ -39,6 +44,7 @@ pub fn execute(args: Args) -> Result<()> {
         peers,
         diagnose,
         volumetric,
+        time_to_result,
     } = args;
 
     if let Some(&bad) = cells.iter().find(|&&n| !(2..=200).contains(&n)) {
@@ -53,6 +59,14 @@ pub fn execute(args: Args) -> Result<()> {
             "diagnose: {} points, {} candidates fitted, {:.2} s, cause {} (gain {:.2})",
             r.points, r.candidates_fitted, r.seconds, r.cause, r.gain
         );
+        return Ok(());
+    }
+    if time_to_result {
+        for n in cells {
+            let rows = rubberdem::bench::run_time_to_result(n, peers)?;
+            println!("{n} cells:");
+            print!("{}", rubberdem::bench::time_to_result_table(&rows));
+        }
         return Ok(());
     }
     if let (Some(steps), true) = (dynamics_steps, peers) {

@@ -8,6 +8,8 @@
 
 use crate::law::{BondLaw, PeerModel};
 use crate::physics::LatticeBond;
+use crate::solver::dynamics::default_time_step;
+use crate::solver::System;
 use crate::specimen::Specimen;
 use std::fmt::Write;
 
@@ -122,8 +124,10 @@ fn bpm_specimen(specimen: &Specimen, law: &dyn BondLaw) -> String {
 /// reference state in a `run 0`, the whole specimen is then stretched
 /// affinely to `strain` (`displace_atoms ramp`), the end layers are held
 /// (not integrated: clamped, no rotation) and the rest relaxes under
-/// viscous damping with `integrator`. Prints the reaction of each grip per
-/// thermo line and dumps the final positions sorted by id.
+/// viscous damping with `integrator` until the largest free force falls to
+/// [`HALT_RATIO`] of the strain's bond force (`fix halt`; `steps` is the
+/// cap). Prints the reaction of each grip per 1/20 of the cap and at the
+/// end, and dumps the final positions sorted by id.
 #[allow(clippy::too_many_arguments)]
 fn write_gripped_protocol(
     s: &mut String,
@@ -145,10 +149,16 @@ fn write_gripped_protocol(
     let xr = specimen.positions[right[0]].x;
     let d = 0.5 * strain * (xr - xl);
     let m = specimen.particle_mass();
-    let kn = LatticeBond::of(law, &specimen.params).kn;
-    // Damping time of a few bond periods, time step well below critical.
-    let dt = 0.2 * (m / kn).sqrt();
+    let bond = LatticeBond::of(law, &specimen.params);
+    let kn = bond.kn;
+    // rubberdem's own safe step (the Gershgorin bound of the law's tangent,
+    // rotations included, which bounds a model without rotations too);
+    // damping near critical for the specimen's lowest modes.
+    let dt = default_time_step(&System::new(specimen, law));
     let gamma = 0.5 * (m * kn).sqrt() / (specimen.len() as f64).cbrt();
+    // Stop once the largest force on a free particle is HALT_RATIO of the
+    // bond force of the applied strain (steps is then only a cap).
+    let halt = HALT_RATIO * kn * strain.abs() * bond.length0_m();
     let _ = writeln!(s, "group left id {}\ngroup right id {}\ngroup grips union left right\ngroup mobile subtract all grips", ids(left), ids(right));
     let _ = writeln!(s, "timestep {dt:e}\nrun 0");
     let _ = writeln!(
@@ -176,7 +186,11 @@ fn write_gripped_protocol(
     let every = (steps / 20).max(1);
     let _ = writeln!(
         s,
-        "thermo_style custom step ke c_fl c_fr\nthermo_modify format float %.15e\nthermo {every}"
+        "thermo_style custom step ke c_fl c_fr c_fmob\nthermo_modify format float %.15e\nthermo {every}"
+    );
+    let _ = writeln!(
+        s,
+        "variable fmax equal c_fmob\nfix halt all halt {HALT_EVERY} v_fmax < {halt:e} error continue"
     );
     // The load path, one row per output step, in the one result format.
     let _ = writeln!(
@@ -185,17 +199,36 @@ fn write_gripped_protocol(
         super::RESULT_HEADER,
         super::RESULT_FILE
     );
+    let row = format!(
+        "gripped,$(step),-,{strain:e},nan,nan,nan,nan,$(c_fl:%.15e),$(c_fr:%.15e),$(c_fmob:%.15e)"
+    );
     let _ = writeln!(
         s,
-        "fix out all print {every} \"gripped,$(step),-,{strain:e},nan,nan,nan,nan,$(c_fl:%.15e),$(c_fr:%.15e),$(c_fmob:%.15e)\" append {} screen no",
+        "fix out all print {every} \"{row}\" append {} screen no",
         super::RESULT_FILE
     );
     let _ = writeln!(s, "run {steps}");
+    // The state the run stopped in (halted between two rows, or at the
+    // cap) is the last row, from which E is read.
+    let _ = writeln!(
+        s,
+        "unfix out\nrun 0 post no\nprint \"{row}\" append {} screen no",
+        super::RESULT_FILE
+    );
     let _ = writeln!(
         s,
         "write_dump all custom final.dump id x y z modify sort id format float %.15e"
     );
 }
+
+/// The gripped run stops once the largest force on a free particle is this
+/// fraction of the bond force of the applied strain, kn |ε| L0: far below
+/// the ratios at which E and ν change in their fourth digit (the fixed-step
+/// runs this replaces stopped at 2e-7 to 3e-6 on the crosscheck's cubes).
+pub const HALT_RATIO: f64 = 1e-7;
+
+/// Steps between two checks of the halt condition.
+const HALT_EVERY: usize = 100;
 
 /// What a LAMMPS input runs on its specimen.
 #[derive(Debug, Clone, Copy)]

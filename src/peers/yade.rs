@@ -69,11 +69,16 @@ pub fn parse_timing(out: &str) -> Option<(usize, f64, f64, f64)> {
 }
 
 /// The gripped uniaxial test in YADE: bond on the first step, hold the end
-/// layers (all six degrees of freedom blocked: clamped) and move them apart
-/// at constant speed over `steps` steps, then relax with local damping 0.7
-/// for `steps` more. (YADE's shear is incremental, from velocities, so the
-/// specimen must be strained by motion, not by moving positions.) Prints
-/// the grip reactions and the final positions.
+/// layers (all six degrees of freedom blocked: clamped) and strain the
+/// specimen by motion (YADE's shear is incremental, from velocities, so it
+/// must move, not jump): over a short ramp every body moves with the affine
+/// field of the strain, the grips at ± half the stretch, so that the bonds
+/// stay balanced inside; then every body stops and the specimen relaxes
+/// under local damping 0.7 until the largest force on a free body is
+/// [`HALT_RATIO`](super::lammps::HALT_RATIO) of the strain's bond force
+/// kn |ε| L0, checked every [`CHECK_EVERY`] steps (`steps` caps the
+/// relaxation). Prints the grip reactions along the way and at the end,
+/// and the final positions.
 pub fn gripped_script(
     specimen: &Specimen,
     law: &dyn BondLaw,
@@ -98,24 +103,34 @@ pub fn gripped_script(
     };
     let xl = specimen.positions[left[0]].x;
     let xr = specimen.positions[right[0]].x;
+    let bond = LatticeBond::of(law, &specimen.params);
+    let halt = super::lammps::HALT_RATIO * bond.kn * strain.abs() * bond.length0_m();
+    let ramp = RAMP_STEPS.min(steps.max(1));
     let _ = writeln!(s, "O.dt=0.5*PWaveTimeStep()\nO.step()\nbo.aabbEnlargeFactor=-1\nig.interactionDetectionFactor=-1");
     let _ = writeln!(s, "left=[{}]\nright=[{}]", list(left), list(right));
     let _ = writeln!(
         s,
         "for i in left+right: O.bodies[i].state.blockedDOFs='xyzXYZ'"
     );
-    let _ = writeln!(s, "xl={xl:.15e}; xr={xr:.15e}; eps={strain:.15e}");
-    let _ = writeln!(s, "v=0.5*eps*(xr-xl)/({steps}*O.dt)");
-    let _ = writeln!(s, "for i in left: O.bodies[i].state.vel=Vector3(-v,0,0)");
-    let _ = writeln!(s, "for i in right: O.bodies[i].state.vel=Vector3(v,0,0)");
-    let _ = writeln!(s, "O.run({steps}, True)");
     let _ = writeln!(
         s,
-        "for i in left+right: O.bodies[i].state.vel=Vector3(0,0,0)"
+        "xl={xl:.15e}; xr={xr:.15e}; eps={strain:.15e}; mid=0.5*(xl+xr)"
     );
-    // The relaxation's load path, one row per 1/20 of it, in the one
-    // result format (grip reactions and the largest force on a free body).
-    let every = (steps / 20).max(1);
+    // The affine field: x' = mid + (1 + eps)(x - mid) after `ramp` steps.
+    let _ = writeln!(s, "rate=eps/({ramp}*O.dt)");
+    let _ = writeln!(
+        s,
+        "for b in O.bodies: b.state.vel=Vector3(rate*(b.state.pos[0]-mid),0,0)"
+    );
+    let _ = writeln!(s, "O.run({ramp}, True)");
+    let _ = writeln!(
+        s,
+        "for b in O.bodies: b.state.vel=Vector3(0,0,0); b.state.angVel=Vector3(0,0,0)"
+    );
+    // The relaxation's load path, one row per 1/20 of the cap and the
+    // last, in the one result format (grip reactions and the largest
+    // force on a free body).
+    let every = (steps / 20).max(CHECK_EVERY);
     let _ = writeln!(
         s,
         "grips=set(left+right)\nout=open('{}', 'w')\nout.write('{}\\n')",
@@ -124,17 +139,32 @@ pub fn gripped_script(
     );
     let _ = writeln!(
         s,
-        r#"for k in range({}):
-    O.run({every}, True)
+        r#"def row():
     fl=sum(O.forces.f(i)[0] for i in left); fr=sum(O.forces.f(i)[0] for i in right)
     fm=max(O.forces.f(b.id).norm() for b in O.bodies if b.id not in grips)
     out.write('gripped,%d,-,%r,nan,nan,nan,nan,%r,%r,%r\n' % (O.iter, eps, fl, fr, fm))
-out.close()"#,
-        steps / every
+    return fm
+done=0
+while done < {steps}:
+    O.run({CHECK_EVERY}, True); done += {CHECK_EVERY}
+    fm=max(O.forces.f(b.id).norm() for b in O.bodies if b.id not in grips)
+    if fm < {halt:e}: break
+    if done % {every} < {CHECK_EVERY}: row()
+row()
+out.close()"#
     );
     let _ = writeln!(s, "for b in O.bodies: print('RUBBERDEM_POS', b.id, repr(b.state.pos[0]), repr(b.state.pos[1]), repr(b.state.pos[2]))");
     s
 }
+
+/// Steps of the affine ramp that strains the gripped YADE specimen (an
+/// elastic lattice's end state does not depend on the path, and moving
+/// affinely it carries no unbalanced force inside).
+const RAMP_STEPS: usize = 1000;
+
+/// Steps between two checks of the halt condition (a Python loop over the
+/// bodies, so not every step).
+const CHECK_EVERY: usize = 200;
 
 /// The final positions from the gripped script's output.
 pub fn parse_positions(out: &str, n: usize) -> Option<Vec<nalgebra::Vector3<f64>>> {

@@ -342,6 +342,8 @@ pub struct Explicit {
     fire_mix: Mix,
     /// Where the steps' time went.
     pub phases: PhaseTimes,
+    /// Steps, ratio and time of the last progress report.
+    last_report: Option<(usize, f64, Instant)>,
     pub ratio: f64,
     /// The ratio round-off alone leaves (`System::round_off_ratio`).
     round_off: f64,
@@ -544,6 +546,7 @@ impl Explicit {
             sums: Vec::new(),
             fire_mix: Mix::NONE,
             phases: PhaseTimes::default(),
+            last_report: None,
             ratio: f64::INFINITY,
             round_off: 0.0,
             lambda_max,
@@ -867,14 +870,36 @@ impl Explicit {
         Ok(())
     }
 
-    /// Tells the options' observer where the run is, every 512 steps.
+    /// Tells the options' observer where the run is, every 512 steps: the
+    /// steps, the phase, the ratio and, while relaxing, the time to the
+    /// next measurement, extrapolated from how fast ln(ratio) fell since
+    /// the last report (the relaxation converges linearly).
     pub fn report_progress(&mut self, phase: &str) {
-        if self.steps.is_multiple_of(512) {
-            self.options.progress.get().status(&format!(
-                "explicit: {} steps, {phase}, unbalanced-force ratio {:.2e}",
-                self.steps, self.ratio
-            ));
+        if !self.steps.is_multiple_of(512) {
+            return;
         }
+        let now = (self.steps, self.ratio, Instant::now());
+        let eta = match self.last_report {
+            Some((steps, ratio, at)) if phase == "relaxing" && self.steps > steps => {
+                let per_step = (now.2 - at).as_secs_f64() / (self.steps - steps) as f64;
+                let fall = (ratio.ln() - self.ratio.ln()) / (self.steps - steps) as f64;
+                let left = (self.ratio / self.tolerance()).ln().max(0.0);
+                if fall > 0.0 && fall.is_finite() {
+                    format!(
+                        ", about {:.0} s to the next measurement",
+                        left / fall * per_step
+                    )
+                } else {
+                    ", the ratio is not falling yet".to_string()
+                }
+            }
+            _ => String::new(),
+        };
+        self.last_report = Some(now);
+        self.options.progress.get().status(&format!(
+            "explicit: {} steps, {phase}, unbalanced-force ratio {:.2e}{eta}",
+            self.steps, self.ratio
+        ));
     }
 
     /// The ratio a relaxation must reach: the tolerance, or the round-off
