@@ -94,15 +94,6 @@ pub struct BondRun<'a> {
 }
 
 impl BondRun<'_> {
-    /// Bonds in the run.
-    pub fn len(&self) -> usize {
-        self.ends.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.ends.is_empty()
-    }
-
     /// The current branch vector x_j − x_i of bond `k` of the run.
     #[inline(always)]
     pub fn branch(&self, k: usize) -> Vector3<f64> {

@@ -842,7 +842,8 @@ impl Explicit {
         ))
     }
 
-    /// Kinetic energy [J] (full-step velocities).
+    /// Kinetic energy [J] (full-step velocities; with FIRE, before the
+    /// mixing the next step applies).
     pub fn kinetic_energy(&self) -> f64 {
         0.5 * self.mass * self.v.iter().map(|v| v.norm_squared()).sum::<f64>()
             + 0.5 * self.inertia * self.w.iter().map(|w| w.norm_squared()).sum::<f64>()

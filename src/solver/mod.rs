@@ -589,32 +589,18 @@ impl<'a> System<'a> {
         fixed: &[bool],
         ell: f64,
     ) -> f64 {
-        self.ratios(loads, responses, fixed, ell, &mut Vec::new()).0
-    }
-
-    /// The unbalanced-force ratio ([`System::unbalanced_ratio`]) and its
-    /// round-off floor ([`System::round_off_ratio`]) in one pass over the
-    /// particles and one over the bonds, each an [`ordered_sums`] (the same
-    /// bits on any thread count); `scratch` holds the chunk sums.
-    pub fn ratios<T: BondForces>(
-        &self,
-        loads: &[(Vector3<f64>, Vector3<f64>)],
-        responses: &[T],
-        fixed: &[bool],
-        ell: f64,
-        scratch: &mut Vec<[f64; 2]>,
-    ) -> (f64, f64) {
-        let [sum, count] = ordered_sums(loads.len(), scratch, |p| {
+        // Ordered sums: the same bits on any thread count.
+        let [sum, count] = ordered_sums(loads.len(), &mut Vec::new(), |p| {
             let (f, t) = &loads[p];
             match unbalanced_load(f, t, &fixed[6 * p..6 * p + 6], ell) {
                 Some(u) => [u, 1.0],
                 None => [0.0, 0.0],
             }
         });
-        let [bond_sum, _] = ordered_sums(responses.len(), scratch, |b| {
+        let [bond_sum, _] = ordered_sums(responses.len(), &mut Vec::new(), |b| {
             [responses[b].force_j().norm(), 0.0]
         });
-        self.ratio_of_sums(sum, count, bond_sum)
+        self.ratio_of_sums(sum, count, bond_sum).0
     }
 
     /// The ratio and its round-off floor from the sums: Σ unbalanced load
