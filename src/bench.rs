@@ -563,11 +563,10 @@ pub fn run_time_to_result(cells: usize, peers: bool) -> Result<Vec<TimeToResultR
                 r.steps,
                 wall,
                 Some((r.young_modulus_pa, r.poisson_ratio)),
-                format!(
-                    "{}; final ratio {:.1e}",
-                    r.version,
-                    r.unbalanced_ratio.unwrap_or(f64::NAN)
-                ),
+                match r.unbalanced_ratio {
+                    Some(ratio) => format!("{}; final ratio {ratio:.1e}", r.version),
+                    None => r.version.clone(),
+                },
             ),
             Err(e) => row(code, &protocol, None, wall, None, e.to_string()),
         });

@@ -73,9 +73,22 @@ pub fn execute(args: Args) -> Result<()> {
         println!("| code | threads | bonds | ms/step | rubberdem (1 thread) speed-up | note |\n|---|---|---|---|---|---|");
         for n in cells {
             for r in rubberdem::bench::run_peers(n, steps)? {
+                // A peer that did not run has no time: "-", never NaN.
+                let number = |v: f64, digits: usize| {
+                    if v.is_finite() {
+                        format!("{v:.digits$}")
+                    } else {
+                        "-".to_string()
+                    }
+                };
                 println!(
-                    "| {} | {} | {} | {:.3} | {:.2} | {} |",
-                    r.code, r.threads, r.bonds, r.ms_per_step, r.rubberdem_speedup, r.note
+                    "| {} | {} | {} | {} | {} | {} |",
+                    r.code,
+                    r.threads,
+                    r.bonds,
+                    number(r.ms_per_step, 3),
+                    number(r.rubberdem_speedup, 2),
+                    r.note
                 );
             }
         }

@@ -4,46 +4,14 @@
 //! updated by the exact exponential of ω dt, re-normalised), bond forces from
 //! the same `BondLaw` as the static solver, and PFC's damping.
 
+pub use super::dynamics_options::{DampingKind, DynamicsOptions};
+pub use super::stability::{dashpot_bound, default_time_step, gershgorin_bound};
 use super::{State, System};
 use crate::error::{Error, Result};
 use nalgebra::{UnitQuaternion, Vector3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
-
-/// Damping of the explicit solver.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum DampingKind {
-    /// The quasi-static default: FIRE for a law without history (the same
-    /// equilibrium as the static solver in hundreds of steps), PFC's local
-    /// damping for a law with one (its load path matters).
-    #[default]
-    Auto,
-    /// PFC's local non-viscous damping: each force and torque component is
-    /// reduced by α |F| sign(v). With the grips at 1 mm/s and the ratio
-    /// 1e-6 (the defaults) this is the paper's literal protocol.
-    Local,
-    /// Global viscous damping F − 2 ζ ω_max m v: ζ is the fraction of
-    /// critical damping of the stiffest mode (ω_max from the time-step bound).
-    Viscous,
-    /// Per-bond dashpots on the relative velocity at the contact point,
-    /// normal and tangential, each with c = 2 ζ √(m/2 · k) (k = kn or ks):
-    /// ζ is the fraction of critical damping of the bonded pair.
-    Bond,
-    /// No damping (energy-conserving).
-    None,
-    /// FIRE (Bitzek et al. 2006, LAMMPS's `min_style fire`): undamped
-    /// steps whose velocities are turned towards the forces, v ← (1 − α) v
-    /// plus α |v| F/|F| (translations and rotations each), with α decaying
-    /// while the power F·v stays positive and the velocities zeroed (α
-    /// reset, step halved) when it turns negative. A minimiser, not a
-    /// physical damping: relaxation in O(√κ) steps instead of local
-    /// damping's O(κ). For laws without history only (the path it takes
-    /// is not a load path); the grips then move to each load step at once,
-    /// with the free particles displaced affinely.
-    Fire,
-}
 
 /// FIRE's constants (Bitzek et al. 2006, Table 1): steps of positive power
 /// before the step may grow, step growth and cut, α at a restart and its
@@ -207,119 +175,6 @@ struct FireState {
     dt_max: f64,
 }
 
-/// Options of the explicit solver (the `[dynamics]` section).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct DynamicsOptions {
-    pub damping: DampingKind,
-    /// α of local damping (PFC default 0.7) [-].
-    pub local_damping: f64,
-    /// ζ of viscous damping, as a fraction of critical for the stiffest mode [-].
-    pub viscous_damping: f64,
-    /// ζ of the bond dashpots, as a fraction of critical for a bonded pair [-].
-    pub bond_damping: f64,
-    /// Time step as a fraction of the critical one [-].
-    pub safety_factor: f64,
-    /// A user time step [s]; 0 = safety_factor × critical. Refused above critical.
-    pub time_step_s: f64,
-    /// Speed at which each grip moves [m/s] (the paper: at most 1 mm/s).
-    pub grip_velocity_m_per_s: f64,
-    /// Unbalanced-force ratio to reach before a measurement (paper: 1e-6);
-    /// the grips pause while it is exceeded by more than 100×.
-    pub tolerance: f64,
-    /// Density scaling factor for quasi-static runs (masses × this) [-].
-    pub density_scaling: f64,
-    /// Steps allowed per load step before giving up.
-    pub max_steps: usize,
-    /// Who hears the run's progress (every 512 steps: steps, phase and
-    /// ratio); silent by default, not part of the experiment file.
-    #[serde(skip)]
-    pub progress: crate::progress::ProgressHandle,
-}
-
-impl Default for DynamicsOptions {
-    fn default() -> Self {
-        DynamicsOptions {
-            damping: DampingKind::Auto,
-            local_damping: 0.7,
-            viscous_damping: 0.1,
-            bond_damping: 0.3,
-            safety_factor: 0.8,
-            time_step_s: 0.0,
-            grip_velocity_m_per_s: 1e-3,
-            tolerance: 1e-6,
-            density_scaling: 1.0,
-            max_steps: 50_000_000,
-            progress: Default::default(),
-        }
-    }
-}
-
-impl DynamicsOptions {
-    pub fn validate(&self) -> Result<()> {
-        let unit = |f: &str, v: f64| {
-            if v.is_finite() && (0.0..1.0).contains(&v) {
-                Ok(())
-            } else {
-                Err(Error::invalid(f, v, "[0, 1)"))
-            }
-        };
-        unit("solver.dynamics.local_damping", self.local_damping)?;
-        unit("solver.dynamics.viscous_damping", self.viscous_damping)?;
-        unit("solver.dynamics.bond_damping", self.bond_damping)?;
-        if !(self.safety_factor > 0.0 && self.safety_factor <= 1.0) {
-            return Err(Error::invalid(
-                "solver.dynamics.safety_factor",
-                self.safety_factor,
-                "(0, 1]",
-            ));
-        }
-        if !(self.time_step_s.is_finite() && self.time_step_s >= 0.0) {
-            return Err(Error::invalid(
-                "solver.dynamics.time_step_s",
-                self.time_step_s,
-                ">= 0 (0 = automatic)",
-            ));
-        }
-        if !(self.grip_velocity_m_per_s.is_finite() && self.grip_velocity_m_per_s > 0.0) {
-            return Err(Error::invalid(
-                "solver.dynamics.grip_velocity_m_per_s",
-                self.grip_velocity_m_per_s,
-                "> 0",
-            ));
-        }
-        if !(self.tolerance > 0.0 && self.tolerance < 1.0) {
-            return Err(Error::invalid(
-                "solver.dynamics.tolerance",
-                self.tolerance,
-                "(0, 1)",
-            ));
-        }
-        if self.max_steps == 0 || self.max_steps > 10_000_000_000 {
-            return Err(Error::invalid(
-                "solver.dynamics.max_steps",
-                self.max_steps,
-                "1 to 1e10 steps per load step",
-            ));
-        }
-        if !(self.tolerance.is_finite() && self.tolerance >= 1e-14) {
-            return Err(Error::invalid(
-                "solver.dynamics.tolerance",
-                self.tolerance,
-                "[1e-14, 1) (below 1e-14 round-off dominates the ratio)",
-            ));
-        }
-        if !(self.density_scaling.is_finite() && self.density_scaling >= 1.0) {
-            return Err(Error::invalid(
-                "solver.dynamics.density_scaling",
-                self.density_scaling,
-                ">= 1",
-            ));
-        }
-        Ok(())
-    }
-}
-
 /// Masses, inertias and velocities of an explicit run.
 pub struct Explicit {
     options: DynamicsOptions,
@@ -350,120 +205,6 @@ pub struct Explicit {
     /// Largest eigenvalue bound of M⁻¹K (Gershgorin) [1/s²].
     lambda_max: f64,
     fire: FireState,
-}
-
-/// Upper bound of the largest eigenvalue of M⁻¹K over the bonds' reference
-/// tangents: Gershgorin's row sums of |M^{-1/2} K M^{-1/2}|. The leapfrog
-/// is stable for dt < 2/√λ_max, so dt_crit = 2/√(bound) is safe for the
-/// whole lattice (and ≈ 2× smaller than the sharp limit for a uniform one).
-pub fn gershgorin_bound(system: &System, mass: f64, inertia: f64) -> f64 {
-    let n = system.specimen.len();
-    let resp = system.responses(&State::reference(n), true);
-    let mut rows = vec![0.0f64; 6 * n];
-    let scale = |k: usize| {
-        if k % 6 < 3 {
-            1.0 / mass.sqrt()
-        } else {
-            1.0 / inertia.sqrt()
-        }
-    };
-    for (b, r) in system.specimen.bonds.iter().zip(&resp) {
-        let idx = |k: usize| {
-            if k < 6 {
-                6 * b.i.index() + k
-            } else {
-                6 * b.j.index() + k - 6
-            }
-        };
-        for a in 0..12 {
-            let s: f64 = (0..12)
-                .map(|c| (r.hess[(a, c)] * scale(a) * scale(c)).abs())
-                .sum();
-            rows[idx(a)] += s;
-        }
-    }
-    // The star coupling sym(U Wᵀ) (translations only): row sums of its
-    // absolute values are at most ½(|U_a| Σ|W| + |W_a| Σ|U|).
-    let state = State::reference(n);
-    if let Some(st) = system.star_state(&state) {
-        for (p, star) in system.star_rows(&st).iter().enumerate() {
-            let (nodes, u, w) = system.star_vectors(&st, star, p);
-            let su: f64 = u.iter().map(|v| v.abs().sum()).sum();
-            let sw: f64 = w.iter().map(|v| v.abs().sum()).sum();
-            for (x, &node) in nodes.iter().enumerate() {
-                for a in 0..3 {
-                    rows[6 * node + a] += 0.5 * (u[x][a].abs() * sw + w[x][a].abs() * su) / mass;
-                }
-            }
-        }
-    }
-    rows.into_iter().fold(0.0, f64::max)
-}
-
-/// Upper bound of the largest eigenvalue of M⁻¹C for the bond dashpots
-/// (Gershgorin row sums of |M^{-1/2} C M^{-1/2}|) [1/s]: per bond
-/// C = Gᵀ D G, with G the map from the two particles' velocities to the
-/// relative velocity at the contact point, v_c = v_j − v_i + h × (ω_i + ω_j)
-/// (h = r/2), and D = c_n n nᵀ + c_s (I − n nᵀ), c = 2 ζ √(m/2 · k).
-pub fn dashpot_bound(system: &System, mass: f64, inertia: f64, zeta: f64) -> f64 {
-    use nalgebra::{Matrix3, SMatrix};
-    let n = system.specimen.len();
-    let state = State::reference(n);
-    let mut rows = vec![0.0f64; 6 * n];
-    let m_red = 0.5 * mass;
-    let scale = |k: usize| {
-        if k % 6 < 3 {
-            1.0 / mass.sqrt()
-        } else {
-            1.0 / inertia.sqrt()
-        }
-    };
-    for (b, bond) in system.specimen.bonds.iter().enumerate() {
-        let r = system.kinematics(&state, b).r;
-        let dir = r.normalize();
-        let h = 0.5 * r;
-        let phys = &system.physics[b];
-        let (cn, cs) = (
-            2.0 * zeta * (m_red * phys.kn).sqrt(),
-            2.0 * zeta * (m_red * phys.ks).sqrt(),
-        );
-        let nn = dir * dir.transpose();
-        let d = cn * nn + cs * (Matrix3::identity() - nn);
-        let hx = h.cross_matrix();
-        let mut g = SMatrix::<f64, 3, 12>::zeros();
-        g.fixed_view_mut::<3, 3>(0, 0)
-            .copy_from(&(-Matrix3::identity()));
-        g.fixed_view_mut::<3, 3>(0, 3).copy_from(&hx);
-        g.fixed_view_mut::<3, 3>(0, 6)
-            .copy_from(&Matrix3::identity());
-        g.fixed_view_mut::<3, 3>(0, 9).copy_from(&hx);
-        let c = g.transpose() * d * g;
-        let idx = |k: usize| {
-            if k < 6 {
-                6 * bond.i.index() + k
-            } else {
-                6 * bond.j.index() + k - 6
-            }
-        };
-        for a in 0..12 {
-            let s: f64 = (0..12)
-                .map(|k| (c[(a, k)] * scale(a) * scale(k)).abs())
-                .sum();
-            rows[idx(a)] += s;
-        }
-    }
-    rows.into_iter().fold(0.0, f64::max)
-}
-
-/// The time step the explicit solver takes for `system` without damping or
-/// density scaling: the default safety factor times the Gershgorin bound
-/// 2/√λ_max of M⁻¹K [s]. The generated LAMMPS inputs step with it too, so
-/// that every code's step is safe by the same argument.
-pub fn default_time_step(system: &System) -> f64 {
-    let mass = system.specimen.particle_mass();
-    let r = system.specimen.radius();
-    let lambda_max = gershgorin_bound(system, mass, 0.4 * mass * r * r);
-    DynamicsOptions::default().safety_factor * 2.0 / lambda_max.sqrt()
 }
 
 impl Explicit {

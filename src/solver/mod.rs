@@ -3,9 +3,11 @@
 //! method on the energy, with the sparse factorisation of [`sparse`].
 
 pub mod dynamics;
+pub mod dynamics_options;
 pub mod memory;
 pub mod ordering;
 pub mod sparse;
+pub mod stability;
 pub mod statics;
 
 use crate::law::star::{Star, StarTension, StarTerm};
