@@ -121,13 +121,6 @@ impl DynamicsOptions {
                 "> 0",
             ));
         }
-        if !(self.tolerance > 0.0 && self.tolerance < 1.0) {
-            return Err(Error::invalid(
-                "solver.dynamics.tolerance",
-                self.tolerance,
-                "(0, 1)",
-            ));
-        }
         if self.max_steps == 0 || self.max_steps > 10_000_000_000 {
             return Err(Error::invalid(
                 "solver.dynamics.max_steps",
@@ -135,7 +128,7 @@ impl DynamicsOptions {
                 "1 to 1e10 steps per load step",
             ));
         }
-        if !(self.tolerance.is_finite() && self.tolerance >= 1e-14) {
+        if !(self.tolerance >= 1e-14 && self.tolerance < 1.0) {
             return Err(Error::invalid(
                 "solver.dynamics.tolerance",
                 self.tolerance,

@@ -6,15 +6,13 @@
 
 use super::dynamics::DynamicsOptions;
 use super::{State, System};
+use crate::law::Matrix12;
+use crate::specimen::Bond;
 
-/// Upper bound of the largest eigenvalue of M⁻¹K over the bonds' reference
-/// tangents: Gershgorin's row sums of |M^{-1/2} K M^{-1/2}|. The leapfrog
-/// is stable for dt < 2/√λ_max, so dt_crit = 2/√(bound) is safe for the
-/// whole lattice (and ≈ 2× smaller than the sharp limit for a uniform one).
-pub fn gershgorin_bound(system: &System, mass: f64, inertia: f64) -> f64 {
-    let n = system.specimen.len();
-    let resp = system.responses(&State::reference(n), true);
-    let mut rows = vec![0.0f64; 6 * n];
+/// Adds one bond's 12 × 12 block `m` (in q = (x_i, ω_i, x_j, ω_j)) to the
+/// Gershgorin row sums `rows` of |M^{-1/2} m M^{-1/2}|, translations scaled
+/// by the mass and rotations by the inertia: the one loop both bounds share.
+fn add_row_sums(rows: &mut [f64], bond: &Bond, m: &Matrix12, mass: f64, inertia: f64) {
     let scale = |k: usize| {
         if k % 6 < 3 {
             1.0 / mass.sqrt()
@@ -22,24 +20,33 @@ pub fn gershgorin_bound(system: &System, mass: f64, inertia: f64) -> f64 {
             1.0 / inertia.sqrt()
         }
     };
-    for (b, r) in system.specimen.bonds.iter().zip(&resp) {
-        let idx = |k: usize| {
-            if k < 6 {
-                6 * b.i.index() + k
-            } else {
-                6 * b.j.index() + k - 6
-            }
+    for a in 0..12 {
+        let s: f64 = (0..12)
+            .map(|c| (m[(a, c)] * scale(a) * scale(c)).abs())
+            .sum();
+        let row = if a < 6 {
+            6 * bond.i.index() + a
+        } else {
+            6 * bond.j.index() + a - 6
         };
-        for a in 0..12 {
-            let s: f64 = (0..12)
-                .map(|c| (r.hess[(a, c)] * scale(a) * scale(c)).abs())
-                .sum();
-            rows[idx(a)] += s;
-        }
+        rows[row] += s;
+    }
+}
+
+/// Upper bound of the largest eigenvalue of M⁻¹K over the bonds' reference
+/// tangents: Gershgorin's row sums of |M^{-1/2} K M^{-1/2}|. The leapfrog
+/// is stable for dt < 2/√λ_max, so dt_crit = 2/√(bound) is safe for the
+/// whole lattice (and ≈ 2× smaller than the sharp limit for a uniform one).
+pub fn gershgorin_bound(system: &System, mass: f64, inertia: f64) -> f64 {
+    let n = system.specimen.len();
+    let state = State::reference(n);
+    let resp = system.responses(&state, true);
+    let mut rows = vec![0.0f64; 6 * n];
+    for (b, r) in system.specimen.bonds.iter().zip(&resp) {
+        add_row_sums(&mut rows, b, &r.hess, mass, inertia);
     }
     // The star coupling sym(U Wᵀ) (translations only): row sums of its
     // absolute values are at most ½(|U_a| Σ|W| + |W_a| Σ|U|).
-    let state = State::reference(n);
     if let Some(st) = system.star_state(&state) {
         for (p, star) in system.star_rows(&st).iter().enumerate() {
             let (nodes, u, w) = system.star_vectors(&st, star, p);
@@ -66,13 +73,6 @@ pub fn dashpot_bound(system: &System, mass: f64, inertia: f64, zeta: f64) -> f64
     let state = State::reference(n);
     let mut rows = vec![0.0f64; 6 * n];
     let m_red = 0.5 * mass;
-    let scale = |k: usize| {
-        if k % 6 < 3 {
-            1.0 / mass.sqrt()
-        } else {
-            1.0 / inertia.sqrt()
-        }
-    };
     for (b, bond) in system.specimen.bonds.iter().enumerate() {
         let r = system.kinematics(&state, b).r;
         let dir = r.normalize();
@@ -92,20 +92,7 @@ pub fn dashpot_bound(system: &System, mass: f64, inertia: f64, zeta: f64) -> f64
         g.fixed_view_mut::<3, 3>(0, 6)
             .copy_from(&Matrix3::identity());
         g.fixed_view_mut::<3, 3>(0, 9).copy_from(&hx);
-        let c = g.transpose() * d * g;
-        let idx = |k: usize| {
-            if k < 6 {
-                6 * bond.i.index() + k
-            } else {
-                6 * bond.j.index() + k - 6
-            }
-        };
-        for a in 0..12 {
-            let s: f64 = (0..12)
-                .map(|k| (c[(a, k)] * scale(a) * scale(k)).abs())
-                .sum();
-            rows[idx(a)] += s;
-        }
+        add_row_sums(&mut rows, bond, &(g.transpose() * d * g), mass, inertia);
     }
     rows.into_iter().fold(0.0, f64::max)
 }
