@@ -5,7 +5,7 @@
 use crate::error::Result;
 use crate::experiment::{uniaxial, TestParams};
 use crate::law::{self, LawParams, PeerModel};
-use crate::solver::SolverOptions;
+use crate::solver::{LinearSolver, SolverOptions};
 use crate::specimen::{Packing, Specimen, SpecimenParams};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -24,6 +24,10 @@ pub struct BenchRow {
     pub newton_iterations: usize,
     pub factorizations: usize,
     pub cg_iterations: usize,
+    /// The linear solver the run used ("direct" or "cg") and, for "cg",
+    /// the levels of its multigrid hierarchy.
+    pub linear: String,
+    pub multigrid_levels: usize,
     pub peak_rss_mib: f64,
     pub young_modulus_pa: f64,
     pub poisson_ratio: f64,
@@ -60,7 +64,7 @@ pub fn peak_rss_mib() -> f64 {
 /// Runs one size in this process: Table 1 at 1 % (clamped), or with
 /// `volumetric` the rubber-like law calibrated to E = 20 MPa, ν = 0.49 at
 /// 0.1 % (sliding grips), whose star coupling fills the factor more.
-pub fn run_one(cells: usize, volumetric: bool) -> Result<BenchRow> {
+pub fn run_one(cells: usize, volumetric: bool, linear: LinearSolver) -> Result<BenchRow> {
     let start = Instant::now();
     let sp = bcc_cube(cells);
     let specimen = Specimen::build(&sp)?;
@@ -90,7 +94,11 @@ pub fn run_one(cells: usize, volumetric: bool) -> Result<BenchRow> {
     };
     let build_s = start.elapsed().as_secs_f64();
     let t = Instant::now();
-    let run = uniaxial::run(&specimen, law.as_ref(), &test, &SolverOptions::default())?;
+    let options = SolverOptions {
+        linear,
+        ..SolverOptions::default()
+    };
+    let run = uniaxial::run(&specimen, law.as_ref(), &test, &options)?;
     let solve_s = t.elapsed().as_secs_f64();
     let r = run.result;
     Ok(BenchRow {
@@ -105,6 +113,8 @@ pub fn run_one(cells: usize, volumetric: bool) -> Result<BenchRow> {
         newton_iterations: r.newton_iterations,
         factorizations: r.factorizations,
         cg_iterations: r.cg_iterations,
+        linear: r.linear.unwrap_or("-").to_string(),
+        multigrid_levels: r.multigrid_levels,
         peak_rss_mib: peak_rss_mib(),
         young_modulus_pa: r.summary.young_modulus_pa,
         poisson_ratio: r.summary.poisson_ratio,

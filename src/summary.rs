@@ -238,11 +238,22 @@ impl std::fmt::Display for RunSummary {
                 "solver: explicit, dt = {dt:.4e} s (critical {dc:.4e} s), {n} steps, final unbalanced-force ratio {:.2e}; {:.3} s",
                 last.unbalanced_ratio, s.metadata.wall_time_s
             ),
-            _ => writeln!(
-                f,
-                "solver: {} Newton iterations, {} factorisations, final unbalanced-force ratio {:.2e}; {:.3} s",
-                s.specimen.newton_iterations, s.specimen.factorizations, last.unbalanced_ratio, s.metadata.wall_time_s
-            ),
+            _ => {
+                writeln!(
+                    f,
+                    "solver: {} Newton iterations, {} factorisations, final unbalanced-force ratio {:.2e}; {:.3} s",
+                    s.specimen.newton_iterations, s.specimen.factorizations, last.unbalanced_ratio, s.metadata.wall_time_s
+                )?;
+                match (s.specimen.linear, &s.specimen.linear_reason) {
+                    (Some("cg"), Some(why)) => writeln!(
+                        f,
+                        "solver.linear: cg (multigrid-preconditioned conjugate gradients, {} levels, {} iterations): {why}",
+                        s.specimen.multigrid_levels, s.specimen.cg_iterations
+                    ),
+                    (Some(path), Some(why)) => writeln!(f, "solver.linear: {path}: {why}"),
+                    _ => Ok(()),
+                }
+            }
         }
     }
 }

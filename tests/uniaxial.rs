@@ -283,19 +283,30 @@ fn one_and_two_threads_give_identical_bits() {
     let s = cube(Packing::Bcc, 4e-3);
     let law = law();
     let t = test(0.01, 2, GripMode::Clamped, 2e-3);
-    let run = |threads: usize| {
-        with_threads(threads, || {
-            let r = uniaxial::run(&s, law.as_ref(), &t, &SolverOptions::default()).unwrap();
-            (r.state.u.clone(), r.result.summary.young_modulus_pa)
-        })
-    };
-    let (u1, e1) = run(1);
-    let (u2, e2) = run(2);
-    assert_eq!(e1.to_bits(), e2.to_bits());
-    assert!(u1.iter().zip(&u2).all(|(a, b)| a
-        .iter()
-        .zip(b.iter())
-        .all(|(x, y)| x.to_bits() == y.to_bits())));
+    // Both linear paths: the factorisation and multigrid CG.
+    for linear in [
+        rubberdem::solver::LinearSolver::Direct,
+        rubberdem::solver::LinearSolver::Cg,
+    ] {
+        let mut o = SolverOptions::default();
+        o.linear = linear;
+        let run = |threads: usize| {
+            with_threads(threads, || {
+                let r = uniaxial::run(&s, law.as_ref(), &t, &o).unwrap();
+                (r.state.u.clone(), r.result.summary.young_modulus_pa)
+            })
+        };
+        let (u1, e1) = run(1);
+        let (u2, e2) = run(2);
+        assert_eq!(e1.to_bits(), e2.to_bits(), "{linear:?}");
+        assert!(
+            u1.iter().zip(&u2).all(|(a, b)| a
+                .iter()
+                .zip(b.iter())
+                .all(|(x, y)| x.to_bits() == y.to_bits())),
+            "{linear:?}"
+        );
+    }
 }
 
 #[test]
@@ -362,28 +373,116 @@ fn central_bond_bcc_specimen_is_refused_as_unstable() {
     assert!(err.to_string().starts_with("unstable lattice"), "{err}");
 }
 
+/// The volumetric law (a star term: two-hop couplings in the tangent).
+fn volumetric_law() -> Box<dyn BondLaw> {
+    let mut p = LawParams {
+        name: "volumetric_bond".into(),
+        kn_over_ks: 2.0,
+        ..LawParams::default()
+    };
+    p.parameters.insert("bulk_modulus_pa".into(), 50e6);
+    law::build(&p).unwrap()
+}
+
 #[test]
 fn iterative_and_direct_linear_solvers_reach_the_same_equilibrium() {
-    let law = law();
-    for (packing, grips) in [
-        (Packing::Bcc, GripMode::Clamped),
-        (Packing::Fcc, GripMode::Sliding),
-    ] {
-        let s = cube(packing, 3.5e-3);
-        let t = test(0.01, 2, grips, 2e-3);
-        let direct = uniaxial::run(&s, law.as_ref(), &t, &SolverOptions::default()).unwrap();
+    // Every packing, both grips, with and without a star term: the
+    // multigrid-preconditioned path must give the factorisation's E and ν
+    // (an independent linear algebra on the same equations) to 1e-8.
+    for volumetric in [false, true] {
+        let law = if volumetric { volumetric_law() } else { law() };
+        for packing in [Packing::Sc, Packing::Bcc, Packing::Fcc, Packing::Hcp] {
+            // The direct path itself finds no equilibrium for simple cubic
+            // with this star term within the iteration limit (ratio 3.4e-3
+            // after 15 Newton iterations): there is nothing to compare.
+            if volumetric && packing == Packing::Sc {
+                continue;
+            }
+            for grips in [GripMode::Clamped, GripMode::Sliding] {
+                let s = cube(packing, 3.5e-3);
+                let t = test(0.01, 2, grips, 2e-3);
+                let mut o = SolverOptions::default();
+                o.linear = rubberdem::solver::LinearSolver::Direct;
+                let direct = uniaxial::run(&s, law.as_ref(), &t, &o).unwrap_or_else(|e| {
+                    panic!("direct {packing} {grips:?} star {volumetric}: {e}")
+                });
+                o.linear = rubberdem::solver::LinearSolver::Cg;
+                let cg = uniaxial::run(&s, law.as_ref(), &t, &o)
+                    .unwrap_or_else(|e| panic!("{packing} {grips:?} star {volumetric}: {e}"));
+                // (A simple cubic lattice has ν = 0: its affine start is
+                // already the equilibrium, and no correction is needed.)
+                assert!(
+                    cg.result.factor_nonzeros == 0
+                        && (cg.result.cg_iterations > 0 || packing == Packing::Sc),
+                    "{packing} {grips:?}: {} CG iterations",
+                    cg.result.cg_iterations
+                );
+                assert_eq!(cg.result.linear, Some("cg"));
+                assert_eq!(direct.result.linear, Some("direct"));
+                let (a, b) = (direct.result.summary, cg.result.summary);
+                let what = format!("{packing} {grips:?} star {volumetric}");
+                assert!(
+                    (a.young_modulus_pa - b.young_modulus_pa).abs() / a.young_modulus_pa < 1e-8,
+                    "{what}: E {} vs {}",
+                    a.young_modulus_pa,
+                    b.young_modulus_pa
+                );
+                assert!(
+                    (a.poisson_ratio - b.poisson_ratio).abs() < 1e-8,
+                    "{what}: nu {} vs {}",
+                    a.poisson_ratio,
+                    b.poisson_ratio
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn multigrid_iterations_do_not_grow_with_the_specimen() {
+    // Conjugate gradients per Newton correction on BCC cubes of 6 and 20
+    // cells (432 and 16,000 spheres, 37× the unknowns): with block Jacobi
+    // alone they grew 50 → 83 from 14 to 27 cells; multigrid with the gear
+    // modes in its near-null space must keep them within 1.5×.
+    let per_correction = |cells: usize| {
+        let sp = rubberdem::bench::bcc_cube(cells);
+        let s = Specimen::build(&sp).unwrap();
         let mut o = SolverOptions::default();
         o.linear = rubberdem::solver::LinearSolver::Cg;
-        let cg = uniaxial::run(&s, law.as_ref(), &t, &o).unwrap();
-        assert!(cg.result.cg_iterations > 0 && cg.result.factor_nonzeros == 0);
-        let (a, b) = (direct.result.summary, cg.result.summary);
+        let law = law();
+        let t = test(0.01, 1, GripMode::Clamped, 0.6 * sp.width_m);
+        let r = uniaxial::run(&s, law.as_ref(), &t, &o).unwrap().result;
         assert!(
-            (a.young_modulus_pa - b.young_modulus_pa).abs() / a.young_modulus_pa < 1e-8,
-            "{packing}"
+            r.multigrid_levels >= 2,
+            "{cells} cells: {} levels",
+            r.multigrid_levels
         );
-        assert!(
-            (a.poisson_ratio - b.poisson_ratio).abs() < 1e-8,
-            "{packing}"
-        );
-    }
+        r.cg_iterations as f64 / r.newton_iterations as f64
+    };
+    let (small, large) = (per_correction(6), per_correction(20));
+    assert!(
+        large <= 1.5 * small,
+        "{small:.1} -> {large:.1} iterations per correction"
+    );
+}
+
+#[test]
+fn the_iterative_path_refuses_the_unstable_central_bond_bcc_specimen_too() {
+    let s = cube(Packing::Bcc, 3e-3);
+    let central = law::build(&LawParams {
+        kn_over_ks: f64::INFINITY,
+        ..LawParams::default()
+    })
+    .unwrap();
+    let mut o = SolverOptions::default();
+    o.linear = rubberdem::solver::LinearSolver::Cg;
+    let err = uniaxial::run(
+        &s,
+        central.as_ref(),
+        &test(0.01, 1, GripMode::Clamped, 2e-3),
+        &o,
+    )
+    .err()
+    .expect("refused");
+    assert!(err.to_string().starts_with("unstable lattice"), "{err}");
 }

@@ -34,6 +34,11 @@ pub struct Args {
     /// with --peers LAMMPS BPM and YADE from generated inputs, in one run
     #[arg(long)]
     pub time_to_result: bool,
+    /// The static solver's linear path: auto (by predicted time and
+    /// memory), direct (sparse Cholesky) or cg (multigrid-preconditioned
+    /// conjugate gradients).
+    #[arg(long, default_value = "auto", value_parser = ["auto", "direct", "cg"])]
+    pub linear: String,
 }
 
 pub fn execute(args: Args) -> Result<()> {
@@ -45,7 +50,13 @@ pub fn execute(args: Args) -> Result<()> {
         diagnose,
         volumetric,
         time_to_result,
+        linear,
     } = args;
+    let linear_solver = match linear.as_str() {
+        "direct" => rubberdem::solver::LinearSolver::Direct,
+        "cg" => rubberdem::solver::LinearSolver::Cg,
+        _ => rubberdem::solver::LinearSolver::Auto,
+    };
 
     if let Some(&bad) = cells.iter().find(|&&n| !(2..=200).contains(&n)) {
         return Err(Error::invalid("--cells", bad, "2 to 200 cells per edge"));
@@ -123,7 +134,7 @@ pub fn execute(args: Args) -> Result<()> {
         for n in cells {
             println!(
                 "{}",
-                serde_json::to_string(&rubberdem::bench::run_one(n, volumetric)?)
+                serde_json::to_string(&rubberdem::bench::run_one(n, volumetric, linear_solver)?)
                     .expect("serialisable")
             );
         }
@@ -136,7 +147,14 @@ pub fn execute(args: Args) -> Result<()> {
     let mut rows = Vec::new();
     for n in cells {
         let out = std::process::Command::new(&exe)
-            .args(["bench", "--single", "--cells", &n.to_string()])
+            .args([
+                "bench",
+                "--single",
+                "--cells",
+                &n.to_string(),
+                "--linear",
+                &linear,
+            ])
             .args(volumetric.then_some("--volumetric"))
             .output()
             .map_err(|source| Error::Io {

@@ -63,6 +63,12 @@ pub struct UniaxialResult {
     pub newton_iterations: usize,
     /// Conjugate-gradient iterations in all (iterative linear solver).
     pub cg_iterations: usize,
+    /// The static solver's linear path ("direct" or "cg"; none for an
+    /// explicit run) and why it was taken.
+    pub linear: Option<&'static str>,
+    pub linear_reason: Option<String>,
+    /// Levels of the multigrid hierarchy ("cg" path; 0 otherwise).
+    pub multigrid_levels: usize,
     /// "static" or "explicit".
     pub method: SolverMethod,
     /// Explicit solver: time step used, critical time step, steps taken [s, s, -].
@@ -366,6 +372,9 @@ pub fn run_observed<'a>(
         factorizations: totals.factorizations,
         newton_iterations: totals.iterations,
         cg_iterations: solver.as_ref().map_or(0, |s| s.cg_iterations),
+        linear: solver.as_ref().map(|s| s.linear_path()),
+        linear_reason: solver.as_ref().map(|s| s.linear_reason().to_string()),
+        multigrid_levels: solver.as_ref().map_or(0, |s| s.multigrid_levels),
         method: options.method,
         time_step_s: dynamic.as_ref().map(|d| d.dt),
         critical_time_step_s: dynamic.as_ref().map(|d| d.dt_critical),

@@ -39,13 +39,74 @@ fn direct_bytes(particles: f64, bonds: f64, star: bool) -> f64 {
     nnz * BYTES_PER_NONZERO + bonds * BYTES_PER_BOND + particles * BYTES_PER_PARTICLE
 }
 
-/// Memory of the iterative path: the assembled tangent (36 entries per
-/// bond block pair, 21 per particle block) and a dozen vectors.
+/// Memory of the iterative path: the assembled lower triangle, its copy in
+/// 6 × 6 blocks with the map between them, the multigrid levels (operator
+/// complexity 2.2 with the gear modes) and their prolongations: measured
+/// 9.6–9.9 kB per bond in peak resident memory on BCC cubes of 27 and 40
+/// cells (BENCHMARKS.md), 3× that with a star term's two-hop couplings.
 fn iterative_bytes(particles: f64, bonds: f64, star: bool) -> f64 {
-    let nnz = (72.0 * bonds + 21.0 * particles) * if star { 3.0 } else { 1.0 };
-    nnz * BYTES_PER_NONZERO
-        + bonds * BYTES_PER_BOND
-        + particles * (BYTES_PER_PARTICLE + 12.0 * 6.0 * 8.0)
+    ITERATIVE_BYTES_PER_BOND * bonds * if star { 3.0 } else { 1.0 } + particles * BYTES_PER_PARTICLE
+}
+
+const ITERATIVE_BYTES_PER_BOND: f64 = 10_000.0;
+
+/// The static solver's choice of linear path under `linear = "auto"`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinearChoice {
+    pub direct: bool,
+    /// The prediction behind it, in words (the run summary states it).
+    pub reason: String,
+}
+
+/// Predicted seconds of a direct static solve of one load step (symbolic
+/// and numeric factorisation, a few back-substitutions) of a BCC-like
+/// specimen: fitted to BENCHMARKS.md's direct rows on 2 cores (1.36 s at
+/// the paper's 5,488 spheres, 7.8 s at 16,000, 42 s at 39,366: ~N^1.7).
+fn direct_seconds(particles: f64, bonds: f64, star: bool) -> f64 {
+    let per = bonds / particles.max(1.0) / 3.6;
+    DIRECT_S_AT_PAPER_CUBE * per * (particles / 5488.0).powf(1.7) * if star { 2.5 } else { 1.0 }
+}
+
+/// Predicted seconds of an iterative static solve of one load step: linear
+/// in the bonds (multigrid keeps the iterations flat), fitted to
+/// BENCHMARKS.md's cg rows (8.5–9.7e-5 s per bond from 14 to 40 cells).
+fn iterative_seconds(bonds: f64, star: bool) -> f64 {
+    ITERATIVE_S_PER_BOND * bonds * if star { 3.0 } else { 1.0 }
+}
+
+const DIRECT_S_AT_PAPER_CUBE: f64 = 1.36;
+const ITERATIVE_S_PER_BOND: f64 = 9e-5;
+
+/// The linear path `linear = "auto"` takes: the direct factorisation where
+/// it is predicted faster and its factor fits in half the available memory
+/// (and the free unknowns are within `direct_limit_dofs`), else the
+/// iterative path.
+pub fn choose_linear(
+    particles: usize,
+    bonds: usize,
+    star: bool,
+    options: &SolverOptions,
+) -> LinearChoice {
+    let (n, b) = (particles as f64, bonds as f64);
+    let (td, ti) = (direct_seconds(n, b, star), iterative_seconds(b, star));
+    let bytes = direct_bytes(n, b, star);
+    let avail = available_memory_bytes();
+    let fits = avail.is_none_or(|a| bytes <= 0.5 * a);
+    let within = 6 * particles <= options.direct_limit_dofs;
+    let direct = td <= ti && fits && within;
+    let reason = format!(
+        "auto: predicted direct {td:.2} s and {} vs iterative {ti:.2} s and {}{}",
+        gib(bytes),
+        gib(iterative_bytes(n, b, star)),
+        if !within {
+            format!(", above direct_limit_dofs = {}", options.direct_limit_dofs)
+        } else if !fits {
+            ", the factor would not fit in half the available memory".to_string()
+        } else {
+            String::new()
+        }
+    );
+    LinearChoice { direct, reason }
 }
 
 /// The estimate for a run of `params` with `options` (`star`: the law has
@@ -57,7 +118,7 @@ pub fn estimate(params: &SpecimenParams, options: &SolverOptions, star: bool) ->
     let direct = match options.linear {
         LinearSolver::Direct => true,
         LinearSolver::Cg => false,
-        LinearSolver::Auto => 6 * n <= options.direct_limit_dofs,
+        LinearSolver::Auto => choose_linear(n, b, star, options).direct,
     };
     let (bytes, iterative) = match options.method {
         SolverMethod::Explicit => (explicit, None),

@@ -5,6 +5,7 @@
 pub mod dynamics;
 pub mod dynamics_options;
 pub mod memory;
+pub mod multigrid;
 pub mod ordering;
 pub mod sparse;
 pub mod stability;

@@ -4,6 +4,7 @@
 //! by sparse Cholesky and reused while it still converges fast (modified
 //! Newton), refreshed when it does not.
 
+use super::multigrid::{self, CgOutcome};
 use super::sparse::{Factor, Factorizer, LowerPattern};
 use super::{LinearSolver, SolverOptions, State, System};
 use crate::error::{Error, Result};
@@ -39,9 +40,33 @@ pub struct StaticSolver {
     factorizer: Option<Factorizer>,
     factor: Option<Factor>,
     values: Vec<f64>,
+    /// The block layout of the iterative path (None on the direct one).
+    layout: Option<multigrid::BlockLayout>,
+    /// Why the linear path was taken.
+    linear_reason: String,
+    /// The kept tangent of the iterative path (its "factor").
+    iterative: Option<Iterative>,
+    /// The iterative path met a softened mode: check the equilibrium.
+    indefinite_met: bool,
     /// Conjugate-gradient iterations so far (iterative path).
     pub cg_iterations: usize,
+    /// Levels of the last multigrid hierarchy (iterative path).
+    pub multigrid_levels: usize,
 }
+
+/// The iterative path's kept tangent: its multigrid hierarchy (whose finest
+/// level is the tangent itself, pinned and shifted by `shift` · `max_diag`)
+/// and the gear modes projected out of every correction.
+struct Iterative {
+    hierarchy: multigrid::Hierarchy,
+    gears: Vec<Vec<f64>>,
+    shift: f64,
+    max_diag: f64,
+}
+
+/// Relative residual of each inexact Newton correction on the iterative
+/// path.
+const CG_TOLERANCE: f64 = 1e-3;
 
 impl StaticSolver {
     /// Sets up the sparsity pattern and its symbolic factorisation.
@@ -149,10 +174,18 @@ impl StaticSolver {
                     .map(|f| f as usize),
             );
         }
-        let direct = match options.linear {
-            LinearSolver::Direct => true,
-            LinearSolver::Cg => false,
-            LinearSolver::Auto => nfree <= options.direct_limit_dofs,
+        let (direct, linear_reason) = match options.linear {
+            LinearSolver::Direct => (true, "set in [solver] linear".to_string()),
+            LinearSolver::Cg => (false, "set in [solver] linear".to_string()),
+            LinearSolver::Auto => {
+                let choice = super::memory::choose_linear(
+                    system.specimen.len(),
+                    system.specimen.bonds.len(),
+                    system.law.star_term().is_some(),
+                    options,
+                );
+                (choice.direct, choice.reason)
+            }
         };
         let factorizer = if direct {
             Some(Factorizer::new(&pattern, Some(&order), faer::Par::Seq)?)
@@ -165,6 +198,7 @@ impl StaticSolver {
             system.specimen.radius()
         };
         let values = vec![0.0; pattern.nnz()];
+        let layout = (!direct).then(|| multigrid::BlockLayout::new(&pattern, &fixed));
         Ok(StaticSolver {
             options: options.clone(),
             ell,
@@ -176,9 +210,28 @@ impl StaticSolver {
             off_slots,
             factorizer,
             factor: None,
+            layout,
+            linear_reason,
+            iterative: None,
+            indefinite_met: false,
             values,
             cg_iterations: 0,
+            multigrid_levels: 0,
         })
+    }
+
+    /// "direct" or "cg": the path this solver's linear systems take.
+    pub fn linear_path(&self) -> &'static str {
+        if self.factorizer.is_some() {
+            "direct"
+        } else {
+            "cg"
+        }
+    }
+
+    /// Why that path was taken (`[solver] linear`, or auto's prediction).
+    pub fn linear_reason(&self) -> &str {
+        &self.linear_reason
     }
 
     pub fn free_dofs(&self) -> usize {
@@ -190,78 +243,145 @@ impl StaticSolver {
         self.factorizer.as_ref().map_or(0, |f| f.factor_nnz())
     }
 
-    /// One Newton correction by preconditioned CG on the fresh tangent
-    /// (pinned and shifted as for the factorisation), to a relative residual
-    /// of 1e-3: an inexact Newton step, so the outer iteration converges
-    /// linearly at about that rate while every residual stays exact.
-    fn cg_step(
+    /// The iterative path's counterpart of a factorisation: the tangent
+    /// in `state` assembled (pinned as for the factor) into blocks, with its
+    /// multigrid hierarchy and the gear modes it confirms, kept and reused
+    /// by the following Newton steps while they still contract fast
+    /// (modified Newton, as the direct path reuses its factor).
+    fn prepare_iterative(
         &mut self,
         system: &System,
         state: &State,
         responses: &[ParticleResponse],
-        rhs: &[f64],
-    ) -> Result<Vec<f64>> {
+        shift: f64,
+    ) {
         self.assemble(system, state, responses);
         self.pin_local_floppy_modes();
-        let max_diag = (0..self.nfree)
-            .map(|c| self.values[self.pattern.col_ptr[c]])
-            .fold(0.0f64, f64::max);
-        let sigma = self.options.floppy_shift * max_diag;
-        // Block-Jacobi: each particle's free diagonal block, inverted.
-        let blocks: Vec<(Vec<usize>, nalgebra::DMatrix<f64>)> = self
-            .diag_slots
-            .iter()
-            .map(|slots| {
-                let free: Vec<usize> = (0..6).filter(|&a| slots[a * 6 + a] != NONE).collect();
-                let m = free.len();
-                let mut blk = nalgebra::DMatrix::<f64>::zeros(m, m);
-                for (x, &a) in free.iter().enumerate() {
-                    for (y, &b) in free.iter().enumerate() {
-                        let (r, c) = if a >= b { (a, b) } else { (b, a) };
-                        blk[(x, y)] = self.values[slots[r * 6 + c] as usize]
-                            + if x == y { sigma } else { 0.0 };
-                    }
+        let max_diag = self.max_diagonal();
+        let (m, gears) = self.hierarchy(system, shift * max_diag, max_diag);
+        self.multigrid_levels = m.sizes().len();
+        self.iterative = Some(Iterative {
+            hierarchy: m,
+            gears,
+            shift,
+            max_diag,
+        });
+    }
+
+    /// One Newton correction with the kept tangent by conjugate gradients
+    /// preconditioned by its multigrid hierarchy (the gear modes projected
+    /// out), to a relative residual of `CG_TOLERANCE`: an inexact Newton
+    /// step, so the outer iteration converges linearly at about that rate
+    /// while every residual stays exact.
+    ///
+    /// A search direction of non-positive curvature is evidence, not a
+    /// verdict: its Rayleigh quotient is an upper bound of the lowest
+    /// eigenvalue, so a quotient below −`stability_shift` · max diag proves
+    /// the instability the direct path would report; a milder one is a
+    /// prestress softening a near-zero mode, and the step is repeated with
+    /// the stability shift (as the direct path goes on with LDLᵀ) and the
+    /// equilibrium checked at the end.
+    fn iterative_step(&mut self, system: &System, rhs: &[f64]) -> Result<Vec<f64>> {
+        let layout = self.layout.as_ref().expect("iterative path");
+        let b = layout.pad(rhs);
+        loop {
+            let it = self.iterative.as_ref().expect("prepared");
+            let mut x = vec![0.0; b.len()];
+            let max_iterations = 20 * b.len().max(100);
+            let outcome = multigrid::pcg(
+                &it.hierarchy,
+                &it.gears,
+                &b,
+                &mut x,
+                CG_TOLERANCE,
+                max_iterations,
+            )?;
+            match outcome {
+                CgOutcome::Converged(its) => {
+                    self.cg_iterations += its;
+                    return Ok(layout.unpad(&x));
                 }
-                let inv = blk
-                    .clone()
-                    .cholesky()
-                    .map(|c| c.inverse())
-                    .unwrap_or_else(|| {
-                        blk.try_inverse()
-                            .unwrap_or_else(|| nalgebra::DMatrix::identity(m, m))
+                CgOutcome::NegativeCurvature {
+                    rayleigh,
+                    iterations,
+                } => {
+                    self.cg_iterations += iterations;
+                    let quotient = (rayleigh - it.shift * it.max_diag) / it.max_diag;
+                    if quotient < -self.options.stability_shift
+                        || it.shift >= self.options.stability_shift
+                    {
+                        return Err(Error::UnstableLattice(format!(
+                            "the tangent stiffness is indefinite: conjugate gradients found a direction whose stiffness (Rayleigh quotient) is {quotient:.3e} of the largest diagonal, below the stability threshold -{:.0e}: the specimen has a mode of negative stiffness under this load (buckling or a mechanism)",
+                            self.options.stability_shift
+                        )));
+                    }
+                    self.indefinite_met = true;
+                    let (shift, max_diag) = (self.options.stability_shift, it.max_diag);
+                    let (m, gears) = self.hierarchy(system, shift * max_diag, max_diag);
+                    self.iterative = Some(Iterative {
+                        hierarchy: m,
+                        gears,
+                        shift,
+                        max_diag,
                     });
-                let rows: Vec<usize> = free
-                    .iter()
-                    .map(|&a| slots[a * 6 + a] as usize)
-                    .map(|slot| self.pattern.row_idx[slot])
-                    .collect();
-                (rows, inv)
-            })
-            .collect();
-        let precond = |z: &mut [f64]| {
-            for (rows, inv) in &blocks {
-                let v = nalgebra::DVector::from_iterator(rows.len(), rows.iter().map(|&r| z[r]));
-                let w = inv * v;
-                for (k, &r) in rows.iter().enumerate() {
-                    z[r] = w[k];
                 }
             }
-        };
-        let mut x = vec![0.0; rhs.len()];
-        let its = super::sparse::pcg(
-            &super::sparse::Shifted {
-                pattern: &self.pattern,
-                values: &self.values,
-                sigma,
-            },
-            rhs,
-            &mut x,
-            1e-3,
-            20 * rhs.len().max(100),
-            &precond,
-        )?;
-        self.cg_iterations += its;
-        Ok(x)
+        }
+    }
+
+    /// The multigrid hierarchy of the assembled tangent plus σ, and the gear
+    /// modes it confirms.
+    fn hierarchy(
+        &self,
+        system: &System,
+        sigma: f64,
+        max_diag: f64,
+    ) -> (multigrid::Hierarchy, Vec<Vec<f64>>) {
+        let layout = self.layout.as_ref().expect("iterative path");
+        let a = layout.fill(&self.values, sigma, max_diag);
+        let ends: Vec<[u32; 2]> = system
+            .specimen
+            .bonds
+            .iter()
+            .map(|b| [b.i.index() as u32, b.j.index() as u32])
+            .collect();
+        let gears = multigrid::gear_modes(&ends, &self.fixed, &a, sigma);
+        let sublattice = multigrid::sublattices(system.specimen.len(), &ends);
+        let m = multigrid::Hierarchy::new(
+            a,
+            &system.specimen.positions,
+            &self.fixed,
+            self.ell,
+            sublattice.as_deref(),
+        );
+        (m, gears)
+    }
+
+    /// The iterative path's stability check of a converged state reached
+    /// through a softened mode: the lowest eigenvalue of the tangent outside
+    /// the gear modes (LOBPCG, multigrid-preconditioned) must not lie below
+    /// −`stability_shift` · max diag, the direct path's criterion.
+    fn check_stability_iteratively(&mut self, system: &System, state: &State) -> Result<()> {
+        self.assemble(system, state, &system.responses(state, true));
+        self.pin_local_floppy_modes();
+        let max_diag = self.max_diagonal();
+        let sigma = self.options.floppy_shift * max_diag;
+        let (m, gears) = self.hierarchy(system, sigma, max_diag);
+        let (lambda, _) = multigrid::lowest_eigenvalue(&m, &gears, 60);
+        let quotient = (lambda - sigma) / max_diag;
+        if quotient < -self.options.stability_shift {
+            return Err(Error::UnstableLattice(format!(
+                "the equilibrium is unstable: the lowest eigenvalue of its tangent stiffness outside the gear modes is {quotient:.3e} of the largest diagonal, below -{:.0e} (buckling or a mechanism)",
+                self.options.stability_shift
+            )));
+        }
+        Ok(())
+    }
+
+    fn max_diagonal(&self) -> f64 {
+        (0..self.nfree)
+            .map(|c| self.values[self.pattern.col_ptr[c]])
+            .fold(0.0f64, f64::max)
     }
 
     fn scale(&self, k: usize) -> f64 {
@@ -432,7 +552,7 @@ impl StaticSolver {
         let mut last_step: Option<(State, Vec<f64>)> = None;
         let mut halvings = 0;
         loop {
-            let need_tangent = self.factor.is_none();
+            let need_tangent = self.factor.is_none() && self.iterative.is_none();
             let mut responses = system.responses(state, need_tangent);
             let ratio = self.unbalanced_ratio(system, &responses);
             stats.unbalanced_ratio = ratio;
@@ -458,6 +578,10 @@ impl StaticSolver {
             }
             halvings = 0;
             if ratio <= tolerance {
+                if self.factorizer.is_none() && self.indefinite_met {
+                    self.check_stability_iteratively(system, state)?;
+                    self.indefinite_met = false;
+                }
                 if indefinite {
                     // The iteration met an indefinite tangent: the
                     // equilibrium itself must be stable up to the tolerance.
@@ -480,13 +604,27 @@ impl StaticSolver {
                 )));
             }
             if self.factorizer.is_none() {
-                let responses = system.responses(state, true);
+                // As below for the factor: a kept tangent that no longer
+                // contracts fast is refreshed.
+                if self.iterative.is_some() && !fresh && ratio > 0.2 * prev_ratio {
+                    self.iterative = None;
+                }
+                if self.iterative.is_none() {
+                    if !need_tangent {
+                        responses = system.responses(state, true);
+                    }
+                    self.prepare_iterative(system, state, &responses, self.options.floppy_shift);
+                    stats.factorizations += 1;
+                    fresh = true;
+                } else {
+                    fresh = false;
+                }
                 let mut rhs = self.free_gradient(system, &responses);
                 rhs.iter_mut().for_each(|v| *v = -*v);
-                let delta = self.cg_step(system, state, &responses, &rhs)?;
-                stats.factorizations += 1;
+                let delta = self.iterative_step(system, &rhs)?;
                 self.apply(state, &delta);
                 stats.iterations += 1;
+                prev_ratio = ratio;
                 continue;
             }
             // A stale tangent that no longer contracts fast is refreshed.
