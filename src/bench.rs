@@ -121,18 +121,20 @@ pub fn run_one(cells: usize, volumetric: bool, linear: LinearSolver) -> Result<B
     })
 }
 
-/// Markdown table of rows.
+/// Markdown table of rows, with the fitted growth of time and memory.
 pub fn table(rows: &[BenchRow]) -> String {
     let mut s = String::from(
-        "| cells | particles | bonds | free DOF | nnz(L) | build s | solve s | total s | Newton it. | factorisations | CG it. | peak RSS MiB | E MPa | nu |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| cells | particles | bonds | free DOF | linear | levels | nnz(L) | build s | solve s | total s | Newton it. | factorisations | CG it. | peak RSS MiB | E MPa | nu |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         s += &format!(
-            "| {} | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {} | {} | {} | {:.0} | {:.4} | {:.4} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {} | {} | {} | {:.0} | {:.4} | {:.4} |\n",
             r.cells,
             r.particles,
             r.bonds,
             r.free_dofs,
+            r.linear,
+            r.multigrid_levels,
             r.factor_nonzeros,
             r.build_s,
             r.solve_s,
@@ -145,7 +147,35 @@ pub fn table(rows: &[BenchRow]) -> String {
             r.poisson_ratio
         );
     }
+    let points = |f: fn(&BenchRow) -> f64| -> Vec<(f64, f64)> {
+        rows.iter().map(|r| (r.particles as f64, f(r))).collect()
+    };
+    if let (Some(time), Some(memory)) = (
+        growth_exponent(&points(|r| r.total_s)),
+        growth_exponent(&points(|r| r.peak_rss_mib)),
+    ) {
+        s += &format!(
+            "\nGrowth over these rows (least squares in log-log): time ~ N^{time:.2}, peak memory ~ N^{memory:.2}.\n"
+        );
+    }
     s
+}
+
+/// The exponent a of y ~ x^a fitted by least squares to (ln x, ln y); None
+/// for fewer than two distinct sizes or a non-positive value.
+pub fn growth_exponent(points: &[(f64, f64)]) -> Option<f64> {
+    if points.iter().any(|&(x, y)| !(x > 0.0 && y > 0.0)) {
+        return None;
+    }
+    let logs: Vec<(f64, f64)> = points.iter().map(|&(x, y)| (x.ln(), y.ln())).collect();
+    let n = logs.len() as f64;
+    let (mx, my) = (
+        logs.iter().map(|p| p.0).sum::<f64>() / n,
+        logs.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let sxx: f64 = logs.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let sxy: f64 = logs.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    (sxx > 1e-12).then(|| sxy / sxx).filter(|a| a.is_finite())
 }
 
 /// Explicit-dynamics throughput on a BCC cube: wall time per step over
@@ -603,4 +633,19 @@ pub fn time_to_result_table(rows: &[TimeToResultRow]) -> String {
         );
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_growth_exponent_of_a_power_law_is_its_power() {
+        let points: Vec<(f64, f64)> = [1e3, 1e4, 3e5]
+            .iter()
+            .map(|&x: &f64| (x, 3.0 * x.powf(1.5)))
+            .collect();
+        let a = super::growth_exponent(&points).unwrap();
+        assert!((a - 1.5).abs() < 1e-12, "{a}");
+        assert_eq!(super::growth_exponent(&points[..1]), None);
+        assert_eq!(super::growth_exponent(&[(1.0, 0.0), (2.0, 1.0)]), None);
+    }
 }

@@ -75,12 +75,19 @@ fn iterative_seconds(bonds: f64, star: bool) -> f64 {
 }
 
 const DIRECT_S_AT_PAPER_CUBE: f64 = 1.36;
+const ITERATIVE_ADVANTAGE: f64 = 3.0;
 const ITERATIVE_S_PER_BOND: f64 = 9e-5;
 
-/// The linear path `linear = "auto"` takes: the direct factorisation where
-/// it is predicted faster and its factor fits in half the available memory
-/// (and the free unknowns are within `direct_limit_dofs`), else the
-/// iterative path.
+/// The linear path `linear = "auto"` takes: the direct factorisation unless
+/// the iterative path is predicted at least `ITERATIVE_ADVANTAGE` times
+/// faster, or the factor would not fit in half the available memory, or the
+/// free unknowns exceed `direct_limit_dofs`. The margin is deliberate: the
+/// factorisation is exact and handles an indefinite tangent by LDLᵀ with
+/// quadratic convergence, while the inexact multigrid corrections can stall
+/// just above the tolerance at large strain on a slender specimen (a BCC
+/// strip of 100 × 10 × 10 mm, R = 0.5 mm, at 5 % steps of sliding tension:
+/// ratio 2.4e-10 against 1e-10), so the iterative path is taken where it
+/// pays clearly (from ~40,000 spheres).
 pub fn choose_linear(
     particles: usize,
     bonds: usize,
@@ -93,7 +100,7 @@ pub fn choose_linear(
     let avail = available_memory_bytes();
     let fits = avail.is_none_or(|a| bytes <= 0.5 * a);
     let within = 6 * particles <= options.direct_limit_dofs;
-    let direct = td <= ti && fits && within;
+    let direct = td <= ITERATIVE_ADVANTAGE * ti && fits && within;
     let reason = format!(
         "auto: predicted direct {td:.2} s and {} vs iterative {ti:.2} s and {}{}",
         gib(bytes),

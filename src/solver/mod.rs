@@ -35,12 +35,15 @@ pub enum SolverMethod {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum LinearSolver {
-    /// Direct for up to `direct_limit_dofs` free unknowns, else iterative.
+    /// Direct where it is predicted faster and its factor fits in half the
+    /// available memory (`memory::choose_linear`), else iterative.
     #[default]
     Auto,
-    /// Sparse Cholesky (nested dissection): exact, fast up to ~50k spheres.
+    /// Sparse Cholesky (nested dissection): exact; time ~N^1.7 and memory
+    /// ~N^4/3, the faster path up to ~8,000 spheres.
     Direct,
-    /// Block-Jacobi preconditioned conjugate gradients: O(nnz) memory.
+    /// Conjugate gradients preconditioned by smoothed-aggregation multigrid
+    /// (`multigrid`): time and memory linear in the bonds.
     Cg,
 }
 
@@ -53,7 +56,8 @@ pub struct SolverOptions {
     pub method: SolverMethod,
     /// Linear solver of the static path: "auto", "direct" or "cg".
     pub linear: LinearSolver,
-    /// With `linear = "auto"`: free unknowns above which CG is used.
+    /// With `linear = "auto"`: free unknowns above which the direct path is
+    /// never taken, whatever the prediction.
     pub direct_limit_dofs: usize,
     /// Options of the explicit solver (`[solver.dynamics]`).
     pub dynamics: dynamics::DynamicsOptions,
