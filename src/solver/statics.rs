@@ -367,7 +367,7 @@ impl StaticSolver {
         let max_diag = self.max_diagonal();
         let sigma = self.options.floppy_shift * max_diag;
         let (m, gears) = self.hierarchy(system, sigma, max_diag);
-        let (lambda, _) = multigrid::lowest_eigenvalue(&m, &gears, 60);
+        let lambda = multigrid::lowest_eigenvalue(&m, &gears, 60);
         let quotient = (lambda - sigma) / max_diag;
         if quotient < -self.options.stability_shift {
             return Err(Error::UnstableLattice(format!(

@@ -1,0 +1,183 @@
+//! Conjugate gradients and LOBPCG preconditioned by the hierarchy.
+
+use super::{dot, Hierarchy};
+use crate::error::{Error, Result};
+use nalgebra::DMatrix;
+use rayon::prelude::*;
+
+/// The outcome of one preconditioned CG solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CgOutcome {
+    /// Converged in this many iterations.
+    Converged(usize),
+    /// A search direction p with pᵀAp ≤ 0 was met: its Rayleigh quotient
+    /// pᵀAp / pᵀp (evidence of a non-positive eigenvalue at most that).
+    NegativeCurvature { rayleigh: f64, iterations: usize },
+}
+
+/// Preconditioned CG on A x = b (x from zero), with the columns of
+/// `deflate` (orthonormal null vectors of A, e.g. the gear modes of a
+/// bipartite lattice) projected out of every preconditioned residual and of
+/// the result, so the iterate stays in their complement as the direct
+/// path's does. Stops at ‖r‖ ≤ `rel_tol` ‖b‖.
+pub fn pcg(
+    m: &Hierarchy,
+    deflate: &[Vec<f64>],
+    b: &[f64],
+    x: &mut [f64],
+    rel_tol: f64,
+    max_iterations: usize,
+) -> Result<CgOutcome> {
+    let a = m.matrix();
+    let n = b.len();
+    let project = |v: &mut [f64]| {
+        for g in deflate {
+            let c = dot(g, v);
+            v.par_iter_mut().zip(g).for_each(|(vi, gi)| *vi -= c * gi);
+        }
+    };
+    x.iter_mut().for_each(|v| *v = 0.0);
+    let mut r = b.to_vec();
+    project(&mut r);
+    let bnorm = dot(&r, &r).sqrt();
+    if bnorm == 0.0 {
+        return Ok(CgOutcome::Converged(0));
+    }
+    let mut z = vec![0.0; n];
+    m.precondition(&r, &mut z);
+    project(&mut z);
+    let mut p = z.clone();
+    let mut rz = dot(&r, &z);
+    let mut ap = vec![0.0; n];
+    for it in 1..=max_iterations {
+        a.apply(&p, &mut ap);
+        let pap = dot(&p, &ap);
+        if pap <= 0.0 || !pap.is_finite() {
+            return Ok(CgOutcome::NegativeCurvature {
+                rayleigh: pap / dot(&p, &p),
+                iterations: it,
+            });
+        }
+        let alpha = rz / pap;
+        x.par_iter_mut()
+            .zip(&p)
+            .for_each(|(xi, pi)| *xi += alpha * pi);
+        r.par_iter_mut()
+            .zip(&ap)
+            .for_each(|(ri, ai)| *ri -= alpha * ai);
+        if dot(&r, &r).sqrt() <= rel_tol * bnorm {
+            project(x);
+            return Ok(CgOutcome::Converged(it));
+        }
+        m.precondition(&r, &mut z);
+        project(&mut z);
+        let rz_next = dot(&r, &z);
+        let beta = rz_next / rz;
+        rz = rz_next;
+        p.par_iter_mut()
+            .zip(&z)
+            .for_each(|(pi, zi)| *pi = zi + beta * *pi);
+    }
+    Err(Error::Solver(format!(
+        "multigrid-preconditioned conjugate gradients did not reach a relative residual of {rel_tol:.0e} in {max_iterations} iterations"
+    )))
+}
+
+/// The lowest eigenvalue of A in the complement of `deflate`, estimated by
+/// LOBPCG with one vector (Knyazev 2001) preconditioned by the hierarchy,
+/// until the residual is 1e-10 of the largest diagonal. A Rayleigh
+/// quotient is an upper bound of the lowest eigenvalue, so a negative
+/// estimate is evidence of a negative mode, whatever the Krylov method did.
+pub fn lowest_eigenvalue(m: &Hierarchy, deflate: &[Vec<f64>], iterations: usize) -> f64 {
+    let a = m.matrix();
+    let n = 6 * a.rows;
+    let project = |v: &mut [f64]| {
+        for g in deflate {
+            let c = dot(g, v);
+            v.par_iter_mut().zip(g).for_each(|(vi, gi)| *vi -= c * gi);
+        }
+    };
+    let normalise = |v: &mut [f64]| {
+        let s = dot(v, v).sqrt();
+        if s > 0.0 {
+            v.par_iter_mut().for_each(|x| *x /= s);
+        }
+    };
+    let scale = a.max_diagonal().max(f64::MIN_POSITIVE);
+    // A smooth start (the lowest modes of a lattice are long waves).
+    let mut x: Vec<f64> = (0..n)
+        .map(|k| ((k / 6) as f64 * 0.37).sin() + 0.1 * ((k % 6) as f64))
+        .collect();
+    project(&mut x);
+    normalise(&mut x);
+    let mut ax = vec![0.0; n];
+    a.apply(&x, &mut ax);
+    let mut lambda = dot(&x, &ax);
+    let mut previous: Option<Vec<f64>> = None;
+    for _ in 0..iterations {
+        let r: Vec<f64> = ax.iter().zip(&x).map(|(a, b)| a - lambda * b).collect();
+        if dot(&r, &r).sqrt() < 1e-10 * scale {
+            break;
+        }
+        let mut w = vec![0.0; n];
+        m.precondition(&r, &mut w);
+        project(&mut w);
+        normalise(&mut w);
+        // Rayleigh-Ritz on span{x, w, previous}.
+        let mut basis = vec![x.clone(), w];
+        if let Some(p) = &previous {
+            basis.push(p.clone());
+        }
+        let images: Vec<Vec<f64>> = basis
+            .iter()
+            .map(|v| {
+                let mut y = vec![0.0; n];
+                a.apply(v, &mut y);
+                y
+            })
+            .collect();
+        let k = basis.len();
+        let gram = DMatrix::from_fn(k, k, |i, j| dot(&basis[i], &basis[j]));
+        let stiff = DMatrix::from_fn(k, k, |i, j| dot(&basis[i], &images[j]));
+        let Some(chol) = gram.clone().cholesky() else {
+            previous = None;
+            continue;
+        };
+        let l_inv = chol
+            .l()
+            .try_inverse()
+            .expect("triangular, positive diagonal");
+        let reduced = &l_inv * &stiff * l_inv.transpose();
+        let reduced = (&reduced + reduced.transpose()) * 0.5;
+        let e = reduced.symmetric_eigen();
+        let (imin, _) = e
+            .eigenvalues
+            .iter()
+            .enumerate()
+            .fold(
+                (0, f64::INFINITY),
+                |b, (i, &v)| if v < b.1 { (i, v) } else { b },
+            );
+        let coeffs = l_inv.transpose() * e.eigenvectors.column(imin);
+        let combine = |vs: &[Vec<f64>], skip_first: bool| -> Vec<f64> {
+            let mut out = vec![0.0; n];
+            for (c, v) in coeffs.iter().zip(vs).skip(usize::from(skip_first)) {
+                out.par_iter_mut().zip(v).for_each(|(o, vi)| *o += c * vi);
+            }
+            out
+        };
+        let direction = combine(&basis, true);
+        let mut xn = combine(&basis, false);
+        let mut axn = combine(&images, false);
+        let s = dot(&xn, &xn).sqrt();
+        xn.iter_mut().for_each(|v| *v /= s);
+        axn.iter_mut().for_each(|v| *v /= s);
+        x = xn;
+        ax = axn;
+        lambda = dot(&x, &ax);
+        let mut direction = direction;
+        normalise(&mut direction);
+        previous = Some(direction);
+    }
+    lambda
+}
