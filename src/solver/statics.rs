@@ -44,6 +44,9 @@ pub struct StaticSolver {
     layout: Option<multigrid::BlockLayout>,
     /// Why the linear path was taken.
     linear_reason: String,
+    /// The bond graph's two-colouring (iterative path, bipartite lattices):
+    /// computed once, it does not change with the state.
+    sublattice: Option<Vec<i8>>,
     /// The kept tangent of the iterative path (its "factor").
     iterative: Option<Iterative>,
     /// The iterative path met a softened mode: check the equilibrium.
@@ -210,6 +213,17 @@ impl StaticSolver {
             off_slots,
             factorizer,
             factor: None,
+            sublattice: if direct {
+                None
+            } else {
+                let ends: Vec<[u32; 2]> = system
+                    .specimen
+                    .bonds
+                    .iter()
+                    .map(|b| [b.i.index() as u32, b.j.index() as u32])
+                    .collect();
+                multigrid::sublattices(n, &ends)
+            },
             layout,
             linear_reason,
             iterative: None,
@@ -258,14 +272,7 @@ impl StaticSolver {
         self.assemble(system, state, responses);
         self.pin_local_floppy_modes();
         let max_diag = self.max_diagonal();
-        let (m, gears) = self.hierarchy(system, shift * max_diag, max_diag);
-        self.multigrid_levels = m.sizes().len();
-        self.iterative = Some(Iterative {
-            hierarchy: m,
-            gears,
-            shift,
-            max_diag,
-        });
+        self.keep_hierarchy(system, shift, max_diag);
     }
 
     /// One Newton correction with the kept tangent by conjugate gradients
@@ -282,8 +289,7 @@ impl StaticSolver {
     /// the stability shift (as the direct path goes on with LDLᵀ) and the
     /// equilibrium checked at the end.
     fn iterative_step(&mut self, system: &System, rhs: &[f64]) -> Result<Vec<f64>> {
-        let layout = self.layout.as_ref().expect("iterative path");
-        let b = layout.pad(rhs);
+        let b = self.layout.as_ref().expect("iterative path").pad(rhs);
         loop {
             let it = self.iterative.as_ref().expect("prepared");
             let mut x = vec![0.0; b.len()];
@@ -299,7 +305,7 @@ impl StaticSolver {
             match outcome {
                 CgOutcome::Converged(its) => {
                     self.cg_iterations += its;
-                    return Ok(layout.unpad(&x));
+                    return Ok(self.layout.as_ref().expect("iterative path").unpad(&x));
                 }
                 CgOutcome::NegativeCurvature {
                     rayleigh,
@@ -316,14 +322,8 @@ impl StaticSolver {
                         )));
                     }
                     self.indefinite_met = true;
-                    let (shift, max_diag) = (self.options.stability_shift, it.max_diag);
-                    let (m, gears) = self.hierarchy(system, shift * max_diag, max_diag);
-                    self.iterative = Some(Iterative {
-                        hierarchy: m,
-                        gears,
-                        shift,
-                        max_diag,
-                    });
+                    let max_diag = it.max_diag;
+                    self.keep_hierarchy(system, self.options.stability_shift, max_diag);
                 }
             }
         }
@@ -339,22 +339,29 @@ impl StaticSolver {
     ) -> (multigrid::Hierarchy, Vec<Vec<f64>>) {
         let layout = self.layout.as_ref().expect("iterative path");
         let a = layout.fill(&self.values, sigma, max_diag);
-        let ends: Vec<[u32; 2]> = system
-            .specimen
-            .bonds
-            .iter()
-            .map(|b| [b.i.index() as u32, b.j.index() as u32])
-            .collect();
-        let gears = multigrid::gear_modes(&ends, &self.fixed, &a, sigma);
-        let sublattice = multigrid::sublattices(system.specimen.len(), &ends);
+        let sublattice = self.sublattice.as_deref();
+        let gears = multigrid::gear_modes(sublattice, &self.fixed, &a, sigma);
         let m = multigrid::Hierarchy::new(
             a,
             &system.specimen.positions,
             &self.fixed,
             self.ell,
-            sublattice.as_deref(),
+            sublattice,
         );
         (m, gears)
+    }
+
+    /// Keeps a hierarchy of the assembled tangent plus `shift` · max diag as
+    /// the iterative path's "factor".
+    fn keep_hierarchy(&mut self, system: &System, shift: f64, max_diag: f64) {
+        let (hierarchy, gears) = self.hierarchy(system, shift * max_diag, max_diag);
+        self.multigrid_levels = hierarchy.sizes().len();
+        self.iterative = Some(Iterative {
+            hierarchy,
+            gears,
+            shift,
+            max_diag,
+        });
     }
 
     /// The iterative path's stability check of a converged state reached

@@ -43,9 +43,15 @@ pub fn sublattices(n: usize, bonds: &[[u32; 2]]) -> Option<Vec<i8>> {
 /// is loaded. Returned orthonormal (padded unknowns), and only the ones `a`
 /// (with σ on its diagonal) confirms as null vectors: a prescribed rotation
 /// or a law with a twisting or rolling stiffness removes them.
-pub fn gear_modes(bonds: &[[u32; 2]], fixed: &[bool], a: &BlockCsr, sigma: f64) -> Vec<Vec<f64>> {
+/// `sublattice` is the bond graph's two-colouring ([`sublattices`]).
+pub fn gear_modes(
+    sublattice: Option<&[i8]>,
+    fixed: &[bool],
+    a: &BlockCsr,
+    sigma: f64,
+) -> Vec<Vec<f64>> {
     let n = fixed.len() / 6;
-    let Some(colour) = sublattices(n, bonds) else {
+    let Some(colour) = sublattice else {
         return Vec::new();
     };
     let scale = a.max_diagonal();

@@ -5,6 +5,14 @@ use crate::error::{Error, Result};
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 
+/// v ← v − Σ (g·v) g over the orthonormal vectors `deflate`.
+fn project_out(deflate: &[Vec<f64>], v: &mut [f64]) {
+    for g in deflate {
+        let c = dot(g, v);
+        v.par_iter_mut().zip(g).for_each(|(vi, gi)| *vi -= c * gi);
+    }
+}
+
 /// The outcome of one preconditioned CG solve.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum CgOutcome {
@@ -30,12 +38,7 @@ pub fn pcg(
 ) -> Result<CgOutcome> {
     let a = m.matrix();
     let n = b.len();
-    let project = |v: &mut [f64]| {
-        for g in deflate {
-            let c = dot(g, v);
-            v.par_iter_mut().zip(g).for_each(|(vi, gi)| *vi -= c * gi);
-        }
-    };
+    let project = |v: &mut [f64]| project_out(deflate, v);
     x.iter_mut().for_each(|v| *v = 0.0);
     let mut r = b.to_vec();
     project(&mut r);
@@ -91,12 +94,7 @@ pub fn pcg(
 pub fn lowest_eigenvalue(m: &Hierarchy, deflate: &[Vec<f64>], iterations: usize) -> f64 {
     let a = m.matrix();
     let n = 6 * a.rows;
-    let project = |v: &mut [f64]| {
-        for g in deflate {
-            let c = dot(g, v);
-            v.par_iter_mut().zip(g).for_each(|(vi, gi)| *vi -= c * gi);
-        }
-    };
+    let project = |v: &mut [f64]| project_out(deflate, v);
     let normalise = |v: &mut [f64]| {
         let s = dot(v, v).sqrt();
         if s > 0.0 {
