@@ -308,21 +308,14 @@ pub fn run_peers(cells: usize, steps: usize) -> Result<Vec<PeerRow>> {
             ),
         )),
         Some(peer) => {
-            let input = dir.path().join("in.bench");
-            std::fs::write(
-                &input,
-                peers::lammps::bpm_timing_input(&specimen, law.as_ref(), steps, dt),
-            )
-            .map_err(|source| crate::Error::Io {
-                path: input.display().to_string(),
-                source,
-            })?;
-            match peers::run(
-                &peer,
-                &["-in", "in.bench", "-log", "none"],
-                dir.path(),
-                timeout,
-            ) {
+            let input = peers::lammps::bpm_timing_input(
+                &specimen,
+                law.as_ref(),
+                steps,
+                dt,
+                peers::lammps::DATA_FILE,
+            );
+            match peers::run_lammps(&peer, &input, "in.bench", timeout).map(|(out, _)| out) {
                 Ok(out) => match (
                     peers::lammps::loop_time_per_step(&out),
                     peers::lammps::bonds_added(&out),
@@ -575,8 +568,15 @@ pub fn run_time_to_result(cells: usize, peers: bool) -> Result<Vec<TimeToResultR
         crate::peers::lammps::HALT_RATIO
     );
     let t = Instant::now();
-    let lammps =
-        crate::crosscheck::lammps_gripped(&specimen, law.as_ref(), probes, strain, cap, 1, timeout);
+    let lammps = crate::crosscheck::lammps_gripped(
+        &specimen,
+        law.as_ref(),
+        &test,
+        PeerModel::LammpsBpmRotational,
+        cap,
+        1,
+        timeout,
+    );
     let lammps_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let yade =

@@ -6,10 +6,11 @@
 
 use crate::error::{Error, Result};
 use crate::experiment::measure::Probes;
-use crate::experiment::{periodic, uniaxial, GripMode};
+use crate::experiment::{periodic, uniaxial, GripMode, TestParams};
 use crate::io::Experiment;
 use crate::law::{self, BondLaw, PeerModel};
 use crate::peers;
+use crate::peers::engine::{self as lammps_engine, LammpsEngine};
 use crate::physics::LatticeBond;
 use crate::solver::SolverOptions;
 use crate::specimen::Specimen;
@@ -34,6 +35,11 @@ pub struct Row {
     /// applied strain, kn ε L0 (periodic cells; None where not measured).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub unbalanced_ratio: Option<f64>,
+    /// The gripped test's load path: (strain, grip reaction / occupied
+    /// cross-section [Pa]) per relaxed state (rubberdem and LAMMPS: every
+    /// load step; YADE: its final state).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub path: Vec<[f64; 2]>,
 }
 
 /// The whole crosscheck.
@@ -56,14 +62,12 @@ pub struct PeerRun {
     pub unbalanced_ratio: Option<f64>,
     /// The step the peer stopped at (its last result row).
     pub steps: Option<usize>,
+    /// (strain, grip stress on the occupied cross-section [Pa]) per
+    /// relaxed state, as [`Row::path`].
+    pub path: Vec<[f64; 2]>,
 }
 
-/// The cap on a peer's relaxation steps for a specimen of `n` particles
-/// (damped waves must cross it many times); the runs stop earlier, at the
-/// halt ratio.
-pub fn relax_steps(n: usize) -> usize {
-    (40_000.0 * (n as f64 / 91.0).cbrt()) as usize
-}
+pub use crate::peers::engine::relax_steps;
 
 fn measured(probes: &Probes, positions: &[Vector3<f64>], force: f64, strain: f64) -> (f64, f64) {
     let [ly, lz] = probes.lateral_strains(&|p| positions[p]);
@@ -95,6 +99,7 @@ fn compare(
         passed: de.abs() <= tol && dn.abs() <= tol,
         status: "ok".into(),
         unbalanced_ratio: None,
+        path: Vec::new(),
     }
 }
 
@@ -110,16 +115,8 @@ fn missing(code: &str, case: &str, status: String) -> Row {
         passed: false,
         status,
         unbalanced_ratio: None,
+        path: Vec::new(),
     }
-}
-
-/// LAMMPS's version from the first line of its output.
-fn lammps_version(out: &str) -> String {
-    out.lines()
-        .find(|l| l.starts_with("LAMMPS ("))
-        .unwrap_or("LAMMPS")
-        .trim()
-        .to_string()
 }
 
 /// Runs the gripped test of `exp` (clamped grips) in rubberdem and in every
@@ -161,8 +158,9 @@ pub fn run_with_law(
         exp.law.kn_over_ks,
         100.0 * exp.test.strain
     );
+    // The experiment's load steps, loading only: E and ν are compared at
+    // the target strain, the states before it draw the load path.
     let mut test = exp.test.clone();
-    test.steps = 1;
     test.unload = false;
     let ours = uniaxial::run(&specimen, law, &test, &SolverOptions::default())?;
     let s = ours.result.summary;
@@ -178,6 +176,7 @@ pub fn run_with_law(
         passed: true,
         status: "reference".into(),
         unbalanced_ratio: None,
+        path: grip_path(&ours.result),
     }];
     let ours_periodic = periodic::run(&exp.specimen, law, 2);
     if let Ok(p) = &ours_periodic {
@@ -192,6 +191,7 @@ pub fn run_with_law(
             passed: true,
             status: "theory: an infinite lattice, not the gripped specimen (not compared)".into(),
             unbalanced_ratio: None,
+            path: Vec::new(),
         });
     }
     rows.extend(periodic_rows(exp, law, &ours_periodic, tolerance, timeout));
@@ -201,6 +201,7 @@ pub fn run_with_law(
     let job = Job {
         specimen: &specimen,
         law,
+        test: &test,
         probes,
         strain,
         steps,
@@ -225,16 +226,6 @@ pub fn run_with_law(
     })
 }
 
-/// The gripped protocol of a peer input on `probes`' grips.
-fn gripped(probes: &Probes, strain: f64, steps: usize) -> peers::lammps::Protocol<'_> {
-    peers::lammps::Protocol::Gripped {
-        left: &probes.left_grip,
-        right: &probes.right_grip,
-        strain,
-        steps,
-    }
-}
-
 /// The error of a run whose peer is absent.
 fn not_installed(model: PeerModel) -> Error {
     Error::Solver(format!(
@@ -242,55 +233,6 @@ fn not_installed(model: PeerModel) -> Error {
         model.label(),
         peers::install_hint(model)
     ))
-}
-
-/// Runs a generated LAMMPS gripped input and measures its final state.
-fn run_lammps_input(
-    peer: &peers::Peer,
-    input: String,
-    specimen: &Specimen,
-    law: &dyn BondLaw,
-    probes: &Probes,
-    strain: f64,
-    timeout: Duration,
-) -> Result<PeerRun> {
-    let (out, dir) = peers::run_file(
-        peer,
-        "in.grip",
-        &input,
-        &["-in", "in.grip", "-log", "none"],
-        timeout,
-    )?;
-    let dump = std::fs::read_to_string(dir.path().join("final.dump")).unwrap_or_default();
-    let last = peers::read_result(dir.path())
-        .into_iter()
-        .rev()
-        .find(|r| r.kind == "gripped");
-    match (
-        last,
-        peers::lammps::read_dump_positions(&dump, specimen.len()),
-    ) {
-        (Some(r), Some(pos)) => {
-            let (e, nu) = measured(probes, &pos, 0.5 * (r.grip_n.0 - r.grip_n.1), strain);
-            Ok(PeerRun {
-                young_modulus_pa: e,
-                poisson_ratio: nu,
-                version: lammps_version(&out),
-                unbalanced_ratio: Some(unbalanced(
-                    &specimen.params,
-                    law,
-                    strain,
-                    r.max_free_force_n,
-                )),
-                steps: Some(r.step as usize),
-            })
-        }
-        _ => Err(Error::Solver(format!(
-            "could not read {}'s result file ({}) or final positions",
-            peer.name,
-            peers::RESULT_FILE
-        ))),
-    }
 }
 
 /// A peer's largest free-particle force over the bond force of `strain`,
@@ -305,38 +247,56 @@ fn unbalanced(
     force / (bond.phys.kn * strain.abs() * bond.length0_m())
 }
 
-/// E and ν of the gripped test run by LAMMPS bpm/rotational on `ranks` MPI
-/// processes (1 = serial), measured with rubberdem's definitions; also the
-/// LAMMPS version line.
+/// E and ν (grip reaction / occupied cross-section, eq. 2) at the target
+/// strain of the gripped `test` (its load steps, no unloading) run by
+/// LAMMPS `model` on `ranks` MPI processes (1 = serial), measured with
+/// rubberdem's definitions, with at most `steps` relaxation steps per
+/// state; also the LAMMPS version line and the load path.
 pub fn lammps_gripped(
     specimen: &Specimen,
     law: &dyn BondLaw,
-    probes: &Probes,
-    strain: f64,
+    test: &TestParams,
+    model: PeerModel,
     steps: usize,
     ranks: usize,
     timeout: Duration,
 ) -> Result<PeerRun> {
-    let peer = if ranks > 1 {
-        peers::lammps_bpm_mpi(ranks)
-    } else {
-        peers::lammps_bpm()
-    }
-    .ok_or_else(|| not_installed(PeerModel::LammpsBpmRotational))?;
-    let input = peers::lammps::input(
-        PeerModel::LammpsBpmRotational,
-        specimen,
-        law,
-        gripped(probes, strain, steps),
-    )
-    .expect("a LAMMPS model");
-    run_lammps_input(&peer, input, specimen, law, probes, strain, timeout)
+    let mut test = test.clone();
+    test.unload = false;
+    let engine = LammpsEngine {
+        ranks,
+        model: Some(model),
+        steps: Some(steps),
+        timeout,
+        ..LammpsEngine::default()
+    };
+    let run = lammps_engine::run(specimen, law, &test, &engine)?;
+    let r = &run.result;
+    let last = r.path.last().expect("one state");
+    Ok(PeerRun {
+        young_modulus_pa: r.summary.young_modulus_grip_occupied_pa,
+        poisson_ratio: r.summary.poisson_ratio,
+        version: run.version,
+        unbalanced_ratio: Some(last.unbalanced_ratio),
+        steps: r.explicit_steps,
+        path: grip_path(r),
+    })
+}
+
+/// (strain, grip reaction / occupied cross-section) of every state of a
+/// gripped run.
+fn grip_path(r: &uniaxial::UniaxialResult) -> Vec<[f64; 2]> {
+    r.path
+        .iter()
+        .map(|p| [p.measurement.strain, p.measurement.stress_grip_occupied_pa])
+        .collect()
 }
 
 /// One gripped case as every peer runs it.
 struct Job<'a> {
     specimen: &'a Specimen,
     law: &'a dyn BondLaw,
+    test: &'a TestParams,
     probes: &'a Probes,
     strain: f64,
     steps: usize,
@@ -362,6 +322,7 @@ impl Job<'_> {
         match run() {
             Ok(run) => Row {
                 unbalanced_ratio: run.unbalanced_ratio,
+                path: run.path,
                 ..compare(
                     code,
                     run.version,
@@ -378,21 +339,13 @@ impl Job<'_> {
 
     /// The generated gripped input of the LAMMPS `model`, run.
     fn lammps(&self, model: PeerModel) -> Result<PeerRun> {
-        let peer = peers::installed(model).ok_or_else(|| not_installed(model))?;
-        let text = peers::lammps::input(
+        lammps_gripped(
+            self.specimen,
+            self.law,
+            self.test,
             model,
-            self.specimen,
-            self.law,
-            gripped(self.probes, self.strain, self.steps),
-        )
-        .ok_or_else(|| Error::Solver(format!("{} is not a LAMMPS model", model.label())))?;
-        run_lammps_input(
-            &peer,
-            text,
-            self.specimen,
-            self.law,
-            self.probes,
-            self.strain,
+            self.steps,
+            1,
             self.timeout,
         )
     }
@@ -429,10 +382,9 @@ pub fn yade_gripped(
         strain,
         steps,
     );
-    let (out, dir) = peers::run_file(
+    let (out, dir) = peers::run_files(
         &peer,
-        "grip.py",
-        &script,
+        &[("grip.py", script.as_str())],
         &["-n", "-x", "-j1", "grip.py"],
         timeout,
     )?;
@@ -460,6 +412,7 @@ pub fn yade_gripped(
             r.max_free_force_n,
         )),
         steps: Some(r.step as usize),
+        path: vec![[strain, e * strain]],
     })
 }
 
@@ -626,6 +579,7 @@ fn periodic_rows(
                     None => format!("peer finds a stable lattice, rubberdem: {e}"),
                 },
                 unbalanced_ratio: ratio(&p),
+                path: Vec::new(),
             },
         });
     }
@@ -645,10 +599,9 @@ pub fn yade_periodic(
     let peer = peers::yade()
         .ok_or_else(|| Error::Solver("YADE is not installed: apt-get install -y yade".into()))?;
     let script = peers::yade::periodic_script(&cell, law, strain, YADE_PERIODIC_STEPS);
-    let (_, dir) = peers::run_file(
+    let (_, dir) = peers::run_files(
         &peer,
-        "periodic.py",
-        &script,
+        &[("periodic.py", script.as_str())],
         &["-n", "-x", "-j1", "periodic.py"],
         timeout,
     )?;
@@ -672,17 +625,11 @@ pub fn lammps_periodic(
         strain,
         steps: LAMMPS_PERIODIC_STEPS,
     };
-    let input = peers::lammps::input(model, &cell, law, protocol)
+    let input = peers::lammps::input(model, &cell, law, protocol, peers::lammps::DATA_FILE)
         .ok_or_else(|| Error::Solver(format!("{} is not a LAMMPS model", model.label())))?;
-    let (out, dir) = peers::run_file(
-        peer,
-        "in.periodic",
-        &input,
-        &["-in", "in.periodic", "-log", "none"],
-        timeout,
-    )?;
+    let (out, dir) = peers::run_lammps(peer, &input, "in.periodic", timeout)?;
     let states = periodic_states(dir.path());
-    Ok((periodic_from_states(&states)?, lammps_version(&out)))
+    Ok((periodic_from_states(&states)?, peers::lammps::version(&out)))
 }
 
 /// The peer inputs `rubberdem generate` writes, as (file name, text) per
@@ -703,11 +650,18 @@ pub fn generate(exp: &Experiment, stem: &str) -> Result<Generated> {
     let probes = Probes::new(&specimen, exp.test.measurement_sphere_diameter_m);
     let steps = relax_steps(specimen.len());
     let bpm = PeerModel::LammpsBpmRotational;
-    let lammps = peers::lammps::input(
+    // The whole load path of the test, as `run --engine lammps` runs it.
+    let strains: Vec<f64> = exp.test.load_path().iter().map(|s| s.0).collect();
+    let gripped = peers::lammps::input(
         bpm,
         &specimen,
         law.as_ref(),
-        gripped(&probes, exp.test.strain, steps),
+        peers::lammps::Protocol::Gripped {
+            probes: &probes,
+            strains: &strains,
+            steps,
+        },
+        &format!("{stem}_gripped.data"),
     )
     .expect("a LAMMPS model");
     let yade = peers::yade::gripped_script(
@@ -719,23 +673,24 @@ pub fn generate(exp: &Experiment, stem: &str) -> Result<Generated> {
         steps,
     );
     let cell = Specimen::build_periodic(&exp.specimen, peer_cells(&exp.specimen))?;
+    let periodic = peers::lammps::input(
+        bpm,
+        &cell,
+        law.as_ref(),
+        peers::lammps::Protocol::Periodic {
+            strain: PERIODIC_STRAIN,
+            steps: LAMMPS_PERIODIC_STEPS,
+        },
+        &format!("{stem}_periodic.data"),
+    )
+    .expect("a LAMMPS model");
+    let mut lammps = Vec::new();
+    for (name, input) in [("gripped", gripped), ("periodic", periodic)] {
+        lammps.push((format!("{stem}_{name}.in"), input.script));
+        lammps.push((input.data_file, input.data));
+    }
     Ok(Generated {
-        lammps: vec![
-            (format!("{stem}_gripped.in"), lammps),
-            (
-                format!("{stem}_periodic.in"),
-                peers::lammps::input(
-                    bpm,
-                    &cell,
-                    law.as_ref(),
-                    peers::lammps::Protocol::Periodic {
-                        strain: PERIODIC_STRAIN,
-                        steps: LAMMPS_PERIODIC_STEPS,
-                    },
-                )
-                .expect("a LAMMPS model"),
-            ),
-        ],
+        lammps,
         yade: vec![
             (format!("{stem}_gripped.py"), yade),
             (

@@ -7,6 +7,7 @@ use crate::experiment::periodic::{self, PeriodicResult};
 use crate::experiment::uniaxial::{self, UniaxialResult, UniaxialSummary};
 use crate::io::Experiment;
 use crate::law;
+use crate::peers::engine::{self as lammps_engine, LammpsEngine};
 use crate::solver::with_threads;
 use crate::specimen::Specimen;
 use crate::theory;
@@ -114,15 +115,38 @@ pub fn run_observed(
     exp: &Experiment,
     observer: &mut (dyn FnMut(&uniaxial::StepView) + Send),
 ) -> Result<RunSummary> {
+    run_on(exp, None, observer)
+}
+
+/// [`run`] with the gripped test run by LAMMPS (`lammps`; `rubberdem run
+/// --engine lammps`) or by rubberdem's own solver (None, calling
+/// `observer` after every converged load step). The periodic cell and the
+/// closed form are rubberdem's either way.
+pub fn run_on(
+    exp: &Experiment,
+    lammps: Option<&LammpsEngine>,
+    observer: &mut (dyn FnMut(&uniaxial::StepView) + Send),
+) -> Result<RunSummary> {
     exp.validate()?;
     let start = Instant::now();
     let law = law::build(&exp.law)?;
-    crate::solver::memory::check(&exp.specimen, &exp.solver, law.star_term().is_some())?;
+    // With LAMMPS as the engine rubberdem holds the specimen and reads
+    // states back, as an explicit run does.
+    let mut solver = exp.solver.clone();
+    if lammps.is_some() {
+        solver.method = crate::solver::SolverMethod::Explicit;
+    }
+    crate::solver::memory::check(&exp.specimen, &solver, law.star_term().is_some())?;
     with_threads(exp.solver.threads, || {
         let specimen = Specimen::build(&exp.specimen)?;
         let periodic = periodic::run(&exp.specimen, law.as_ref(), 2)?;
-        let run =
-            uniaxial::run_observed(&specimen, law.as_ref(), &exp.test, &exp.solver, observer)?;
+        let result = match lammps {
+            Some(engine) => lammps_engine::run(&specimen, law.as_ref(), &exp.test, engine)?.result,
+            None => {
+                uniaxial::run_observed(&specimen, law.as_ref(), &exp.test, &exp.solver, observer)?
+                    .result
+            }
+        };
         let constants = crate::physics::LatticeBond::of(law.as_ref(), &exp.specimen);
         let a = exp.specimen.packing.lattice_constant(exp.specimen.radius_m);
         // The closed forms hold while only nearest neighbours are bonded.
@@ -142,7 +166,7 @@ pub fn run_observed(
                     poisson_ratio: u.poisson_ratio_1,
                 })
             });
-        let s = run.result.summary;
+        let s = result.summary;
         Ok(RunSummary {
             young_modulus_pa: s.young_modulus_pa,
             poisson_ratio: s.poisson_ratio,
@@ -156,7 +180,7 @@ pub fn run_observed(
             measurements: s,
             periodic,
             closed_form,
-            specimen: run.result,
+            specimen: result,
             conventions: CONVENTIONS,
             inputs: exp.clone(),
             metadata: RunMetadata::now(start),
@@ -232,6 +256,17 @@ impl std::fmt::Display for RunSummary {
         let Some(last) = s.specimen.path.last() else {
             return Ok(());
         };
+        if let (Some(engine), Some(dt), Some(n)) = (
+            &s.specimen.engine,
+            s.specimen.time_step_s,
+            s.specimen.explicit_steps,
+        ) {
+            return writeln!(
+                f,
+                "solver: {engine}, damped dynamics, dt = {dt:.4e} s, {n} steps, final unbalanced-force ratio {:.2e} (largest free force / kn |eps| L0); {:.3} s",
+                last.unbalanced_ratio, s.metadata.wall_time_s
+            );
+        }
         match (s.specimen.time_step_s, s.specimen.critical_time_step_s, s.specimen.explicit_steps) {
             (Some(dt), Some(dc), Some(n)) => writeln!(
                 f,

@@ -118,6 +118,9 @@ pub enum FigureId {
     /// The crosscheck: each peer's E and ν against rubberdem's, per case.
     #[serde(rename = "crosscheck")]
     Crosscheck,
+    /// The crosscheck's gripped load path in every code.
+    #[serde(rename = "crosscheck_path")]
+    CrosscheckPath,
     /// `rubberdem diagnose`: the fits and their residuals.
     #[serde(rename = "fit")]
     DiagnoseFit,
@@ -143,6 +146,7 @@ impl FigureId {
             FigureId::Incompressible => "incompressible",
             FigureId::RealRubber => "kawabata1981",
             FigureId::Crosscheck => "crosscheck",
+            FigureId::CrosscheckPath => "crosscheck_path",
             FigureId::DiagnoseFit => "fit",
             FigureId::DiagnoseResiduals => "residuals",
         }

@@ -78,6 +78,26 @@ fn bad_input_is_refused_with_the_field_named_and_nothing_written() {
     let out = rubberdem(&["periodic", "--radius-m=-1"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("specimen.radius_m"));
+    // The engine flags: a bad engine, ranks without LAMMPS, and what the
+    // LAMMPS engine cannot do, each refused before any work.
+    for (args, field) in [
+        (vec!["run", "--engine", "pfc"], "--engine"),
+        (vec!["run", "--ranks", "4"], "--ranks"),
+        (vec!["run", "--engine", "lammps", "--ranks", "0"], "--ranks"),
+        (
+            vec!["run", "--engine", "lammps", "--solver", "explicit"],
+            "--solver",
+        ),
+        (
+            vec!["run", "--engine", "lammps", "--launcher", " "],
+            "--launcher",
+        ),
+    ] {
+        let out = rubberdem(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(field), "{args:?}: {err}");
+    }
     // Only the remaining files of the table exist: no stray temporaries.
     let leftovers: Vec<_> = std::fs::read_dir(dir.path())
         .unwrap()

@@ -5,10 +5,9 @@
 #![cfg(feature = "crosscheck")]
 
 use rubberdem::crosscheck;
-use rubberdem::experiment::measure::Probes;
 use rubberdem::io::Experiment;
 use rubberdem::law::{self, LawParams};
-use rubberdem::specimen::{Packing, Specimen, SpecimenParams};
+use rubberdem::specimen::{Packing, SpecimenParams};
 use rubberdem::validate::{validate_law, ValidateOptions};
 use std::time::Duration;
 
@@ -91,23 +90,75 @@ fn peers_agree_with_rubberdem_on_every_case() {
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
+/// `run --engine lammps --ranks 2`: LAMMPS under MPI runs the whole load
+/// path of a small cube (two loading and two unloading states) and
+/// rubberdem measures it: E and ν as the native static solver's within the
+/// crosscheck tolerance, the same as the serial LAMMPS run, in the same
+/// JSON and CSV as a native run.
 #[test]
-fn mpi_run_equals_the_serial_run() {
+fn lammps_engine_under_mpi_gives_the_native_e_and_nu() {
     require_peers();
-    let exp = experiment(Packing::Bcc, 4.5, 1e-3);
-    let specimen = Specimen::build(&exp.specimen).unwrap();
-    let law = law::build(&LawParams::default()).unwrap();
-    let probes = Probes::new(&specimen, exp.test.measurement_sphere_diameter_m);
-    let steps = 200_000;
-    let t = Duration::from_secs(900);
-    let serial =
-        crosscheck::lammps_gripped(&specimen, law.as_ref(), &probes, 1e-3, steps, 1, t).unwrap();
-    let mpi =
-        crosscheck::lammps_gripped(&specimen, law.as_ref(), &probes, 1e-3, steps, 2, t).unwrap();
-    let (e1, n1) = (serial.young_modulus_pa, serial.poisson_ratio);
-    let (e2, n2) = (mpi.young_modulus_pa, mpi.poisson_ratio);
-    assert!((e1 - e2).abs() / e1 < 1e-6, "E serial {e1} vs 2 ranks {e2}");
-    assert!((n1 - n2).abs() < 1e-6, "nu serial {n1} vs 2 ranks {n2}");
+    let dir = tempfile::tempdir().unwrap();
+    let toml = dir.path().join("cube.toml");
+    std::fs::write(
+        &toml,
+        "[specimen]\npacking = \"bcc\"\nlength_m = 0.004\nwidth_m = 0.004\n[test]\nstrain = 0.01\nsteps = 2\nunload = true\nmeasurement_sphere_diameter_m = 0.002\n",
+    )
+    .unwrap();
+    let run = |name: &str, extra: &[&str]| -> serde_json::Value {
+        let json = dir.path().join(format!("{name}.json"));
+        let csv = dir.path().join(format!("{name}.csv"));
+        let mut args = vec![
+            "run",
+            toml.to_str().unwrap(),
+            "--json",
+            json.to_str().unwrap(),
+            "--csv",
+            csv.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_rubberdem"))
+            .args(&args)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let rows = std::fs::read_to_string(&csv).unwrap().lines().count();
+        assert_eq!(rows, 1 + 4, "{name}: header and four states");
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap()
+    };
+    let native = run("native", &[]);
+    let serial = run("serial", &["--engine", "lammps"]);
+    let mpi = run("mpi", &["--engine", "lammps", "--ranks", "2"]);
+    assert!(mpi["specimen"]["engine"]
+        .as_str()
+        .unwrap()
+        .contains("2 MPI ranks"));
+    let f = |v: &serde_json::Value, key: &str| v["measurements"][key].as_f64().unwrap();
+    for key in [
+        "young_modulus_pa",
+        "young_modulus_grip_occupied_pa",
+        "poisson_ratio",
+    ] {
+        let (n, s, m) = (f(&native, key), f(&serial, key), f(&mpi, key));
+        assert!(
+            (m - n).abs() / n.abs() < 0.01,
+            "{key}: native {n}, LAMMPS 2 ranks {m}"
+        );
+        assert!(
+            (m - s).abs() / s.abs() < 1e-6,
+            "{key}: serial {s}, 2 ranks {m}"
+        );
+    }
+    // Unloaded back to zero, LAMMPS's grips carry no force: an elastic
+    // specimen returns to its reference state.
+    let path = mpi["specimen"]["path"].as_array().unwrap();
+    let peak = path[1]["grip_force_n"].as_f64().unwrap();
+    let end = path[3]["grip_force_n"].as_f64().unwrap();
+    assert!(end.abs() < 1e-5 * peak.abs(), "{end} vs {peak}");
 }
 
 #[test]

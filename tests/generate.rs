@@ -21,15 +21,41 @@ fn committed_peer_inputs_equal_a_fresh_generation() {
             );
         }
     }
-    let (lt, yt) = (&g.lammps[0].1, &g.yade[0].1);
-    // The inputs describe the paper's specimen.
-    assert_eq!(lt.matches("create_atoms 1 single").count(), 5488);
+    // g.lammps: gripped script, its data file, periodic script, its data.
+    let (lt, ld, yt) = (&g.lammps[0].1, &g.lammps[1].1, &g.yade[0].1);
+    let atom_lines = |data: &str| {
+        data.lines()
+            .skip_while(|l| !l.starts_with("Atoms"))
+            .skip(1)
+            .filter(|l| !l.trim().is_empty())
+            .count()
+    };
+    // The inputs describe the paper's specimen: every sphere in the data
+    // file, none in the script, which has no per-atom command at all.
+    assert_eq!(atom_lines(ld), 5488);
+    assert!(ld.contains("5488 atoms"));
+    assert!(lt.contains(&format!("read_data {}", g.lammps[1].0)));
+    assert!(
+        !lt.contains("create_atoms")
+            && !lt
+                .lines()
+                .any(|l| l.starts_with("group") && l.contains(" id ")),
+        "{lt}"
+    );
+    assert!(lt.len() < 5_000, "the script grows with the specimen");
     assert_eq!(yt.lines().filter(|l| l.starts_with('(')).count(), 5488);
+    // The gripped script runs the test's whole load path (two states),
+    // one dump of the measured particles each.
+    assert_eq!(
+        lt.matches("write_dump measured").count(),
+        exp.test.load_path().len()
+    );
     // The periodic inputs: a periodic box of the same lattice (4 BCC cells
     // per edge: 128 sites) and its four strain states.
-    let (lp, yp) = (&g.lammps[1].1, &g.yade[1].1);
+    let (lp, lpd, yp) = (&g.lammps[2].1, &g.lammps[3].1, &g.yade[1].1);
     assert!(lp.contains("boundary p p p") && yp.contains("O.periodic=True"));
-    assert_eq!(lp.matches("create_atoms 1 single").count(), 128);
+    assert_eq!(atom_lines(lpd), 128);
+    assert!(lpd.contains("xy xz yz"));
     assert_eq!(lp.matches("print \"periodic,").count(), 4);
     assert!(yp.contains(rubberdem::peers::RESULT_HEADER));
 }

@@ -5517,7 +5517,7 @@ done=0
 while done < 156861:
     O.run(200, True); done += 200
     fm=max(O.forces.f(b.id).norm() for b in O.bodies if b.id not in grips)
-    if fm < 5.654866776461626e-9: break
+    if fm < 5.6548667764616266e-8: break
     if done % 7843 < 200: row()
 row()
 out.close()

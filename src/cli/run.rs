@@ -23,6 +23,18 @@ pub struct Args {
     /// into this folder, for ParaView.
     #[arg(long)]
     pub vtk: Option<PathBuf>,
+    /// Who runs the gripped test: rubberdem (default) or lammps (the
+    /// generated LAMMPS input, measured by rubberdem).
+    #[arg(long, default_value = "rubberdem")]
+    pub engine: String,
+    /// MPI ranks of the LAMMPS engine, 1 to 100000.
+    #[arg(long, default_value_t = 1)]
+    pub ranks: usize,
+    /// MPI launcher of the LAMMPS engine with its own arguments, e.g.
+    /// "srun" or "mpiexec -f hosts" (`-n RANKS lmp` follow); default the
+    /// mpiexec beside the BPM wheel's lmp.
+    #[arg(long)]
+    pub launcher: Option<String>,
 }
 
 pub fn execute(args: Args) -> Result<()> {
@@ -33,6 +45,9 @@ pub fn execute(args: Args) -> Result<()> {
         threads,
         solver,
         vtk,
+        engine,
+        ranks,
+        launcher,
     } = args;
 
     let mut exp = match &file {
@@ -44,13 +59,67 @@ pub fn execute(args: Args) -> Result<()> {
     }
     let spinner = std::sync::Arc::new(Spinner::new("{spinner} {elapsed} {msg}", false));
     exp.solver.dynamics.progress = rubberdem::progress::ProgressHandle::new(spinner.clone());
-    if let Some(m) = solver {
+    if let Some(m) = &solver {
         exp.solver.method = match m.as_str() {
             "static" => rubberdem::solver::SolverMethod::Static,
             "explicit" => rubberdem::solver::SolverMethod::Explicit,
             other => return Err(Error::invalid("--solver", other, "static or explicit")),
         };
     }
+    let lammps = match engine.as_str() {
+        "rubberdem" => {
+            if ranks != 1 || launcher.is_some() {
+                return Err(Error::invalid(
+                    "--ranks/--launcher",
+                    ranks,
+                    "only with --engine lammps (rubberdem runs on threads: --threads)",
+                ));
+            }
+            None
+        }
+        "lammps" => {
+            if !(1..=100_000).contains(&ranks) {
+                return Err(Error::invalid("--ranks", ranks, "1 to 100000"));
+            }
+            if let Some(m) = &solver {
+                return Err(Error::invalid(
+                    "--solver",
+                    m,
+                    "none with --engine lammps (LAMMPS runs its own damped dynamics)",
+                ));
+            }
+            if exp.solver.method != rubberdem::solver::SolverMethod::Static {
+                return Err(Error::invalid(
+                    "solver.method",
+                    "explicit",
+                    "static (the default) with --engine lammps: LAMMPS runs its own damped dynamics",
+                ));
+            }
+            if vtk.is_some() {
+                return Err(Error::invalid(
+                    "--vtk",
+                    "given",
+                    "none with --engine lammps (only the measured particles come back)",
+                ));
+            }
+            let launcher = match launcher.as_deref().map(str::split_whitespace) {
+                Some(words) => {
+                    let words: Vec<String> = words.map(String::from).collect();
+                    if words.is_empty() {
+                        return Err(Error::invalid("--launcher", "\"\"", "a command, e.g. srun"));
+                    }
+                    Some(words)
+                }
+                None => None,
+            };
+            Some(rubberdem::peers::engine::LammpsEngine {
+                ranks,
+                launcher,
+                ..Default::default()
+            })
+        }
+        other => return Err(Error::invalid("--engine", other, "rubberdem or lammps")),
+    };
     let mut out = Outputs::new();
     let json_field = if json.is_some() {
         "--json"
@@ -77,7 +146,7 @@ pub fn execute(args: Args) -> Result<()> {
             ));
         })?
     } else {
-        summary::run(&exp)?
+        summary::run_on(&exp, lammps.as_ref(), &mut |_| {})?
     };
     spinner.finish();
     io::check_finite(&s)?;

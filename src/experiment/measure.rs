@@ -158,13 +158,6 @@ impl Probes {
         responses: &[T],
     ) -> Measurement {
         let specimen = system.specimen;
-        let cur = |p: usize| specimen.positions[p] + state.u[p];
-        // Grip strain from the mean axial displacement of each grip layer.
-        let mean_ux = |set: &[usize]| {
-            set.iter().map(|&p| state.u[p].x).sum::<f64>() / set.len().max(1) as f64
-        };
-        let strain = (mean_ux(&self.right_grip) - mean_ux(&self.left_grip)) / self.grip_length0;
-
         let mut in_sphere = vec![false; specimen.len()];
         for &p in &self.sphere {
             in_sphere[p] = true;
@@ -183,8 +176,25 @@ impl Probes {
         let loads = system.particle_loads(responses);
         let right: f64 = -self.right_grip.iter().map(|&p| loads[p].0.x).sum::<f64>();
         let left: f64 = self.left_grip.iter().map(|&p| loads[p].0.x).sum::<f64>();
-        let force = 0.5 * (right + left);
+        self.assemble(specimen, &|p| state.u[p], sum[(0, 0)], 0.5 * (right + left))
+    }
 
+    /// The measurement from what any code can give: the displacements
+    /// `u` of the probed particles (grips, slab and sphere; no other is
+    /// read), Σ over the sphere's particles of their bonds' (contact point
+    /// − centre)ₓ (force)ₓ [N m], and the mean grip reaction [N].
+    pub fn assemble(
+        &self,
+        specimen: &Specimen,
+        u: &dyn Fn(usize) -> Vector3<f64>,
+        sphere_sum_xx: f64,
+        force: f64,
+    ) -> Measurement {
+        // Grip strain from the mean axial displacement of each grip layer.
+        let mean_ux =
+            |set: &[usize]| set.iter().map(|&p| u(p).x).sum::<f64>() / set.len().max(1) as f64;
+        let strain = (mean_ux(&self.right_grip) - mean_ux(&self.left_grip)) / self.grip_length0;
+        let cur = |p: usize| specimen.positions[p] + u(p);
         let [lateral_y, lateral_z] = self.lateral_strains(&cur);
         // Affine fit u ≈ G (X − X̄) + c over the sphere.
         let m = self.sphere.len().max(1) as f64;
@@ -194,16 +204,11 @@ impl Probes {
             .map(|&p| specimen.positions[p])
             .sum::<Vector3<f64>>()
             / m;
-        let ubar = self
-            .sphere
-            .iter()
-            .map(|&p| state.u[p])
-            .sum::<Vector3<f64>>()
-            / m;
+        let ubar = self.sphere.iter().map(|&p| u(p)).sum::<Vector3<f64>>() / m;
         let (mut a, mut bm) = (Matrix3::zeros(), Matrix3::zeros());
         for &p in &self.sphere {
             let dx = specimen.positions[p] - xbar;
-            let du = state.u[p] - ubar;
+            let du = u(p) - ubar;
             a += dx * dx.transpose();
             bm += du * dx.transpose();
         }
@@ -213,8 +218,8 @@ impl Probes {
             .unwrap_or_else(Matrix3::zeros);
         Measurement {
             strain,
-            stress_sphere_pa: sum[(0, 0)] / self.sphere_lattice_volume,
-            stress_sphere_uncorrected_pa: sum[(0, 0)] / self.sphere_volume,
+            stress_sphere_pa: sphere_sum_xx / self.sphere_lattice_volume,
+            stress_sphere_uncorrected_pa: sphere_sum_xx / self.sphere_volume,
             stress_grip_pa: force / self.nominal_area,
             stress_grip_occupied_pa: force / self.occupied_area,
             grip_force_n: force,
@@ -222,5 +227,78 @@ impl Probes {
             lateral_strain_z: lateral_z,
             sphere_strain: [g[(0, 0)], g[(1, 1)], g[(2, 2)]],
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::law::{self, LawParams};
+    use crate::specimen::SpecimenParams;
+
+    /// `assemble` reads the displacements of the probed particles only: a
+    /// code that sends back grips, slab and sphere (the LAMMPS engine's
+    /// dumps) is measured exactly as a full state is.
+    #[test]
+    fn assemble_reads_only_the_probed_particles() {
+        let specimen = Specimen::build(&SpecimenParams {
+            length_m: 4e-3,
+            width_m: 4e-3,
+            ..SpecimenParams::default()
+        })
+        .unwrap();
+        let law = law::build(&LawParams::default()).unwrap();
+        let system = System::new(&specimen, law.as_ref());
+        let probes = Probes::new(&specimen, 2e-3);
+        let mut state = State::reference(specimen.len());
+        // A non-affine field: every particle moves differently.
+        for (p, u) in state.u.iter_mut().enumerate() {
+            let x = specimen.positions[p];
+            *u = Vector3::new(
+                1e-2 * x.x,
+                -3e-3 * x.y + 1e-3 * x.x * x.z / 4e-3,
+                2e-6 * (p % 7) as f64,
+            );
+        }
+        let responses = system.bond_loads(&state);
+        let full = probes.measure(&system, &state, &responses);
+        let mut probed = vec![false; specimen.len()];
+        for &p in probes
+            .left_grip
+            .iter()
+            .chain(&probes.right_grip)
+            .chain(&probes.slab)
+            .chain(&probes.sphere)
+        {
+            probed[p] = true;
+        }
+        assert!(
+            probed.iter().any(|p| !p),
+            "the test needs unprobed particles"
+        );
+        let partial = probes.assemble(
+            &specimen,
+            &|p| {
+                if probed[p] {
+                    state.u[p]
+                } else {
+                    Vector3::repeat(f64::NAN)
+                }
+            },
+            full.stress_sphere_pa * probes.sphere_lattice_volume,
+            full.grip_force_n,
+        );
+        assert_eq!(partial.strain, full.strain);
+        assert_eq!(partial.lateral_strain_y, full.lateral_strain_y);
+        assert_eq!(partial.lateral_strain_z, full.lateral_strain_z);
+        assert_eq!(partial.sphere_strain, full.sphere_strain);
+        assert_eq!(
+            partial.stress_grip_occupied_pa,
+            full.stress_grip_occupied_pa
+        );
+        assert!(
+            (partial.stress_sphere_pa - full.stress_sphere_pa).abs()
+                <= 1e-15 * full.stress_sphere_pa.abs()
+        );
     }
 }

@@ -117,6 +117,23 @@ impl TestParams {
         Ok(())
     }
 
+    /// Every state of the test in order, (strain, on the unloading
+    /// branch): the loading strains, then back down to zero if `unload`.
+    pub fn load_path(&self) -> Vec<(f64, bool)> {
+        let loading = self.loading_strains();
+        let mut path: Vec<(f64, bool)> = loading.iter().map(|&s| (s, false)).collect();
+        if self.unload {
+            path.extend(
+                loading[..loading.len() - 1]
+                    .iter()
+                    .rev()
+                    .chain(std::iter::once(&0.0))
+                    .map(|&s| (s, true)),
+            );
+        }
+        path
+    }
+
     /// The strains of the loading branch: the uniform steps and the
     /// breakpoints, in order of magnitude, without repeats.
     pub fn loading_strains(&self) -> Vec<f64> {

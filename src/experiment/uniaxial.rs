@@ -69,8 +69,12 @@ pub struct UniaxialResult {
     pub linear_reason: Option<String>,
     /// Levels of the multigrid hierarchy ("cg" path; 0 otherwise).
     pub multigrid_levels: usize,
-    /// "static" or "explicit".
+    /// "static" or "explicit" (another engine's damped dynamics too).
     pub method: SolverMethod,
+    /// The code that ran the test when it was not rubberdem (e.g. "LAMMPS
+    /// (22 Jul 2025 - Update 4), bpm/rotational, 2 MPI ranks"); the
+    /// measurements are still rubberdem's.
+    pub engine: Option<String>,
     /// Explicit solver: time step used, critical time step, steps taken [s, s, -].
     pub time_step_s: Option<f64>,
     pub critical_time_step_s: Option<f64>,
@@ -85,7 +89,7 @@ pub struct UniaxialRun<'a> {
     pub probes: Probes,
 }
 
-fn summary(m: &Measurement) -> UniaxialSummary {
+pub(crate) fn summary(m: &Measurement) -> UniaxialSummary {
     let e = m.strain;
     let [sxx, syy, szz] = m.sphere_strain;
     UniaxialSummary {
@@ -208,6 +212,23 @@ pub struct StepView<'s> {
     pub fixed: &'s [bool],
 }
 
+/// The probes of the test on `specimen`, after the checks every engine
+/// makes: a valid test, a lattice whose infinite version is stable (its E
+/// or ν would be meaningless otherwise) and a sphere that holds particles.
+pub fn probes(specimen: &Specimen, law: &dyn BondLaw, test: &TestParams) -> Result<Probes> {
+    test.validate()?;
+    super::periodic::check_lattice_stable(&specimen.params, law)?;
+    let probes = Probes::new(specimen, test.measurement_sphere_diameter_m);
+    if probes.sphere.len() < 2 {
+        return Err(Error::invalid(
+            "test.measurement_sphere_diameter_m",
+            test.measurement_sphere_diameter_m,
+            "large enough to hold at least 2 particle centres",
+        ));
+    }
+    Ok(probes)
+}
+
 /// Runs the test on `specimen` with `law`. Refuses a lattice whose infinite
 /// version has a zero-energy strain mode: its E or ν would be meaningless.
 pub fn run<'a>(
@@ -227,17 +248,8 @@ pub fn run_observed<'a>(
     options: &SolverOptions,
     observer: &mut dyn FnMut(&StepView),
 ) -> Result<UniaxialRun<'a>> {
-    test.validate()?;
-    super::periodic::check_lattice_stable(&specimen.params, law)?;
+    let probes = probes(specimen, law, test)?;
     let mut system = System::new(specimen, law);
-    let probes = Probes::new(specimen, test.measurement_sphere_diameter_m);
-    if probes.sphere.len() < 2 {
-        return Err(Error::invalid(
-            "test.measurement_sphere_diameter_m",
-            test.measurement_sphere_diameter_m,
-            "large enough to hold at least 2 particle centres",
-        ));
-    }
     let n = specimen.len();
     let mut fixed = vec![false; 6 * n];
     for &p in probes.left_grip.iter().chain(&probes.right_grip) {
@@ -267,18 +279,8 @@ pub fn run_observed<'a>(
         Some(StaticSolver::new(&system, fixed, options)?)
     };
     let mut state = State::reference(n);
-    let loading = test.loading_strains();
-    let peak_step = loading.len();
-    let mut strains: Vec<(f64, bool)> = loading.iter().map(|&s| (s, false)).collect();
-    if test.unload {
-        strains.extend(
-            loading[..peak_step - 1]
-                .iter()
-                .rev()
-                .chain(std::iter::once(&0.0))
-                .map(|&s| (s, true)),
-        );
-    }
+    let peak_step = test.loading_strains().len();
+    let strains = test.load_path();
     let mut path = Vec::with_capacity(strains.len());
     let mut totals = SolveStats::default();
     let mut peak: Option<UniaxialSummary> = None;
@@ -376,6 +378,7 @@ pub fn run_observed<'a>(
         linear_reason: solver.as_ref().map(|s| s.linear_reason().to_string()),
         multigrid_levels: solver.as_ref().map_or(0, |s| s.multigrid_levels),
         method: options.method,
+        engine: None,
         time_step_s: dynamic.as_ref().map(|d| d.dt),
         critical_time_step_s: dynamic.as_ref().map(|d| d.dt_critical),
         explicit_steps: dynamic.as_ref().map(|d| d.steps),

@@ -3,6 +3,7 @@
 //! with a time limit. (The full crosscheck of E and ν is the crosscheck
 //! issue; this module starts with what the benchmark needs.)
 
+pub mod engine;
 pub mod lammps;
 pub mod provision;
 pub mod yade;
@@ -61,27 +62,54 @@ pub fn lammps_bpm() -> Option<Peer> {
     })
 }
 
-/// The same LAMMPS under MPI with `ranks` processes: the `mpiexec` next to
-/// its `lmp` (the wheel's MPICH), or `RUBBERDEM_MPIEXEC`.
-pub fn lammps_bpm_mpi(ranks: usize) -> Option<Peer> {
-    let serial = lammps_bpm()?;
-    let mpiexec = std::env::var_os("RUBBERDEM_MPIEXEC")
-        .map(PathBuf::from)
-        .or_else(|| {
-            serial
-                .program
-                .parent()
-                .map(|d| d.join("mpiexec"))
-                .filter(|p| p.is_file())
-        })?;
-    Some(Peer {
-        name: "LAMMPS (BPM, MPI)",
-        program: mpiexec,
-        prefix: vec![
-            "-n".into(),
-            ranks.to_string(),
-            serial.program.display().to_string(),
-        ],
+/// The LAMMPS that runs `model` on `ranks` MPI processes: serial for one
+/// rank; else `launcher` (e.g. `srun`, with its own arguments), or
+/// `RUBBERDEM_MPIEXEC`, or the `mpiexec` beside the BPM wheel's `lmp` (its
+/// MPICH), followed by `-n ranks` and the LAMMPS binary.
+pub fn lammps_launched(
+    model: PeerModel,
+    ranks: usize,
+    launcher: Option<&[String]>,
+) -> Result<Peer> {
+    let serial = installed(model).ok_or_else(|| {
+        Error::Solver(format!(
+            "{} is not installed: {}",
+            model.label(),
+            install_hint(model)
+        ))
+    })?;
+    if ranks <= 1 {
+        return Ok(serial);
+    }
+    let (program, mut prefix) = match launcher {
+        Some([program, args @ ..]) => (PathBuf::from(program), args.to_vec()),
+        _ => {
+            let mpiexec = std::env::var_os("RUBBERDEM_MPIEXEC")
+                .map(PathBuf::from)
+                .or_else(|| {
+                    serial
+                        .program
+                        .parent()
+                        .map(|d| d.join("mpiexec"))
+                        .filter(|p| p.is_file())
+                })
+                .ok_or_else(|| {
+                    Error::invalid(
+                        "--launcher",
+                        "none found",
+                        "an MPI launcher (e.g. \"srun\" or \"mpiexec\"): no mpiexec beside the LAMMPS binary and RUBBERDEM_MPIEXEC unset",
+                    )
+                })?;
+            (mpiexec, Vec::new())
+        }
+    };
+    prefix.extend(["-n".to_string(), ranks.to_string()]);
+    prefix.extend(serial.prefix);
+    prefix.push(serial.program.display().to_string());
+    Ok(Peer {
+        name: "LAMMPS (MPI)",
+        program,
+        prefix,
         env: serial.env,
     })
 }
@@ -210,38 +238,15 @@ pub fn check_equivalent(
     specimen: &crate::specimen::Specimen,
     law: &dyn crate::law::BondLaw,
 ) -> Option<Result<(f64, String)>> {
-    let dir = match tempfile::tempdir() {
-        Ok(d) => d,
-        Err(e) => {
-            return Some(Err(Error::Io {
-                path: "temporary folder".into(),
-                source: e,
-            }))
-        }
-    };
     let timeout = Duration::from_secs(300);
     let LatticeBond { kn, ks, .. } = LatticeBond::of(law, &specimen.params);
     let bonds = specimen.bonds.len() as f64;
     match model {
         PeerModel::LammpsBpmRotational => {
             let peer = lammps_bpm()?;
-            let input = dir.path().join("in.check");
-            if let Err(e) =
-                std::fs::write(&input, lammps::bpm_timing_input(specimen, law, 10, 1e-7))
-            {
-                return Some(Err(Error::Io {
-                    path: input.display().to_string(),
-                    source: e,
-                }));
-            }
+            let input = lammps::bpm_timing_input(specimen, law, 10, 1e-7, "specimen.data");
             Some(
-                run(
-                    &peer,
-                    &["-in", "in.check", "-log", "none"],
-                    dir.path(),
-                    timeout,
-                )
-                .and_then(|out| {
+                run_lammps(&peer, &input, "in.check", timeout).and_then(|(out, _)| {
                     let b = lammps::bonds_added(&out)
                         .ok_or_else(|| Error::Solver("LAMMPS log has no bond count".into()))?
                         as f64;
@@ -254,14 +259,8 @@ pub fn check_equivalent(
         }
         PeerModel::YadeCohFrictMat => {
             let peer = yade()?;
-            let script = dir.path().join("check.py");
-            if let Err(e) = std::fs::write(&script, yade::timing_script(specimen, law, 10, 1e-7)) {
-                return Some(Err(Error::Io {
-                    path: script.display().to_string(),
-                    source: e,
-                }));
-            }
-            Some(run(&peer, &["-n", "-x", "-j1", "check.py"], dir.path(), timeout).and_then(|out| {
+            let script = yade::timing_script(specimen, law, 10, 1e-7);
+            Some(run_files(&peer, &[("check.py", script.as_str())], &["-n", "-x", "-j1", "check.py"], timeout).and_then(|(out, _)| {
                 let (b, ykn, yks, _) = yade::parse_timing(&out).ok_or_else(|| Error::Solver("YADE output has no bond line".into()))?;
                 let b = b as f64;
                 let d = ((b - bonds).abs() / bonds).max((ykn - kn).abs() / kn).max((yks - ks).abs() / ks);
@@ -332,13 +331,12 @@ pub fn read_result(dir: &Path) -> Vec<ResultRow> {
         .unwrap_or_default()
 }
 
-/// Writes `text` as `file` in a fresh temporary folder and runs `peer` on
-/// it there (`args` name the file), with the time limit: the peer's output
+/// Writes `files` (name, text) in a fresh temporary folder and runs `peer`
+/// there (`args` name the files), with the time limit: the peer's output
 /// and the folder (for the files it wrote, removed when dropped).
-pub fn run_file(
+pub fn run_files(
     peer: &Peer,
-    file: &str,
-    text: &str,
+    files: &[(&str, &str)],
     args: &[&str],
     timeout: Duration,
 ) -> Result<(String, tempfile::TempDir)> {
@@ -346,10 +344,31 @@ pub fn run_file(
         path: "temporary folder".into(),
         source,
     })?;
-    std::fs::write(dir.path().join(file), text).map_err(|source| Error::Io {
-        path: file.into(),
-        source,
-    })?;
+    for (file, text) in files {
+        std::fs::write(dir.path().join(file), text).map_err(|source| Error::Io {
+            path: file.to_string(),
+            source,
+        })?;
+    }
     let out = run(peer, args, dir.path(), timeout)?;
     Ok((out, dir))
+}
+
+/// Runs a generated LAMMPS input (its script as `script_file`, beside its
+/// data file) with `peer`, as [`run_files`].
+pub fn run_lammps(
+    peer: &Peer,
+    input: &lammps::Input,
+    script_file: &str,
+    timeout: Duration,
+) -> Result<(String, tempfile::TempDir)> {
+    run_files(
+        peer,
+        &[
+            (script_file, input.script.as_str()),
+            (input.data_file.as_str(), input.data.as_str()),
+        ],
+        &["-in", script_file, "-log", "none"],
+        timeout,
+    )
 }

@@ -30,10 +30,15 @@ pub(super) fn crosscheck_cases(fidelity: Fidelity) -> Vec<Experiment> {
         "volume_factor_n".into(),
         -0.5 * kn * 2.0 * volume_factor.specimen.radius_m,
     );
+    // The first case runs the load path in three steps (the crosscheck's
+    // load-path figure; each LAMMPS state costs as much as the one it had);
+    // E and ν are compared at the target strain.
+    let mut path = case(Packing::Bcc, 4.5, 1e-3);
+    path.test.steps = 3;
     match fidelity {
-        Fidelity::Quick => vec![case(Packing::Bcc, 4.5, 1e-3), volume_factor],
+        Fidelity::Quick => vec![path, volume_factor],
         Fidelity::Full => vec![
-            case(Packing::Bcc, 4.5, 1e-3),
+            path,
             case(Packing::Bcc, 4.5, -1e-3),
             case(Packing::Bcc, 10.0, 1e-3),
             case(Packing::Fcc, 4.5, 1e-3),

@@ -146,7 +146,7 @@ pub(super) fn lattice_table(s: &Sweep) -> Block {
 }
 
 /// What a reader should compare in a figure: the caption's second half.
-fn what_to_look_at(id: FigureId) -> &'static str {
+pub(super) fn what_to_look_at(id: FigureId) -> &'static str {
     match id {
         FigureId::Fig2 => "whether the finite specimen's dots sit on the periodic cell's rings and the theory line (sliding grips: the cube behaves as the infinite lattice), and whether unloading retraces loading",
         FigureId::Fig3 => "E rising in proportion to E* while nu stays flat: E* scales the stiffness, not nu; the paper's stated nu against the flat line",
@@ -161,6 +161,7 @@ fn what_to_look_at(id: FigureId) -> &'static str {
         FigureId::Incompressible => "nu approaching 0.5 with the volumetric term while E stays at its target",
         FigureId::RealRubber => "the measured points (dark) bending away from the paper's linear bond, the extended law following them, and the measured nu near 0.5 against the lattice's",
         FigureId::Crosscheck => "every peer marker inside the black tolerance band around rubberdem's value (0 %)",
+        FigureId::CrosscheckPath => "the LAMMPS markers on rubberdem's at every load step, not only at the target strain where E is read; YADE's final state on the same line",
         FigureId::DiagnoseFit | FigureId::DiagnoseResiduals => "the residuals of the extended law against the baseline's",
     }
 }

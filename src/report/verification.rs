@@ -31,6 +31,19 @@ fn check_group(name: &str) -> &'static str {
     }
 }
 
+/// The series kind of a crosscheck row's code: LAMMPS or YADE (any of
+/// their models), None for rubberdem and theory.
+fn peer_kind(code: &str) -> Option<SeriesKind> {
+    let lower = code.to_ascii_lowercase();
+    if lower.starts_with("lammps") {
+        Some(SeriesKind::Lammps)
+    } else if lower.starts_with("yade") {
+        Some(SeriesKind::Yade)
+    } else {
+        None
+    }
+}
+
 /// The crosscheck as a picture: every peer's E and ν against rubberdem's
 /// on each case, inside the tolerance band. None without peer results.
 fn crosscheck_figure(r: &Report, panels: &mut Vec<(String, String)>) -> Option<Block> {
@@ -46,12 +59,7 @@ fn crosscheck_figure(r: &Report, panels: &mut Vec<(String, String)>) -> Option<B
         let x = (k + 1) as f64;
         cases.push(format!("{} = {}", k + 1, c.case));
         for row in c.rows.iter().filter(|row| row.status == "ok") {
-            let lower = row.code.to_ascii_lowercase();
-            let kind = if lower.starts_with("lammps") {
-                SeriesKind::Lammps
-            } else if lower.starts_with("yade") {
-                SeriesKind::Yade
-            } else {
+            let Some(kind) = peer_kind(&row.code) else {
                 continue;
             };
             let point = Point {
@@ -100,6 +108,55 @@ fn crosscheck_figure(r: &Report, panels: &mut Vec<(String, String)>) -> Option<B
             cases.join("; ")
         ),
         panels: fig,
+    })
+}
+
+/// The gripped load path of the first crosscheck case that has one in more
+/// than one code: grip stress vs strain from each code's relaxed states
+/// (rubberdem's static solution, LAMMPS's states, YADE's final state).
+fn crosscheck_path_figure(r: &Report, panels: &mut Vec<(String, String)>) -> Option<Block> {
+    let case = r.peer_cases.iter().find(|c| {
+        c.rows
+            .iter()
+            .filter(|row| row.path.len() > 1 && row.status != "reference")
+            .count()
+            > 0
+    })?;
+    let mut s = Sweep::new(
+        FigureId::CrosscheckPath,
+        "Crosscheck: the gripped test's load path in every code",
+        "axial strain [%]",
+        100.0,
+        String::new(),
+    );
+    for row in case.rows.iter().filter(|row| !row.path.is_empty()) {
+        // Every code starts from the bonded reference at rest: the origin
+        // begins rubberdem's line.
+        let origin = (row.status == "reference").then_some([0.0, 0.0]);
+        let kind = peer_kind(&row.code).unwrap_or(SeriesKind::Finite);
+        let points = origin
+            .iter()
+            .chain(&row.path)
+            .map(|&[strain, stress]| Point {
+                x: strain,
+                stress_pa: Some(stress),
+                ..Point::default()
+            })
+            .collect();
+        s.series.push(Series::new(row.code.clone(), kind, points));
+    }
+    let svg = plot::panel(&s, Quantity::Stress)?;
+    let name = format!("{}_{}", s.id, Quantity::Stress.name());
+    panels.push((name.clone(), svg.clone()));
+    Some(Block::Figure {
+        id: "figure-crosscheck-path".into(),
+        caption: format!(
+            "{}: {} (grip reaction over the occupied cross-section vs the grips' strain, each relaxed state). What to look at: {}.",
+            s.title,
+            case.case,
+            super::format::what_to_look_at(FigureId::CrosscheckPath)
+        ),
+        panels: vec![(name, svg)],
     })
 }
 
@@ -159,6 +216,7 @@ pub(super) fn verification(r: &Report, panels: &mut Vec<(String, String)>) -> Ve
     }
     b.push(heading(3, "Crosscheck with LAMMPS and YADE", "crosscheck"));
     b.extend(crosscheck_figure(r, panels));
+    b.extend(crosscheck_path_figure(r, panels));
     let mut rows = Vec::new();
     for c in &r.peer_cases {
         for row in &c.rows {
