@@ -286,10 +286,6 @@ pub fn run_peers(cells: usize, steps: usize) -> Result<Vec<PeerRow>> {
             note: "wall time".into(),
         },
     ];
-    let dir = tempfile::tempdir().map_err(|source| crate::Error::Io {
-        path: "temporary folder".into(),
-        source,
-    })?;
     let timeout = std::time::Duration::from_secs(900);
     let missing = |code: &str, note: String| PeerRow {
         code: code.into(),
@@ -349,16 +345,15 @@ pub fn run_peers(cells: usize, steps: usize) -> Result<Vec<PeerRow>> {
             ),
         )),
         Some(peer) => {
-            let script = dir.path().join("bench.py");
-            std::fs::write(
-                &script,
-                peers::yade::timing_script(&specimen, law.as_ref(), steps, dt),
+            let script = peers::yade::timing_script(&specimen, law.as_ref(), steps, dt);
+            match peers::run_files(
+                &peer,
+                &[("bench.py", script.as_str())],
+                &["-n", "-x", "-j1", "bench.py"],
+                timeout,
             )
-            .map_err(|source| crate::Error::Io {
-                path: script.display().to_string(),
-                source,
-            })?;
-            match peers::run(&peer, &["-n", "-x", "-j1", "bench.py"], dir.path(), timeout) {
+            .map(|(out, _)| out)
+            {
                 Ok(out) => match peers::yade::parse_timing(&out) {
                     Some((b, _, _, t)) => rows.push(PeerRow {
                         code: PeerModel::YadeCohFrictMat.label().into(),

@@ -109,7 +109,7 @@ pub fn run(
                 Error::invalid(
                     "law.name",
                     law.name(),
-                    "a law with a LAMMPS model (linear_contact_bond, central_bond, volume_factor_bond) for the LAMMPS engine",
+                    "a law with a LAMMPS model for the LAMMPS engine (linear_contact, any kn/ks; volume_factor_bond)",
                 )
             })?,
     };
