@@ -575,7 +575,7 @@ pub fn run_time_to_result(cells: usize, peers: bool) -> Result<Vec<TimeToResultR
     let lammps_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let yade =
-        crate::crosscheck::yade_gripped(&specimen, law.as_ref(), probes, strain, cap, timeout);
+        crate::crosscheck::yade_gripped(&specimen, law.as_ref(), probes, &[strain], cap, timeout);
     let yade_s = t.elapsed().as_secs_f64();
     for (code, protocol, run, wall) in [
         (

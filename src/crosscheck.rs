@@ -36,8 +36,7 @@ pub struct Row {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub unbalanced_ratio: Option<f64>,
     /// The gripped test's load path: (strain, grip reaction / occupied
-    /// cross-section [Pa]) per relaxed state (rubberdem and LAMMPS: every
-    /// load step; YADE: its final state).
+    /// cross-section [Pa]) per relaxed state, one per load step.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub path: Vec<[f64; 2]>,
 }
@@ -197,13 +196,11 @@ pub fn run_with_law(
     rows.extend(periodic_rows(exp, law, &ours_periodic, tolerance, timeout));
     let probes = &ours.probes;
     let steps = relax_steps(specimen.len());
-    let strain = exp.test.strain;
     let job = Job {
         specimen: &specimen,
         law,
         test: &test,
         probes,
-        strain,
         steps,
         timeout,
         case: &case,
@@ -298,7 +295,6 @@ struct Job<'a> {
     law: &'a dyn BondLaw,
     test: &'a TestParams,
     probes: &'a Probes,
-    strain: f64,
     steps: usize,
     timeout: Duration,
     case: &'a str,
@@ -356,20 +352,21 @@ impl Job<'_> {
             self.specimen,
             self.law,
             self.probes,
-            self.strain,
+            &self.test.loading_strains(),
             self.steps,
             self.timeout,
         )
     }
 }
 
-/// E and ν of the gripped test run by YADE with CohFrictMat (one core),
-/// measured with rubberdem's definitions.
+/// E and ν of the gripped test run by YADE with CohFrictMat (one core) on
+/// the load path `strains` (each state ramped and relaxed), measured with
+/// rubberdem's definitions at the last state; also the path of grip stress.
 pub fn yade_gripped(
     specimen: &Specimen,
     law: &dyn BondLaw,
     probes: &Probes,
-    strain: f64,
+    strains: &[f64],
     steps: usize,
     timeout: Duration,
 ) -> Result<PeerRun> {
@@ -379,7 +376,7 @@ pub fn yade_gripped(
         law,
         &probes.left_grip,
         &probes.right_grip,
-        strain,
+        strains,
         steps,
     );
     let (out, dir) = peers::run_files(
@@ -389,18 +386,26 @@ pub fn yade_gripped(
         timeout,
     )?;
     // YADE's O.forces on a blocked body is the force the bonds exert on
-    // it: + on the left grip in tension, − on the right.
-    let last = peers::read_result(dir.path())
-        .into_iter()
-        .rev()
-        .find(|r| r.kind == "gripped");
-    let (Some(r), Some(pos)) = (last, peers::yade::parse_positions(&out, specimen.len())) else {
+    // it: + on the left grip in tension, − on the right. Each state's
+    // last row is its relaxed state.
+    let rows = peers::read_result(dir.path());
+    let states: Option<Vec<&peers::ResultRow>> = (1..=strains.len())
+        .map(|k| {
+            rows.iter()
+                .rev()
+                .find(|r| r.kind == "gripped" && r.state == k.to_string())
+        })
+        .collect();
+    let (Some(states), Some(pos)) = (states, peers::yade::parse_positions(&out, specimen.len()))
+    else {
         return Err(Error::Solver(format!(
-            "could not read YADE's result file ({}) or final positions",
+            "could not read YADE's result file ({}) for every state, or its final positions",
             peers::RESULT_FILE
         )));
     };
-    let (e, nu) = measured(probes, &pos, 0.5 * (r.grip_n.0 - r.grip_n.1), strain);
+    let force = |r: &peers::ResultRow| 0.5 * (r.grip_n.0 - r.grip_n.1);
+    let (r, strain) = (states[states.len() - 1], strains[strains.len() - 1]);
+    let (e, nu) = measured(probes, &pos, force(r), strain);
     Ok(PeerRun {
         young_modulus_pa: e,
         poisson_ratio: nu,
@@ -412,7 +417,11 @@ pub fn yade_gripped(
             r.max_free_force_n,
         )),
         steps: Some(r.step as usize),
-        path: vec![[strain, e * strain]],
+        path: states
+            .iter()
+            .zip(strains)
+            .map(|(r, &eps)| [eps, force(r) / probes.occupied_area])
+            .collect(),
     })
 }
 
@@ -669,7 +678,7 @@ pub fn generate(exp: &Experiment, stem: &str) -> Result<Generated> {
         law.as_ref(),
         &probes.left_grip,
         &probes.right_grip,
-        exp.test.strain,
+        &strains,
         steps,
     );
     let cell = Specimen::build_periodic(&exp.specimen, peer_cells(&exp.specimen))?;

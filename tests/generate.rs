@@ -44,6 +44,13 @@ fn committed_peer_inputs_equal_a_fresh_generation() {
     );
     assert!(lt.len() < 5_000, "the script grows with the specimen");
     assert_eq!(yt.lines().filter(|l| l.starts_with('(')).count(), 5488);
+    // YADE runs the same load path, state by state.
+    let path = exp.test.load_path();
+    let listed = yt
+        .lines()
+        .find_map(|l| l.strip_prefix("strains=["))
+        .expect("the YADE script lists its strains");
+    assert_eq!(listed.trim_end_matches(']').split(',').count(), path.len());
     // The gripped script runs the test's whole load path (two states),
     // one dump of the measured particles each.
     assert_eq!(

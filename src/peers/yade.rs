@@ -69,22 +69,24 @@ pub fn parse_timing(out: &str) -> Option<(usize, f64, f64, f64)> {
 }
 
 /// The gripped uniaxial test in YADE: bond on the first step, hold the end
-/// layers (all six degrees of freedom blocked: clamped) and strain the
-/// specimen by motion (YADE's shear is incremental, from velocities, so it
-/// must move, not jump): over a short ramp every body moves with the affine
-/// field of the strain, the grips at ± half the stretch, so that the bonds
-/// stay balanced inside; then every body stops and the specimen relaxes
-/// under local damping 0.7 until the largest force on a free body is
-/// [`HALT_RATIO`](super::lammps::HALT_RATIO) of the strain's bond force
-/// kn |ε| L0, checked every [`CHECK_EVERY`] steps (`steps` caps the
-/// relaxation). Prints the grip reactions along the way and at the end,
-/// and the final positions.
+/// layers (all six degrees of freedom blocked: clamped) and, for each
+/// strain of the load path `strains` in order, strain the specimen by
+/// motion (YADE's shear is incremental, from velocities, so it must move,
+/// not jump): over a short ramp every body moves with the affine field of
+/// the strain increment, the grips with it, so that the bonds stay
+/// balanced inside; then every body stops and the specimen relaxes under
+/// local damping 0.7 until the largest force on a free body is
+/// [`HALT_RATIO`](super::lammps::HALT_RATIO) of the peak strain's bond
+/// force kn |ε| L0, checked every [`CHECK_EVERY`] steps (`steps` caps each
+/// relaxation). Writes the grip reactions along the way and at the end of
+/// each state (its number in the `state` column), and prints the final
+/// positions.
 pub fn gripped_script(
     specimen: &Specimen,
     law: &dyn BondLaw,
     left: &[usize],
     right: &[usize],
-    strain: f64,
+    strains: &[f64],
     steps: usize,
 ) -> String {
     let mut s = timing_script(specimen, law, 1, 1.0);
@@ -101,10 +103,17 @@ pub fn gripped_script(
             .collect::<Vec<_>>()
             .join(",")
     };
+    let floats = |v: &[f64]| {
+        v.iter()
+            .map(|e| format!("{e:.15e}"))
+            .collect::<Vec<_>>()
+            .join(",")
+    };
     let xl = specimen.positions[left[0]].x;
     let xr = specimen.positions[right[0]].x;
     let bond = LatticeBond::of(law, &specimen.params);
-    let halt = super::lammps::HALT_RATIO * bond.kn * strain.abs() * bond.length0_m();
+    let peak = strains.iter().fold(0.0f64, |a, e| a.max(e.abs()));
+    let halt = super::lammps::HALT_RATIO * bond.kn * peak * bond.length0_m();
     let ramp = RAMP_STEPS.min(steps.max(1));
     let _ = writeln!(s, "O.dt=0.5*PWaveTimeStep()\nO.step()\nbo.aabbEnlargeFactor=-1\nig.interactionDetectionFactor=-1");
     let _ = writeln!(s, "left=[{}]\nright=[{}]", list(left), list(right));
@@ -114,22 +123,12 @@ pub fn gripped_script(
     );
     let _ = writeln!(
         s,
-        "xl={xl:.15e}; xr={xr:.15e}; eps={strain:.15e}; mid=0.5*(xl+xr)"
+        "xl={xl:.15e}; xr={xr:.15e}; mid=0.5*(xl+xr)\nstrains=[{}]",
+        floats(strains)
     );
-    // The affine field: x' = mid + (1 + eps)(x - mid) after `ramp` steps.
-    let _ = writeln!(s, "rate=eps/({ramp}*O.dt)");
-    let _ = writeln!(
-        s,
-        "for b in O.bodies: b.state.vel=Vector3(rate*(b.state.pos[0]-mid),0,0)"
-    );
-    let _ = writeln!(s, "O.run({ramp}, True)");
-    let _ = writeln!(
-        s,
-        "for b in O.bodies: b.state.vel=Vector3(0,0,0); b.state.angVel=Vector3(0,0,0)"
-    );
-    // The relaxation's load path, one row per 1/20 of the cap and the
-    // last, in the one result format (grip reactions and the largest
-    // force on a free body).
+    // Each state's relaxation, one row per 1/20 of the cap and the last,
+    // in the one result format (grip reactions and the largest force on a
+    // free body).
     let every = (steps / 20).max(CHECK_EVERY);
     let _ = writeln!(
         s,
@@ -137,20 +136,29 @@ pub fn gripped_script(
         super::RESULT_FILE,
         super::RESULT_HEADER
     );
+    // The affine increment from the state at `last` to `eps`: a body at x
+    // moves to mid + (1 + eps)/(1 + last) (x − mid) after `ramp` steps.
     let _ = writeln!(
         s,
-        r#"def row():
+        r#"def row(state, eps):
     fl=sum(O.forces.f(i)[0] for i in left); fr=sum(O.forces.f(i)[0] for i in right)
     fm=max(O.forces.f(b.id).norm() for b in O.bodies if b.id not in grips)
-    out.write('gripped,%d,-,%r,nan,nan,nan,nan,%r,%r,%r\n' % (O.iter, eps, fl, fr, fm))
+    out.write('gripped,%d,%d,%r,nan,nan,nan,nan,%r,%r,%r\n' % (O.iter, state, eps, fl, fr, fm))
     return fm
-done=0
-while done < {steps}:
-    O.run({CHECK_EVERY}, True); done += {CHECK_EVERY}
-    fm=max(O.forces.f(b.id).norm() for b in O.bodies if b.id not in grips)
-    if fm < {halt:e}: break
-    if done % {every} < {CHECK_EVERY}: row()
-row()
+last=0.0
+for state, eps in enumerate(strains, 1):
+    rate=(eps-last)/((1.0+last)*{ramp}*O.dt)
+    for b in O.bodies: b.state.vel=Vector3(rate*(b.state.pos[0]-mid),0,0)
+    O.run({ramp}, True)
+    for b in O.bodies: b.state.vel=Vector3(0,0,0); b.state.angVel=Vector3(0,0,0)
+    done=0
+    while done < {steps}:
+        O.run({CHECK_EVERY}, True); done += {CHECK_EVERY}
+        fm=max(O.forces.f(b.id).norm() for b in O.bodies if b.id not in grips)
+        if fm < {halt:e}: break
+        if done % {every} < {CHECK_EVERY}: row(state, eps)
+    row(state, eps)
+    last=eps
 out.close()"#
     );
     let _ = writeln!(s, "for b in O.bodies: print('RUBBERDEM_POS', b.id, repr(b.state.pos[0]), repr(b.state.pos[1]), repr(b.state.pos[2]))");

@@ -433,8 +433,15 @@ impl Look {
                 marker: Some((0, 2, true)),
                 ..base
             },
-            SeriesKind::Lammps | SeriesKind::Yade => Look {
+            SeriesKind::Lammps => Look {
                 marker: Some((shape, 4, !second)),
+                ..base
+            },
+            // Always open and larger: where YADE and LAMMPS agree, LAMMPS's
+            // dot shows inside YADE's outline (a second YADE series takes
+            // the next shape instead of a fill).
+            SeriesKind::Yade => Look {
+                marker: Some((shape + usize::from(second), 7, false)),
                 ..base
             },
         }

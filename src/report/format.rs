@@ -161,7 +161,7 @@ pub(super) fn what_to_look_at(id: FigureId) -> &'static str {
         FigureId::Incompressible => "nu approaching 0.5 with the volumetric term while E stays at its target",
         FigureId::RealRubber => "the measured points (dark) bending away from the paper's linear bond, the extended law following them, and the measured nu near 0.5 against the lattice's",
         FigureId::Crosscheck => "every peer marker inside the black tolerance band around rubberdem's value (0 %)",
-        FigureId::CrosscheckPath => "the LAMMPS markers on rubberdem's at every load step, not only at the target strain where E is read; YADE's final state on the same line",
+        FigureId::CrosscheckPath => "the LAMMPS and YADE markers on rubberdem's line at every load step, not only at the target strain where E is read",
         FigureId::DiagnoseFit | FigureId::DiagnoseResiduals => "the residuals of the extended law against the baseline's",
     }
 }

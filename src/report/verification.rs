@@ -113,7 +113,7 @@ fn crosscheck_figure(r: &Report, panels: &mut Vec<(String, String)>) -> Option<B
 
 /// The gripped load path of the first crosscheck case that has one in more
 /// than one code: grip stress vs strain from each code's relaxed states
-/// (rubberdem's static solution, LAMMPS's states, YADE's final state).
+/// (rubberdem's static solution, LAMMPS's and YADE's relaxed states).
 fn crosscheck_path_figure(r: &Report, panels: &mut Vec<(String, String)>) -> Option<Block> {
     let case = r.peer_cases.iter().find(|c| {
         c.rows
