@@ -57,11 +57,12 @@ pub fn relax_steps(n: usize) -> usize {
 
 /// A state whose largest free force is above this fraction of the bond
 /// force of the peak strain did not relax within the cap: its E and ν
-/// would be a transient. (Not the halt ratio itself: LAMMPS's forces have
-/// a floor near 1e-8 N here, 2e-7 to 2e-6 of the bond force at a strain
-/// of 1e-3, below which a state relaxes no further; E and ν move by less
-/// than this fraction there.)
-const UNRELAXED_RATIO: f64 = 1e-5;
+/// would be a transient. (Not the halt ratio itself: on the crosscheck's
+/// small cubes LAMMPS stops relaxing between 1e-7 and a few 1e-5 of the
+/// bond force at a strain of 1e-3 — slow, overdamped near-floppy modes —
+/// where E and ν agree with the static solution to 2e-4; a transient
+/// leaves ratios of order one.)
+const UNRELAXED_RATIO: f64 = 1e-3;
 
 /// A test LAMMPS ran, measured by rubberdem.
 #[derive(Debug, Clone)]
