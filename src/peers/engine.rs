@@ -135,7 +135,7 @@ pub fn run(
     let rows = peers::read_result(dir.path());
 
     let bond = LatticeBond::of(law, &specimen.params);
-    let peak = strains.iter().fold(0.0f64, |a, e| a.max(e.abs()));
+    let peak = lammps::peak_strain(&strains);
     let bond_force = bond.kn * peak * bond.length0_m();
     let n = specimen.len();
     let mut points = Vec::with_capacity(path.len());

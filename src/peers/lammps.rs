@@ -367,7 +367,7 @@ fn write_gripped_protocol(
     // damping near critical for the specimen's lowest modes.
     let dt = default_time_step(&System::new(specimen, law));
     let gamma = 0.5 * (m * kn).sqrt() / (specimen.len() as f64).cbrt();
-    let peak = strains.iter().fold(0.0f64, |a, e| a.max(e.abs()));
+    let peak = peak_strain(strains);
     let halt = HALT_RATIO * kn * peak * bond.length0_m();
     let per_state = relaxation_steps_estimate(specimen.len()).min(steps as f64);
     let _ = writeln!(
@@ -459,6 +459,12 @@ fn write_gripped_protocol(
     dt
 }
 
+/// The largest |strain| of a load path: the strain whose bond force sizes
+/// the halt, the ghost cutoff and the relaxation check of every peer run.
+pub fn peak_strain(strains: &[f64]) -> f64 {
+    strains.iter().fold(0.0f64, |a, e| a.max(e.abs()))
+}
+
 /// The dump of the `state`-th state of the gripped load path (from 1).
 pub fn state_dump(state: usize) -> String {
     format!("state_{state}.dump")
@@ -504,10 +510,7 @@ pub fn input(
     let (probes, strain) = match protocol {
         Protocol::Gripped {
             probes, strains, ..
-        } => (
-            Some(probes),
-            strains.iter().fold(0.0f64, |a, e| a.max(e.abs())),
-        ),
+        } => (Some(probes), peak_strain(strains)),
         Protocol::Periodic { strain, .. } => (None, strain),
     };
     let (mut script, data, integrator) =

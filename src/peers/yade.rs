@@ -112,7 +112,7 @@ pub fn gripped_script(
     let xl = specimen.positions[left[0]].x;
     let xr = specimen.positions[right[0]].x;
     let bond = LatticeBond::of(law, &specimen.params);
-    let peak = strains.iter().fold(0.0f64, |a, e| a.max(e.abs()));
+    let peak = super::lammps::peak_strain(strains);
     let halt = super::lammps::HALT_RATIO * bond.kn * peak * bond.length0_m();
     let ramp = RAMP_STEPS.min(steps.max(1));
     let _ = writeln!(s, "O.dt=0.5*PWaveTimeStep()\nO.step()\nbo.aabbEnlargeFactor=-1\nig.interactionDetectionFactor=-1");
