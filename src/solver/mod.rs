@@ -2,6 +2,7 @@
 //! bonds for a [`State`]; [`statics`] finds equilibrium directly by Newton's
 //! method on the energy, with the sparse factorisation of [`sparse`].
 
+pub mod block_tangent;
 pub mod dynamics;
 pub mod dynamics_options;
 pub mod memory;

@@ -1,5 +1,4 @@
-//! 6 × 6 block matrices: the storage of every multigrid level, and the
-//! map from the static solver's lower-triangular tangent into it.
+//! 6 × 6 block matrices: the storage of every multigrid level.
 
 use crate::solver::ordered_sums;
 use nalgebra::{Matrix6, Vector6};
@@ -56,6 +55,15 @@ impl BlockCsr {
             .map_or(Block::zeros(), |(_, b)| *b)
     }
 
+    /// The diagonal block of row `i` (which must be in the pattern).
+    pub fn diagonal_mut(&mut self, i: usize) -> &mut Block {
+        let r = self.row_ptr[i]..self.row_ptr[i + 1];
+        let at = self.col[r.clone()]
+            .binary_search(&(i as u32))
+            .expect("diagonal block in the pattern");
+        &mut self.blocks[r.start + at]
+    }
+
     /// y = A x, each row in parallel.
     pub fn apply(&self, x: &[f64], y: &mut [f64]) {
         y.par_chunks_mut(6)
@@ -70,48 +78,45 @@ impl BlockCsr {
             });
     }
 
-    /// The transpose (blocks transposed), rows in column order.
-    pub(crate) fn transpose(&self) -> BlockCsr {
-        let mut rows: Vec<Vec<(u32, Block)>> = vec![Vec::new(); self.cols];
-        for i in 0..self.rows {
-            for (c, b) in self.row(i) {
-                rows[c].push((i as u32, b.transpose()));
-            }
-        }
-        BlockCsr::from_rows(self.rows, rows)
-    }
-
     /// The product self · other, each row in parallel; each row's blocks
     /// are accumulated in the order the terms appear (deterministic).
     pub(crate) fn times(&self, other: &BlockCsr) -> BlockCsr {
         assert_eq!(self.cols, other.rows);
-        let rows: Vec<Vec<(u32, Block)>> = (0..self.rows)
-            .into_par_iter()
-            .with_min_len(64)
-            .map_init(
-                || vec![u32::MAX; other.cols],
-                |slot, i| {
-                    let mut row: Vec<(u32, Block)> = Vec::new();
-                    for (k, a) in self.row(i) {
-                        for (j, b) in other.row(k) {
-                            let s = &mut slot[j];
-                            if *s == u32::MAX {
-                                *s = row.len() as u32;
-                                row.push((j as u32, a * b));
-                            } else {
-                                row[*s as usize].1 += a * b;
-                            }
-                        }
-                    }
-                    for &(j, _) in &row {
-                        slot[j as usize] = u32::MAX;
-                    }
-                    row.sort_unstable_by_key(|e| e.0);
-                    row
-                },
-            )
-            .collect();
-        BlockCsr::from_rows(other.cols, rows)
+        multiply(self.rows, |i| self.row(i).map(|(k, a)| (k, *a)), other)
+    }
+
+    /// The block rows built by `row` (each sorted by column), computed in
+    /// parallel a chunk at a time and appended: the rows in flight are one
+    /// chunk, not a second copy of the whole matrix.
+    pub(crate) fn from_row_fn<F>(rows: usize, cols: usize, row: F) -> BlockCsr
+    where
+        F: Fn(usize) -> Vec<(u32, Block)> + Sync,
+    {
+        const CHUNK: usize = 4096;
+        let mut m = BlockCsr {
+            rows,
+            cols,
+            row_ptr: Vec::with_capacity(rows + 1),
+            ..BlockCsr::default()
+        };
+        m.row_ptr.push(0);
+        for start in (0..rows).step_by(CHUNK) {
+            let chunk: Vec<Vec<(u32, Block)>> = (start..(start + CHUNK).min(rows))
+                .into_par_iter()
+                .with_min_len(64)
+                .map(&row)
+                .collect();
+            for r in chunk {
+                for (c, b) in r {
+                    m.col.push(c);
+                    m.blocks.push(b);
+                }
+                m.row_ptr.push(m.col.len());
+            }
+        }
+        m.col.shrink_to_fit();
+        m.blocks.shrink_to_fit();
+        m
     }
 
     /// The largest |entry| on the diagonal.
@@ -125,106 +130,104 @@ impl BlockCsr {
     }
 }
 
-/// Where each entry of the static solver's lower-triangular tangent goes in
-/// the block matrix, built once per specimen: the assembly stays the one the
-/// direct path uses, and the iterative path copies it into 6 × 6 blocks.
-pub struct BlockLayout {
-    structure: BlockCsr,
-    /// Per lower-triangle entry: its flat index (block · 36 + column-major
-    /// offset) and that of its mirror (usize::MAX on the diagonal).
-    targets: Vec<[usize; 2]>,
-    /// Flat index of each free unknown's diagonal, and of each prescribed one.
-    free_diagonal: Vec<usize>,
-    fixed_diagonal: Vec<usize>,
-    /// The padded index (6 p + k) of each free unknown.
-    pub padded: Vec<usize>,
-}
-
-impl BlockLayout {
-    pub fn new(pattern: &crate::solver::sparse::LowerPattern, fixed: &[bool]) -> Self {
-        let n = fixed.len() / 6;
-        let padded: Vec<usize> = (0..fixed.len()).filter(|&k| !fixed[k]).collect();
-        let mut cols: Vec<Vec<u32>> = (0..n).map(|p| vec![p as u32]).collect();
-        for c in 0..pattern.n {
-            let pc = padded[c] / 6;
-            for &r in &pattern.row_idx[pattern.col_ptr[c]..pattern.col_ptr[c + 1]] {
-                let pr = padded[r] / 6;
-                if pr != pc {
-                    cols[pr].push(pc as u32);
-                    cols[pc].push(pr as u32);
+/// The product L · other, L given by its rows (`left_row(i)`: column and
+/// block of each entry), every row in parallel and its blocks accumulated in
+/// the order the terms appear (deterministic).
+fn multiply<F, I>(rows: usize, left_row: F, other: &BlockCsr) -> BlockCsr
+where
+    F: Fn(usize) -> I + Sync,
+    I: Iterator<Item = (usize, Block)>,
+{
+    // Where column j sits in the row being built (u32::MAX: not yet), one
+    // array per thread, reset after each row.
+    thread_local! {
+        static SLOT: std::cell::RefCell<Vec<u32>> = const { std::cell::RefCell::new(Vec::new()) };
+    }
+    BlockCsr::from_row_fn(rows, other.cols, |i| {
+        SLOT.with(|slot| {
+            let mut slot = slot.borrow_mut();
+            if slot.len() < other.cols {
+                slot.resize(other.cols, u32::MAX);
+            }
+            let mut row: Vec<(u32, Block)> = Vec::new();
+            for (k, a) in left_row(i) {
+                for (j, b) in other.row(k) {
+                    let s = &mut slot[j];
+                    if *s == u32::MAX {
+                        *s = row.len() as u32;
+                        row.push((j as u32, a * b));
+                    } else {
+                        row[*s as usize].1 += a * b;
+                    }
                 }
             }
+            for &(j, _) in &row {
+                slot[j as usize] = u32::MAX;
+            }
+            row.sort_unstable_by_key(|e| e.0);
+            row
+        })
+    })
+}
+
+/// The transpose of a block matrix without a copy of its blocks: for each
+/// of its rows (a column of the matrix) the matrix's rows and block indices,
+/// in row order. The restriction Pᵀ of every level is one, which saves the
+/// prolongation's size again.
+#[derive(Debug, Clone, Default)]
+pub struct Transpose {
+    row_ptr: Vec<usize>,
+    /// (row of the matrix, index of its block).
+    entries: Vec<(u32, u32)>,
+}
+
+impl Transpose {
+    pub(crate) fn of(m: &BlockCsr) -> Self {
+        let mut row_ptr = vec![0usize; m.cols + 1];
+        for &c in &m.col {
+            row_ptr[c as usize + 1] += 1;
         }
-        let rows: Vec<Vec<(u32, Block)>> = cols
-            .into_par_iter()
-            .map(|mut c| {
-                c.sort_unstable();
-                c.dedup();
-                c.into_iter().map(|j| (j, Block::zeros())).collect()
-            })
-            .collect();
-        let structure = BlockCsr::from_rows(n, rows);
-        let flat = |k_row: usize, k_col: usize| -> usize {
-            let (pr, pc) = (k_row / 6, k_col / 6);
-            let r = structure.row_ptr[pr]..structure.row_ptr[pr + 1];
-            let at = structure.col[r.clone()]
-                .binary_search(&(pc as u32))
-                .expect("block in the layout");
-            36 * (r.start + at) + 6 * (k_col % 6) + k_row % 6
-        };
-        let mut targets = Vec::with_capacity(pattern.nnz());
-        for c in 0..pattern.n {
-            for &r in &pattern.row_idx[pattern.col_ptr[c]..pattern.col_ptr[c + 1]] {
-                let (kr, kc) = (padded[r], padded[c]);
-                let mirror = if r == c { usize::MAX } else { flat(kc, kr) };
-                targets.push([flat(kr, kc), mirror]);
+        for c in 0..m.cols {
+            row_ptr[c + 1] += row_ptr[c];
+        }
+        let mut fill = row_ptr.clone();
+        let mut entries = vec![(0u32, 0u32); m.col.len()];
+        for i in 0..m.rows {
+            for k in m.row_ptr[i]..m.row_ptr[i + 1] {
+                let c = m.col[k] as usize;
+                entries[fill[c]] = (i as u32, k as u32);
+                fill[c] += 1;
             }
         }
-        let free_diagonal = padded.iter().map(|&k| flat(k, k)).collect();
-        let fixed_diagonal = (0..fixed.len())
-            .filter(|&k| fixed[k])
-            .map(|k| flat(k, k))
-            .collect();
-        BlockLayout {
-            structure,
-            targets,
-            free_diagonal,
-            fixed_diagonal,
-            padded,
-        }
+        Transpose { row_ptr, entries }
     }
 
-    /// The block matrix of the lower-triangle `values` plus σ on the free
-    /// diagonal; a prescribed unknown gets the identity row `scale`·I.
-    pub fn fill(&self, values: &[f64], sigma: f64, scale: f64) -> BlockCsr {
-        let mut m = self.structure.clone();
-        for (v, t) in values.iter().zip(&self.targets) {
-            m.blocks[t[0] / 36][t[0] % 36] += v;
-            if t[1] != usize::MAX {
-                m.blocks[t[1] / 36][t[1] % 36] += v;
-            }
-        }
-        for &k in &self.free_diagonal {
-            m.blocks[k / 36][k % 36] += sigma;
-        }
-        for &k in &self.fixed_diagonal {
-            m.blocks[k / 36][k % 36] = scale;
-        }
-        m
+    fn row<'a>(&'a self, m: &'a BlockCsr, c: usize) -> impl Iterator<Item = (usize, Block)> + 'a {
+        self.entries[self.row_ptr[c]..self.row_ptr[c + 1]]
+            .iter()
+            .map(move |&(i, k)| (i as usize, m.blocks[k as usize].transpose()))
     }
 
-    /// A vector over the free unknowns, padded with zeros.
-    pub fn pad(&self, free: &[f64]) -> Vec<f64> {
-        let mut out = vec![0.0; 6 * self.structure.rows];
-        for (&k, &v) in self.padded.iter().zip(free) {
-            out[k] = v;
-        }
-        out
+    /// y = mᵀ x, each row of mᵀ in parallel (summed in row order of m).
+    pub(crate) fn apply(&self, m: &BlockCsr, x: &[f64], y: &mut [f64]) {
+        y.par_chunks_mut(6)
+            .enumerate()
+            .with_min_len(64)
+            .for_each(|(c, yc)| {
+                let mut acc = Vec6::zeros();
+                for &(i, k) in &self.entries[self.row_ptr[c]..self.row_ptr[c + 1]] {
+                    let i = i as usize;
+                    acc +=
+                        m.blocks[k as usize].tr_mul(&Vec6::from_column_slice(&x[6 * i..6 * i + 6]));
+                }
+                yc.copy_from_slice(acc.as_slice());
+            });
     }
 
-    /// The free unknowns of a padded vector.
-    pub fn unpad(&self, padded: &[f64]) -> Vec<f64> {
-        self.padded.iter().map(|&k| padded[k]).collect()
+    /// The product mᵀ · other.
+    pub(crate) fn times(&self, m: &BlockCsr, other: &BlockCsr) -> BlockCsr {
+        assert_eq!(m.rows, other.rows);
+        multiply(m.cols, |c| self.row(m, c), other)
     }
 }
 

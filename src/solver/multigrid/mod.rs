@@ -19,7 +19,8 @@ mod blocks;
 mod gears;
 mod krylov;
 
-pub use blocks::{dot, Block, BlockCsr, BlockLayout};
+use blocks::Transpose;
+pub use blocks::{dot, Block, BlockCsr};
 pub use gears::{gear_modes, sublattices};
 pub use krylov::{lowest_eigenvalue, pcg, CgOutcome};
 
@@ -37,9 +38,9 @@ struct Level {
     diag_inv: Vec<Block>,
     /// Upper bound of the spectrum of D⁻¹A (power iteration, ×1.1).
     lambda_max: f64,
-    /// Prolongation from the next level and its transpose (none on the
-    /// coarsest).
-    p: Option<(BlockCsr, BlockCsr)>,
+    /// Prolongation from the next level and its transpose, a view of it
+    /// (none on the coarsest).
+    p: Option<(BlockCsr, Transpose)>,
 }
 
 /// The coarsest level's solver: a dense LLᵀ of its matrix (faer, one
@@ -225,28 +226,25 @@ impl Hierarchy {
             // smoothed once so that the coarse basis has low energy.
             let omega = 4.0 / (3.0 * lambda_max);
             let ap = current.times(&tentative);
-            let rows: Vec<Vec<(u32, Block)>> = diag_inv
-                .par_iter()
-                .enumerate()
-                .with_min_len(256)
-                .map(|(i, d_inv)| {
-                    let mut row: Vec<(u32, Block)> = ap
-                        .row(i)
-                        .map(|(c, b)| (c as u32, -omega * d_inv * b))
-                        .collect();
-                    for (g, t) in tentative.row(i) {
-                        match row.binary_search_by_key(&(g as u32), |e| e.0) {
-                            Ok(k) => row[k].1 += t,
-                            Err(k) => row.insert(k, (g as u32, *t)),
-                        }
+            let p = BlockCsr::from_row_fn(current.rows, groups * count, |i| {
+                let d_inv = &diag_inv[i];
+                let mut row: Vec<(u32, Block)> = ap
+                    .row(i)
+                    .map(|(c, b)| (c as u32, -omega * d_inv * b))
+                    .collect();
+                for (g, t) in tentative.row(i) {
+                    match row.binary_search_by_key(&(g as u32), |e| e.0) {
+                        Ok(k) => row[k].1 += t,
+                        Err(k) => row.insert(k, (g as u32, *t)),
                     }
-                    row
-                })
-                .collect();
-            let p = BlockCsr::from_rows(groups * count, rows);
-            let pt = p.transpose();
+                }
+                row
+            });
+            drop((ap, tentative));
+            let pt = Transpose::of(&p);
             let ap = current.times(&p);
-            let mut coarse = pt.times(&ap);
+            let mut coarse = pt.times(&p, &ap);
+            drop(ap);
             // A coarse unknown the near-null space left empty (an aggregate
             // of prescribed particles) is decoupled: an identity row.
             let scale = coarse.max_diagonal().max(f64::MIN_POSITIVE);
@@ -291,6 +289,12 @@ impl Hierarchy {
         &self.levels[0].a
     }
 
+    /// The finest level's matrix, the rest of the hierarchy dropped (to
+    /// rebuild it with another shift without a copy).
+    pub fn into_matrix(mut self) -> BlockCsr {
+        self.levels.swap_remove(0).a
+    }
+
     /// z = M⁻¹ r by one V-cycle.
     pub fn precondition(&self, r: &[f64], z: &mut [f64]) {
         self.cycle(0, r, z);
@@ -307,8 +311,8 @@ impl Hierarchy {
         let mut r = vec![0.0; b.len()];
         level.a.apply(x, &mut r);
         r.par_iter_mut().zip(b).for_each(|(ri, bi)| *ri = bi - *ri);
-        let mut rc = vec![0.0; 6 * pt.rows];
-        pt.apply(&r, &mut rc);
+        let mut rc = vec![0.0; 6 * p.cols];
+        pt.apply(p, &r, &mut rc);
         let mut xc = vec![0.0; rc.len()];
         self.cycle(k + 1, &rc, &mut xc);
         let mut correction = vec![0.0; b.len()];

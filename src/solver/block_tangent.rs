@@ -1,0 +1,267 @@
+//! The iterative path's tangent, assembled straight from the bonds'
+//! Hessians into 6 × 6 blocks, one per coupled particle pair.
+//!
+//! The direct path needs the scalar lower triangle its factorisation reads;
+//! the iterative one needs only blocks. Going through the triangle cost
+//! 2.3 kB per bond of pattern and index map on top of the blocks (measured
+//! on a 20-cell BCC cube), and it was the largest item of the iterative
+//! path's memory. Each block row gathers its own particle's bonds in bond
+//! order, in parallel, so the bits do not depend on the thread count.
+
+use super::multigrid::{Block, BlockCsr};
+use super::{State, System};
+use crate::law::ParticleResponse;
+use nalgebra::{DMatrix, Matrix6};
+use rayon::prelude::*;
+
+/// The block pattern of a system's tangent: every particle with itself, the
+/// two ends of every bond and, with a star term, every pair of nodes of a
+/// particle's star.
+pub struct BlockTangent {
+    row_ptr: Vec<usize>,
+    col: Vec<u32>,
+}
+
+/// The other end of bond `b` seen from the particle that is its `i` or not.
+fn other_end(system: &System, b: u32, is_i: bool) -> usize {
+    let bond = &system.specimen.bonds[b as usize];
+    if is_i {
+        bond.j.index()
+    } else {
+        bond.i.index()
+    }
+}
+
+impl BlockTangent {
+    pub fn new(system: &System) -> Self {
+        let n = system.specimen.len();
+        let mut cols: Vec<Vec<u32>> = (0..n)
+            .into_par_iter()
+            .with_min_len(1024)
+            .map(|p| {
+                let mut c = vec![p as u32];
+                c.extend(
+                    system
+                        .bonds_of(p)
+                        .iter()
+                        .map(|&(b, is_i)| other_end(system, b, is_i) as u32),
+                );
+                c
+            })
+            .collect();
+        if system.law.star_term().is_some() {
+            for p in 0..n {
+                let mut nodes = vec![p];
+                nodes.extend(
+                    system
+                        .bonds_of(p)
+                        .iter()
+                        .map(|&(b, is_i)| other_end(system, b, is_i)),
+                );
+                for &x in &nodes {
+                    cols[x].extend(nodes.iter().map(|&y| y as u32));
+                }
+            }
+        }
+        let mut row_ptr = Vec::with_capacity(n + 1);
+        row_ptr.push(0);
+        let mut col = Vec::new();
+        for mut c in cols {
+            c.sort_unstable();
+            c.dedup();
+            col.extend_from_slice(&c);
+            row_ptr.push(col.len());
+        }
+        BlockTangent { row_ptr, col }
+    }
+
+    fn slot(&self, row: usize, col: usize) -> usize {
+        let r = self.row_ptr[row]..self.row_ptr[row + 1];
+        r.start
+            + self.col[r]
+                .binary_search(&(col as u32))
+                .expect("coupling in the block pattern")
+    }
+
+    /// The tangent in `state` from the bonds' `responses` (with their
+    /// Hessians), in the scaled unknowns (u, ψ = ℓθ), plus the symmetric
+    /// part of the star coupling; the rows and columns of the `fixed`
+    /// unknowns are zero (their diagonals are set by [`finish`]).
+    pub fn assemble(
+        &self,
+        system: &System,
+        state: &State,
+        responses: &[ParticleResponse],
+        ell: f64,
+        fixed: &[bool],
+    ) -> BlockCsr {
+        let n = self.row_ptr.len() - 1;
+        let s: [f64; 12] = std::array::from_fn(|k| if k % 6 < 3 { 1.0 } else { 1.0 / ell });
+        let mut blocks = vec![Block::zeros(); self.col.len()];
+        let mut rows: Vec<&mut [Block]> = Vec::with_capacity(n);
+        let mut rest = blocks.as_mut_slice();
+        for p in 0..n {
+            let (row, tail) = rest.split_at_mut(self.row_ptr[p + 1] - self.row_ptr[p]);
+            rows.push(row);
+            rest = tail;
+        }
+        rows.par_iter_mut()
+            .enumerate()
+            .with_min_len(256)
+            .for_each(|(p, row)| {
+                let start = self.row_ptr[p];
+                let cols = &self.col[start..self.row_ptr[p + 1]];
+                let at = |c: usize| cols.binary_search(&(c as u32)).expect("in pattern");
+                let diagonal = at(p);
+                for &(b, is_i) in system.bonds_of(p) {
+                    let h = &responses[b as usize].hess;
+                    // p's own rows of the bond's Hessian: 0..6 if it is i.
+                    let (own, other) = if is_i { (0, 6) } else { (6, 0) };
+                    let q = other_end(system, b, is_i);
+                    let off = at(q);
+                    for a in 0..6 {
+                        for c in 0..6 {
+                            let w = s[own + a];
+                            row[diagonal][(a, c)] += h[(own + a, own + c)] * w * s[own + c];
+                            row[off][(a, c)] += h[(own + a, other + c)] * w * s[other + c];
+                        }
+                    }
+                }
+            });
+        drop(rows);
+        if let Some(st) = system.star_state(state) {
+            // Sequential, in particle order: a star adds to the rows of all
+            // its nodes (the volumetric law's smaller specimens).
+            for (p, rows) in system.star_rows(&st).iter().enumerate() {
+                let (nodes, u, w) = system.star_vectors(&st, rows, p);
+                for (x, &nx) in nodes.iter().enumerate() {
+                    for (y, &ny) in nodes.iter().enumerate() {
+                        let block = &mut blocks[self.slot(nx, ny)];
+                        for a in 0..3 {
+                            for c in 0..3 {
+                                block[(a, c)] += 0.5 * (u[x][a] * w[y][c] + w[x][a] * u[y][c]);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        // Prescribed unknowns are eliminated: their rows and columns empty.
+        blocks
+            .par_chunks_mut(1024)
+            .enumerate()
+            .for_each(|(chunk, blocks)| {
+                let first = chunk * 1024;
+                let mut p = self.row_ptr.partition_point(|&r| r <= first) - 1;
+                for (k, block) in blocks.iter_mut().enumerate() {
+                    let k = first + k;
+                    while self.row_ptr[p + 1] <= k {
+                        p += 1;
+                    }
+                    let q = self.col[k] as usize;
+                    for a in 0..6 {
+                        if fixed[6 * p + a] {
+                            block.set_row(a, &nalgebra::RowVector6::zeros());
+                        }
+                        if fixed[6 * q + a] {
+                            block.set_column(a, &nalgebra::Vector6::zeros());
+                        }
+                    }
+                }
+            });
+        BlockCsr {
+            rows: n,
+            cols: n,
+            row_ptr: self.row_ptr.clone(),
+            col: self.col.clone(),
+            blocks,
+        }
+    }
+}
+
+/// The largest diagonal entry over the free unknowns.
+pub fn max_free_diagonal(a: &BlockCsr, fixed: &[bool]) -> f64 {
+    (0..a.rows)
+        .into_par_iter()
+        .with_min_len(1024)
+        .map(|p| {
+            let d = a.diagonal(p);
+            (0..6)
+                .filter(|&k| !fixed[6 * p + k])
+                .map(|k| d[(k, k)])
+                .fold(0.0f64, f64::max)
+        })
+        .reduce(|| 0.0, f64::max)
+}
+
+/// The pin of a particle's local floppy modes: `block` is its diagonal
+/// block restricted to its `free` unknowns; every eigenvector whose
+/// eigenvalue is below 1e-8 · `max_diag` gets a spring `max_diag` v vᵀ
+/// (returned over the six unknowns). None when there is none.
+pub fn floppy_pin(block: &DMatrix<f64>, free: &[usize], max_diag: f64) -> Option<Matrix6<f64>> {
+    let eig = block.clone().symmetric_eigen();
+    let mut add = Matrix6::zeros();
+    let mut any = false;
+    for (k, &lam) in eig.eigenvalues.iter().enumerate() {
+        if lam < 1e-8 * max_diag {
+            let v = eig.eigenvectors.column(k);
+            for (x, &a) in free.iter().enumerate() {
+                for (y, &b) in free.iter().enumerate() {
+                    add[(a, b)] += max_diag * v[x] * v[y];
+                }
+            }
+            any = true;
+        }
+    }
+    any.then_some(add)
+}
+
+/// Pins every particle's local floppy modes in the block tangent (as the
+/// direct path does in its triangle; see `StaticSolver`).
+pub fn pin_local_floppy_modes(a: &mut BlockCsr, fixed: &[bool]) {
+    let max_diag = max_free_diagonal(a, fixed);
+    let pins: Vec<(usize, Matrix6<f64>)> = (0..a.rows)
+        .into_par_iter()
+        .with_min_len(256)
+        .filter_map(|p| {
+            let free: Vec<usize> = (0..6).filter(|&k| !fixed[6 * p + k]).collect();
+            if free.is_empty() {
+                return None;
+            }
+            let d = a.diagonal(p);
+            let block = DMatrix::from_fn(free.len(), free.len(), |x, y| d[(free[x], free[y])]);
+            floppy_pin(&block, &free, max_diag).map(|add| (p, add))
+        })
+        .collect();
+    for (p, add) in pins {
+        *a.diagonal_mut(p) += add;
+    }
+}
+
+/// The iteration matrix from the assembled tangent: σ on every free
+/// diagonal, `scale` on every prescribed one (an identity row, which keeps
+/// every block 6 × 6).
+pub fn finish(a: &mut BlockCsr, fixed: &[bool], sigma: f64, scale: f64) {
+    for p in 0..a.rows {
+        let d = a.diagonal_mut(p);
+        for k in 0..6 {
+            if fixed[6 * p + k] {
+                d[(k, k)] = scale;
+            } else {
+                d[(k, k)] += sigma;
+            }
+        }
+    }
+}
+
+/// Adds `sigma` to every free diagonal (a change of shift).
+pub fn shift(a: &mut BlockCsr, fixed: &[bool], sigma: f64) {
+    for p in 0..a.rows {
+        let d = a.diagonal_mut(p);
+        for k in 0..6 {
+            if !fixed[6 * p + k] {
+                d[(k, k)] += sigma;
+            }
+        }
+    }
+}
