@@ -39,16 +39,17 @@ fn direct_bytes(particles: f64, bonds: f64, star: bool) -> f64 {
     nnz * BYTES_PER_NONZERO + bonds * BYTES_PER_BOND + particles * BYTES_PER_PARTICLE
 }
 
-/// Memory of the iterative path: the assembled lower triangle, its copy in
-/// 6 × 6 blocks with the map between them, the multigrid levels (operator
-/// complexity 2.2 with the gear modes) and their prolongations: measured
-/// 9.6–9.9 kB per bond in peak resident memory on BCC cubes of 27 and 40
-/// cells (BENCHMARKS.md), 3× that with a star term's two-hop couplings.
+/// Memory of the iterative path at its peak, the first Galerkin product:
+/// the tangent in 6 × 6 blocks, the smoothed prolongation, A·P and the
+/// coarse level being built (the bonds' Hessians are gone by then):
+/// measured 4.6, 4.0 and 4.0 kB per bond in peak resident memory on BCC
+/// cubes of 27, 40 and 60 cells (BENCHMARKS.md), 3.5× that with a star
+/// term's two-hop couplings (15.8 kB per bond at 14 cells).
 fn iterative_bytes(particles: f64, bonds: f64, star: bool) -> f64 {
-    ITERATIVE_BYTES_PER_BOND * bonds * if star { 3.0 } else { 1.0 } + particles * BYTES_PER_PARTICLE
+    ITERATIVE_BYTES_PER_BOND * bonds * if star { 3.5 } else { 1.0 } + particles * BYTES_PER_PARTICLE
 }
 
-const ITERATIVE_BYTES_PER_BOND: f64 = 10_000.0;
+const ITERATIVE_BYTES_PER_BOND: f64 = 4_600.0;
 
 /// The static solver's choice of linear path under `linear = "auto"`.
 #[derive(Debug, Clone, PartialEq)]
@@ -67,16 +68,18 @@ fn direct_seconds(particles: f64, bonds: f64, star: bool) -> f64 {
     DIRECT_S_AT_PAPER_CUBE * per * (particles / 5488.0).powf(1.7) * if star { 2.5 } else { 1.0 }
 }
 
-/// Predicted seconds of an iterative static solve of one load step: linear
-/// in the bonds (multigrid keeps the iterations flat), fitted to
-/// BENCHMARKS.md's cg rows (8.5–9.7e-5 s per bond from 14 to 40 cells).
+/// Predicted seconds of an iterative static solve of one load step: about
+/// linear in the bonds (multigrid keeps the iterations flat), fitted to
+/// BENCHMARKS.md's cg rows (2.9, 3.6, 4.0 and 4.9e-5 s per bond at 14, 27,
+/// 40 and 60 cells; ~N^1.1), and 12× with a star term (3.7e-4 s per bond
+/// at 14 cells: more blocks, and 5× the CG iterations).
 fn iterative_seconds(bonds: f64, star: bool) -> f64 {
-    ITERATIVE_S_PER_BOND * bonds * if star { 3.0 } else { 1.0 }
+    ITERATIVE_S_PER_BOND * bonds * if star { 12.0 } else { 1.0 }
 }
 
 const DIRECT_S_AT_PAPER_CUBE: f64 = 1.36;
 const ITERATIVE_ADVANTAGE: f64 = 3.0;
-const ITERATIVE_S_PER_BOND: f64 = 9e-5;
+const ITERATIVE_S_PER_BOND: f64 = 4e-5;
 
 /// The linear path `linear = "auto"` takes: the direct factorisation unless
 /// the iterative path is predicted at least `ITERATIVE_ADVANTAGE` times

@@ -443,21 +443,53 @@ impl<'a> System<'a> {
     /// explicit part ∂τ_b/∂L_b of the tangent); the star coupling is
     /// [`System::star_rows`].
     pub fn responses(&self, state: &State, with_tangent: bool) -> Vec<ParticleResponse> {
-        let mut out: Vec<ParticleResponse> = (0..self.specimen.bonds.len())
+        self.map_responses(state, with_tangent, |r| r)
+    }
+
+    /// The forces and torques of every bond from its response (minus the
+    /// energy gradient, star tensions included), 13 numbers per bond: the
+    /// static solver's residual, from the same `evaluate` as the Hessian it
+    /// is solved with (a law's explicit `loads` agree with it only to
+    /// round-off), without holding 1.2 kB of response per bond.
+    pub fn response_loads(&self, state: &State) -> Vec<BondLoad> {
+        self.map_responses(state, false, |r| BondLoad {
+            force_i: -r.grad.fixed_rows::<3>(0).into_owned(),
+            torque_i: -r.grad.fixed_rows::<3>(3).into_owned(),
+            force_j: -r.grad.fixed_rows::<3>(6).into_owned(),
+            torque_j: -r.grad.fixed_rows::<3>(9).into_owned(),
+            energy: r.energy,
+        })
+    }
+
+    /// Every bond's response, star tensions added, mapped by `f` as it is
+    /// made (so a caller that keeps less than the response never holds
+    /// them all), in parallel, in bond order.
+    fn map_responses<T: Send>(
+        &self,
+        state: &State,
+        with_tangent: bool,
+        f: impl Fn(ParticleResponse) -> T + Sync,
+    ) -> Vec<T> {
+        let star = self
+            .law
+            .star_term()
+            .zip(self.star_state(state))
+            .map(|(term, st)| {
+                let energies = self.star_energy_per_bond(term, &st);
+                (st, energies)
+            });
+        (0..self.specimen.bonds.len())
             .into_par_iter()
             .with_min_len(1024)
             .map(|b| {
                 let kin = self.kinematics(state, b);
-                self.law
-                    .particle_response(&self.physics[b], &kin, self.history_of(b), with_tangent)
-            })
-            .collect();
-        if let (Some(term), Some(st)) = (self.law.star_term(), self.star_state(state)) {
-            let energies = self.star_energy_per_bond(term, &st);
-            out.par_iter_mut()
-                .enumerate()
-                .with_min_len(1024)
-                .for_each(|(b, r)| {
+                let mut r = self.law.particle_response(
+                    &self.physics[b],
+                    &kin,
+                    self.history_of(b),
+                    with_tangent,
+                );
+                if let Some((st, energies)) = &star {
                     let (t, n, l) = (&st.tensions[b], st.directions[b], st.lengths[b]);
                     for a in 0..3 {
                         r.grad[a] -= t.tension * n[a];
@@ -476,9 +508,10 @@ impl<'a> System<'a> {
                         }
                     }
                     r.energy = r.energy.zip(energies[b]).map(|(a, e)| a + e);
-                });
-        }
-        out
+                }
+                f(r)
+            })
+            .collect()
     }
 
     /// Every bond's forces and torques (no tangent), in parallel, in bond order.

@@ -400,11 +400,11 @@ impl StaticSolver {
         let globalise = !system.law.is_elastic();
         let mut last_step: Option<(State, Vec<f64>)> = None;
         let mut halvings = 0;
-        let mut bond_loads: Vec<BondLoad> = Vec::new();
         loop {
-            // The residual from the bonds' loads alone: the Hessians are
-            // evaluated only when a tangent is refreshed.
-            system.bond_loads_into(state, &mut bond_loads);
+            // The residual from the bonds' responses without their
+            // Hessians: those are evaluated only when a tangent is
+            // refreshed.
+            let bond_loads: Vec<BondLoad> = system.response_loads(state);
             let loads = system.particle_loads(&bond_loads);
             let ratio = system.unbalanced_ratio(&loads, &bond_loads, &self.fixed, self.ell);
             stats.unbalanced_ratio = ratio;
