@@ -224,10 +224,54 @@ impl Transpose {
             });
     }
 
-    /// The product mᵀ · other.
-    pub(crate) fn times(&self, m: &BlockCsr, other: &BlockCsr) -> BlockCsr {
-        assert_eq!(m.rows, other.rows);
-        multiply(m.cols, |c| self.row(m, c), other)
+    /// The Galerkin product Pᵀ A P of `a` with `p` (self its transpose),
+    /// a slab of coarse rows at a time: the rows of A·P a slab needs are
+    /// formed for it and dropped after it, so A·P is never whole. It was
+    /// the largest item of the peak memory (204 MiB of 654 on a 27-cell
+    /// cube); the rows two slabs share are formed twice, which the
+    /// aggregates' numbering in particle order keeps to a slab's faces.
+    pub(crate) fn galerkin(&self, a: &BlockCsr, p: &BlockCsr) -> BlockCsr {
+        const SLABS: usize = 8;
+        let nc = p.cols;
+        let slab = nc.div_ceil(SLABS).max(1);
+        let mut out = BlockCsr {
+            rows: nc,
+            cols: nc,
+            row_ptr: vec![0],
+            ..BlockCsr::default()
+        };
+        for start in (0..nc).step_by(slab) {
+            let end = (start + slab).min(nc);
+            let mut need: Vec<u32> = self.entries[self.row_ptr[start]..self.row_ptr[end]]
+                .iter()
+                .map(|e| e.0)
+                .collect();
+            need.sort_unstable();
+            need.dedup();
+            let ap = multiply(
+                need.len(),
+                |k| a.row(need[k] as usize).map(|(c, b)| (c, *b)),
+                p,
+            );
+            let part = multiply(
+                end - start,
+                |k| {
+                    self.row(p, start + k).map(|(i, bt)| {
+                        let at = need.binary_search(&(i as u32)).expect("row formed");
+                        (at, bt)
+                    })
+                },
+                &ap,
+            );
+            let base = out.col.len();
+            out.row_ptr
+                .extend(part.row_ptr[1..].iter().map(|&r| base + r));
+            out.col.extend_from_slice(&part.col);
+            out.blocks.extend_from_slice(&part.blocks);
+        }
+        out.col.shrink_to_fit();
+        out.blocks.shrink_to_fit();
+        out
     }
 }
 

@@ -242,9 +242,7 @@ impl Hierarchy {
             });
             drop((ap, tentative));
             let pt = Transpose::of(&p);
-            let ap = current.times(&p);
-            let mut coarse = pt.times(&p, &ap);
-            drop(ap);
+            let mut coarse = pt.galerkin(&current, &p);
             // A coarse unknown the near-null space left empty (an aggregate
             // of prescribed particles) is decoupled: an identity row.
             let scale = coarse.max_diagonal().max(f64::MIN_POSITIVE);
