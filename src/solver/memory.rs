@@ -40,16 +40,16 @@ fn direct_bytes(particles: f64, bonds: f64, star: bool) -> f64 {
 }
 
 /// Memory of the iterative path at its peak, the first Galerkin product:
-/// the tangent in 6 × 6 blocks, the smoothed prolongation, A·P and the
-/// coarse level being built (the bonds' Hessians are gone by then):
-/// measured 4.6, 4.0 and 4.0 kB per bond in peak resident memory on BCC
-/// cubes of 27, 40 and 60 cells (BENCHMARKS.md), 3.5× that with a star
-/// term's two-hop couplings (15.8 kB per bond at 14 cells).
+/// the tangent in 6 × 6 blocks, the smoothed prolongation, a slab of A·P
+/// and the coarse level being built (the bonds' Hessians are gone by then):
+/// measured 3.4, 3.0, 2.9 and 2.9 kB per bond in peak resident memory on
+/// BCC cubes of 27, 40, 60 and 79 cells (BENCHMARKS.md), 3.8× that with a
+/// star term's two-hop couplings (13.2 kB per bond at 14 cells).
 fn iterative_bytes(particles: f64, bonds: f64, star: bool) -> f64 {
-    ITERATIVE_BYTES_PER_BOND * bonds * if star { 3.5 } else { 1.0 } + particles * BYTES_PER_PARTICLE
+    ITERATIVE_BYTES_PER_BOND * bonds * if star { 3.8 } else { 1.0 } + particles * BYTES_PER_PARTICLE
 }
 
-const ITERATIVE_BYTES_PER_BOND: f64 = 4_600.0;
+const ITERATIVE_BYTES_PER_BOND: f64 = 3_500.0;
 
 /// The static solver's choice of linear path under `linear = "auto"`.
 #[derive(Debug, Clone, PartialEq)]
@@ -70,9 +70,9 @@ fn direct_seconds(particles: f64, bonds: f64, star: bool) -> f64 {
 
 /// Predicted seconds of an iterative static solve of one load step: about
 /// linear in the bonds (multigrid keeps the iterations flat), fitted to
-/// BENCHMARKS.md's cg rows (2.9, 3.6, 4.0 and 4.9e-5 s per bond at 14, 27,
-/// 40 and 60 cells; ~N^1.1), and 12× with a star term (3.7e-4 s per bond
-/// at 14 cells: more blocks, and 5× the CG iterations).
+/// BENCHMARKS.md's cg rows (2.8, 3.9, 3.6, 4.0 and 5.5e-5 s per bond at 14,
+/// 27, 40, 60 and 79 cells; ~N^1.05), and 12× with a star term (3.7e-4 s
+/// per bond at 14 cells: more blocks, and 5× the CG iterations).
 fn iterative_seconds(bonds: f64, star: bool) -> f64 {
     ITERATIVE_S_PER_BOND * bonds * if star { 12.0 } else { 1.0 }
 }
