@@ -442,14 +442,7 @@ impl StaticSolver {
                         // The iteration met an indefinite tangent: the
                         // equilibrium itself must be stable up to the
                         // tolerance.
-                        d.assemble(
-                            system,
-                            state,
-                            &system.responses(state, true),
-                            self.ell,
-                            &self.free_index,
-                        );
-                        d.pin_local_floppy_modes();
+                        d.refresh(system, state, self.ell, &self.free_index);
                         d.factor = Some(d.factorizer.factor(
                             &d.pattern,
                             &d.values,
@@ -492,14 +485,7 @@ impl StaticSolver {
                         d.factor = None;
                     }
                     if d.factor.is_none() {
-                        d.assemble(
-                            system,
-                            state,
-                            &system.responses(state, true),
-                            self.ell,
-                            &self.free_index,
-                        );
-                        d.pin_local_floppy_modes();
+                        d.refresh(system, state, self.ell, &self.free_index);
                         // A prestress can make a near-zero mode slightly
                         // negative (then LLᵀ refuses): Newton goes on with
                         // the exact indefinite tangent (LDLᵀ), and the
@@ -676,6 +662,18 @@ impl Direct {
             factor: None,
             values,
         })
+    }
+
+    /// The tangent in `state`, assembled and pinned, ready to factorise.
+    fn refresh(&mut self, system: &System, state: &State, ell: f64, free_index: &[u32]) {
+        self.assemble(
+            system,
+            state,
+            &system.responses(state, true),
+            ell,
+            free_index,
+        );
+        self.pin_local_floppy_modes();
     }
 
     fn max_diagonal(&self) -> f64 {
