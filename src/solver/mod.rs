@@ -693,9 +693,14 @@ pub fn sum_chunks<const N: usize>(chunks: &[[f64; N]]) -> [f64; N] {
     total
 }
 
-/// Elements per chunk of [`ordered_sums`]: fixed, so that the chunks (and
-/// therefore the rounding of the sums) do not depend on the thread count.
-pub const ORDERED_CHUNK: usize = 2048;
+/// Elements per chunk of [`ordered_sums`] and of the explicit step's
+/// particle pass: fixed, so that the chunks (and therefore the rounding of
+/// the sums) do not depend on the thread count. Small enough that two
+/// threads share the paper's cube evenly: with 2048 its 5,488 particles
+/// were three chunks, two on one thread, and the particle pass took 0.24
+/// ms per step on two threads against 0.21 on one; with 256 it takes 0.11
+/// (the whole step 1.3× → 1.8× on two threads, BENCHMARKS.md).
+pub const ORDERED_CHUNK: usize = 256;
 
 /// Σ f(k) over k in 0..n, componentwise: each chunk of [`ORDERED_CHUNK`]
 /// summed in order in parallel, then the chunk sums in order. The same bits
