@@ -22,16 +22,6 @@ pub struct BlockTangent {
     col: Vec<u32>,
 }
 
-/// The other end of bond `b` seen from the particle that is its `i` or not.
-fn other_end(system: &System, b: u32, is_i: bool) -> usize {
-    let bond = &system.specimen.bonds[b as usize];
-    if is_i {
-        bond.j.index()
-    } else {
-        bond.i.index()
-    }
-}
-
 impl BlockTangent {
     pub fn new(system: &System) -> Self {
         let n = system.specimen.len();
@@ -40,24 +30,14 @@ impl BlockTangent {
             .with_min_len(1024)
             .map(|p| {
                 let mut c = vec![p as u32];
-                c.extend(
-                    system
-                        .bonds_of(p)
-                        .iter()
-                        .map(|&(b, is_i)| other_end(system, b, is_i) as u32),
-                );
+                c.extend(system.neighbours(p).map(|q| q as u32));
                 c
             })
             .collect();
         if system.law.star_term().is_some() {
             for p in 0..n {
                 let mut nodes = vec![p];
-                nodes.extend(
-                    system
-                        .bonds_of(p)
-                        .iter()
-                        .map(|&(b, is_i)| other_end(system, b, is_i)),
-                );
+                nodes.extend(system.neighbours(p));
                 for &x in &nodes {
                     cols[x].extend(nodes.iter().map(|&y| y as u32));
                 }
@@ -117,7 +97,7 @@ impl BlockTangent {
                     let h = &responses[b as usize].hess;
                     // p's own rows of the bond's Hessian: 0..6 if it is i.
                     let (own, other) = if is_i { (0, 6) } else { (6, 0) };
-                    let q = other_end(system, b, is_i);
+                    let q = system.other_end(b, is_i);
                     let off = at(q);
                     for a in 0..6 {
                         for c in 0..6 {
@@ -198,8 +178,8 @@ pub fn max_free_diagonal(a: &BlockCsr, fixed: &[bool]) -> f64 {
 /// block restricted to its `free` unknowns; every eigenvector whose
 /// eigenvalue is below 1e-8 · `max_diag` gets a spring `max_diag` v vᵀ
 /// (returned over the six unknowns). None when there is none.
-pub fn floppy_pin(block: &DMatrix<f64>, free: &[usize], max_diag: f64) -> Option<Matrix6<f64>> {
-    let eig = block.clone().symmetric_eigen();
+pub fn floppy_pin(block: DMatrix<f64>, free: &[usize], max_diag: f64) -> Option<Matrix6<f64>> {
+    let eig = block.symmetric_eigen();
     let mut add = Matrix6::zeros();
     let mut any = false;
     for (k, &lam) in eig.eigenvalues.iter().enumerate() {
@@ -230,7 +210,7 @@ pub fn pin_local_floppy_modes(a: &mut BlockCsr, fixed: &[bool]) {
             }
             let d = a.diagonal(p);
             let block = DMatrix::from_fn(free.len(), free.len(), |x, y| d[(free[x], free[y])]);
-            floppy_pin(&block, &free, max_diag).map(|add| (p, add))
+            floppy_pin(block, &free, max_diag).map(|add| (p, add))
         })
         .collect();
     for (p, add) in pins {
@@ -242,14 +222,11 @@ pub fn pin_local_floppy_modes(a: &mut BlockCsr, fixed: &[bool]) {
 /// diagonal, `scale` on every prescribed one (an identity row, which keeps
 /// every block 6 × 6).
 pub fn finish(a: &mut BlockCsr, fixed: &[bool], sigma: f64, scale: f64) {
+    shift(a, fixed, sigma);
     for p in 0..a.rows {
         let d = a.diagonal_mut(p);
-        for k in 0..6 {
-            if fixed[6 * p + k] {
-                d[(k, k)] = scale;
-            } else {
-                d[(k, k)] += sigma;
-            }
+        for k in (0..6).filter(|&k| fixed[6 * p + k]) {
+            d[(k, k)] = scale;
         }
     }
 }

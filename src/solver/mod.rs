@@ -292,6 +292,24 @@ impl<'a> System<'a> {
         &self.incident[self.incident_start[p]..self.incident_start[p + 1]]
     }
 
+    /// The other end of bond `b` seen from the particle that is its `i`
+    /// (`is_i`) or its `j`.
+    pub fn other_end(&self, b: u32, is_i: bool) -> usize {
+        let bond = &self.specimen.bonds[b as usize];
+        if is_i {
+            bond.j.index()
+        } else {
+            bond.i.index()
+        }
+    }
+
+    /// The particles bonded to `p`, in the order of its bonds.
+    pub fn neighbours(&self, p: usize) -> impl Iterator<Item = usize> + '_ {
+        self.bonds_of(p)
+            .iter()
+            .map(|&(b, is_i)| self.other_end(b, is_i))
+    }
+
     /// Σ L_b³ over each particle's bonds, gathered per particle in bond
     /// order (the same bits for any thread count).
     fn star_volumes(&self, lengths: &[f64]) -> Vec<f64> {
@@ -374,14 +392,10 @@ impl<'a> System<'a> {
         let mut u = vec![Vector3::zeros()];
         let mut w = vec![Vector3::zeros()];
         for (row, &(b, is_i)) in rows.iter().zip(self.bonds_of(p)) {
-            let bond = &self.specimen.bonds[b as usize];
             // g_b = ∂L_b/∂x: −n on i, +n on j.
             let n = st.directions[b as usize];
-            let (at_p, other) = if is_i {
-                (-n, bond.j.index())
-            } else {
-                (n, bond.i.index())
-            };
+            let at_p = if is_i { -n } else { n };
+            let other = self.other_end(b, is_i);
             u[0] += row.u * at_p;
             w[0] += row.w * at_p;
             nodes.push(other);

@@ -593,14 +593,7 @@ impl Direct {
         if system.law.star_term().is_some() {
             for p in 0..n {
                 let mut nodes = vec![p];
-                nodes.extend(system.bonds_of(p).iter().map(|&(b, is_i)| {
-                    let bond = &system.specimen.bonds[b as usize];
-                    if is_i {
-                        bond.j.index()
-                    } else {
-                        bond.i.index()
-                    }
-                }));
+                nodes.extend(system.neighbours(p));
                 for (k, &x) in nodes.iter().enumerate() {
                     for &y in &nodes[k + 1..] {
                         couplings.push((x, y));
@@ -764,7 +757,7 @@ impl Direct {
                     let (a, b) = (free[x].max(free[y]), free[x].min(free[y]));
                     self.values[slots[a * 6 + b] as usize]
                 });
-                block_tangent::floppy_pin(&block, &free, max_diag).map(|add| (p, add))
+                block_tangent::floppy_pin(block, &free, max_diag).map(|add| (p, add))
             })
             .collect();
         for (p, add) in pins {
