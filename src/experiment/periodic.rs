@@ -320,8 +320,9 @@ pub fn uniaxial_path(
         let (mut xx, mut yy) = (0.0, 0.0);
         for (b, l) in loads.iter().enumerate() {
             let r = system.kinematics(state, b).r;
-            xx -= r.x * l.force_j.x;
-            yy -= 0.5 * (r.y * l.force_j.y + r.z * l.force_j.z);
+            let f_j = l.force_j();
+            xx -= r.x * f_j.x;
+            yy -= 0.5 * (r.y * f_j.y + r.z * f_j.z);
         }
         (xx / volume, yy / volume)
     };

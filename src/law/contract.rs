@@ -66,14 +66,28 @@ pub struct ParticleResponse {
 }
 
 /// The forces and torques of one bond on its two particles, and its energy:
-/// what explicit dynamics and measurements need (no tangent, 13 numbers).
+/// what explicit dynamics and measurements need (no tangent, 10 numbers).
+/// The force on j is minus the force on i, by construction (a law's force
+/// is ∂E/∂r with r = x_j − x_i), so it is not stored: the explicit step
+/// writes each bond's load once and reads it twice, and 88 bytes instead of
+/// 112 are a fifth of that traffic.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct BondLoad {
+    /// Force the bond exerts on particle i [N].
     pub force_i: Vector3<f64>,
+    /// Torque the bond exerts on particle i [N m].
     pub torque_i: Vector3<f64>,
-    pub force_j: Vector3<f64>,
+    /// Torque the bond exerts on particle j [N m].
     pub torque_j: Vector3<f64>,
     pub energy: Option<f64>,
+}
+
+impl BondLoad {
+    /// Force the bond exerts on particle j [N]: −force_i.
+    #[inline]
+    pub fn force_j(&self) -> Vector3<f64> {
+        -self.force_i
+    }
 }
 
 /// The geometry of a run of consecutive bonds, as the explicit step hands
@@ -155,7 +169,7 @@ impl BondForces for BondLoad {
         self.torque_i
     }
     fn force_j(&self) -> Vector3<f64> {
-        self.force_j
+        BondLoad::force_j(self)
     }
     fn torque_j(&self) -> Vector3<f64> {
         self.torque_j
@@ -410,7 +424,6 @@ impl BondKinematics {
         BondLoad {
             force_i: g_r,
             torque_i: torque_i.into(),
-            force_j: -g_r,
             torque_j: torque_j.into(),
             energy,
         }

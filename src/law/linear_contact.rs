@@ -140,6 +140,12 @@ impl BondLaw for LinearContact {
         _state: &[f64],
         out: &mut [BondLoad],
     ) {
+        // One scratch per run, not per lane pass: zeroing it was a
+        // twentieth of the step.
+        let mut scratch = Lanes {
+            x: [[0.0; LANES]; 17],
+            y: [[0.0; LANES]; 10],
+        };
         for chunk in 0..out.len().div_ceil(LANES) {
             let range = chunk * LANES..((chunk + 1) * LANES).min(out.len());
             #[cfg(target_arch = "x86_64")]
@@ -147,10 +153,10 @@ impl BondLaw for LinearContact {
                 // SAFETY: the processor has AVX2 (checked just above). AVX2
                 // without FMA rounds every operation as SSE2 does, so both
                 // paths give the same bits.
-                unsafe { lanes_avx2(phys, run, range.start, &mut out[range]) };
+                unsafe { lanes_avx2(phys, run, range.start, &mut out[range], &mut scratch) };
                 continue;
             }
-            lanes(phys, run, range.start, &mut out[range]);
+            lanes(phys, run, range.start, &mut out[range], &mut scratch);
         }
     }
 }
@@ -158,11 +164,25 @@ impl BondLaw for LinearContact {
 /// Bonds per lane pass of the explicit step's kernel.
 const LANES: usize = 32;
 
+/// The lanes' inputs (n0, r, q_i, q_j, kn, ks, l0: 17 per bond) and
+/// outputs (force and torque on i, torque on j, energy: 10), one array per
+/// component. Every lane is written before it is read.
+struct Lanes {
+    x: [[f64; LANES]; 17],
+    y: [[f64; LANES]; 10],
+}
+
 /// [`lanes`] compiled for AVX2 (four bonds per instruction).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn lanes_avx2(phys: &[BondPhysics], run: &BondRun, first: usize, out: &mut [BondLoad]) {
-    lanes(phys, run, first, out)
+fn lanes_avx2(
+    phys: &[BondPhysics],
+    run: &BondRun,
+    first: usize,
+    out: &mut [BondLoad],
+    scratch: &mut Lanes,
+) {
+    lanes(phys, run, first, out, scratch)
 }
 
 /// The loads of up to [`LANES`] bonds (`run`'s bonds `first..`), computed
@@ -174,10 +194,15 @@ fn lanes_avx2(phys: &[BondPhysics], run: &BondRun, first: usize, out: &mut [Bond
 /// bonds, square roots and divisions included), and the results are copied
 /// back. Unused lanes hold a bond at rest.
 #[inline(always)]
-fn lanes(phys: &[BondPhysics], run: &BondRun, first: usize, out: &mut [BondLoad]) {
+fn lanes(
+    phys: &[BondPhysics],
+    run: &BondRun,
+    first: usize,
+    out: &mut [BondLoad],
+    scratch: &mut Lanes,
+) {
     let n = out.len();
-    // n0 (3), r (3), q_i (4), q_j (4), kn, ks, l0.
-    let mut x = [[0.0f64; LANES]; 17];
+    let Lanes { x, y } = scratch;
     for k in 0..LANES {
         let (n0, r, qi, qj, ph) = if k < n {
             let b = first + k;
@@ -207,8 +232,6 @@ fn lanes(phys: &[BondPhysics], run: &BondRun, first: usize, out: &mut [BondLoad]
             x[c][k] = v;
         }
     }
-    // force on i (3), torque on i (3), torque on j (3), energy.
-    let mut y = [[0.0f64; LANES]; 10];
     for k in 0..LANES {
         let n0 = [x[0][k], x[1][k], x[2][k]];
         let r = [x[3][k], x[4][k], x[5][k]];
@@ -234,7 +257,6 @@ fn lanes(phys: &[BondPhysics], run: &BondRun, first: usize, out: &mut [BondLoad]
         *load = BondLoad {
             force_i,
             torque_i: Vector3::new(y[3][k], y[4][k], y[5][k]),
-            force_j: -force_i,
             torque_j: Vector3::new(y[6][k], y[7][k], y[8][k]),
             energy: Some(y[9][k]),
         };

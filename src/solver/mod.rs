@@ -464,7 +464,7 @@ impl<'a> System<'a> {
     }
 
     /// The forces and torques of every bond from its response (minus the
-    /// energy gradient, star tensions included), 13 numbers per bond: the
+    /// energy gradient, star tensions included), 10 numbers per bond: the
     /// static solver's residual, from the same `evaluate` as the Hessian it
     /// is solved with (a law's explicit `loads` agree with it only to
     /// round-off), without holding 1.2 kB of response per bond.
@@ -472,7 +472,6 @@ impl<'a> System<'a> {
         self.map_responses(state, false, |r| BondLoad {
             force_i: -r.grad.fixed_rows::<3>(0).into_owned(),
             torque_i: -r.grad.fixed_rows::<3>(3).into_owned(),
-            force_j: -r.grad.fixed_rows::<3>(6).into_owned(),
             torque_j: -r.grad.fixed_rows::<3>(9).into_owned(),
             energy: r.energy,
         })
@@ -549,7 +548,7 @@ impl<'a> System<'a> {
         let m = self.law.state_len();
         out.par_chunks_mut(BOND_RUN)
             .enumerate()
-            .with_min_len(8)
+            .with_min_len(2)
             .for_each(|(c, run)| {
                 let bonds = c * BOND_RUN..c * BOND_RUN + run.len();
                 let geometry = BondRun {
@@ -574,7 +573,6 @@ impl<'a> System<'a> {
                 // A tension pulls i towards j.
                 let f = st.tensions[b].tension * st.directions[b];
                 load.force_i += f;
-                load.force_j -= f;
                 load.energy = load.energy.zip(energies[b]).map(|(a, e)| a + e);
             }
         }
@@ -692,9 +690,10 @@ impl<'a> System<'a> {
     }
 }
 
-/// Bonds per call of [`BondLaw::loads_batch`] in the explicit step: their
-/// gathered geometry (about 5 KiB) stays in the first-level cache.
-const BOND_RUN: usize = 64;
+/// Bonds per call of [`BondLaw::loads_batch`] in the explicit step: one
+/// virtual call and one lane scratch per 256 bonds (a law's lanes gather
+/// 32 bonds at a time, about 7 KiB, which stays in the first-level cache).
+const BOND_RUN: usize = 256;
 
 /// Adds each chunk's sums, in chunk order.
 pub fn sum_chunks<const N: usize>(chunks: &[[f64; N]]) -> [f64; N] {

@@ -134,15 +134,12 @@ fn rescale_normal(
         .enumerate()
         .map(|(b, l)| {
             let n = system.kinematics(state, b).r.normalize();
-            let normal = l.force_j.dot(&n) * n;
-            let f = ratio * normal + (l.force_j - normal);
+            let f_j = l.force_j();
+            let normal = f_j.dot(&n) * n;
+            let f = ratio * normal + (f_j - normal);
             // The normal force acts along the line of centres: no torque
             // about either centre, so the torques keep their values.
-            BondLoad {
-                force_i: -f,
-                force_j: f,
-                ..*l
-            }
+            BondLoad { force_i: -f, ..*l }
         })
         .collect()
 }

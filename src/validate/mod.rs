@@ -222,7 +222,7 @@ fn force_paths(law: &dyn BondLaw, g: &mut Lcg, cases: usize) -> Check {
         for load in [&single, &batch[k]] {
             let d = (load.force_i - full.force_i())
                 .norm()
-                .max((load.force_j - full.force_j()).norm())
+                .max((load.force_j() - full.force_j()).norm())
                 .max((load.torque_i - full.torque_i()).norm() / R)
                 .max((load.torque_j - full.torque_j()).norm() / R);
             worst = worst.max(if d.is_finite() {
