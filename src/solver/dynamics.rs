@@ -94,19 +94,22 @@ impl Damping {
     }
 }
 
-/// The unit quaternion of the rotation vector φ, exp(φ/2) (re-normalised by
-/// the caller after the product). A step turns a particle by far less than
-/// 1e-2 rad, where the series of cos(θ/2) and sin(θ/2)/θ to θ⁴ is exact to
+/// The rotation `q` turned by the rotation vector φ (in the fixed frame):
+/// exp(φ/2) q, renormalised. A step turns a particle by far less than 1e-2
+/// rad, where the series of cos(θ/2) and sin(θ/2)/θ to θ⁴ is exact to
 /// rounding (the next terms, θ⁶/46080 and θ⁶/322560, are below 2⁻⁵³) and
 /// needs no square root or sine; larger turns take the sine and cosine.
-#[inline]
-fn rotation(phi: Vector3<f64>) -> nalgebra::Quaternion<f64> {
+/// The product is written out on plain numbers and the renormalisation of
+/// a quaternion that is unit to rounding is one Newton step of 1/√s from
+/// 1, 1.5 − s/2 (exact to (3/8)(s − 1)², far below rounding): no square
+/// root, no division. Through nalgebra's quaternion product and a division
+/// this took 60 % of the integration pass.
+#[inline(always)]
+fn turned(q: &UnitQuaternion<f64>, phi: &Vector3<f64>) -> UnitQuaternion<f64> {
     let theta2 = phi.norm_squared();
     let (c, s_over_theta) = if theta2 < 1e-4 {
         let x2 = 0.25 * theta2;
         (
-            // Products by the reciprocals: a division here was a tenth of
-            // the integration pass.
             1.0 - 0.5 * x2 + x2 * x2 * (1.0 / 24.0),
             0.5 * (1.0 - x2 * (1.0 / 6.0) + x2 * x2 * (1.0 / 120.0)),
         )
@@ -115,27 +118,29 @@ fn rotation(phi: Vector3<f64>) -> nalgebra::Quaternion<f64> {
         let (sin, cos) = (0.5 * theta).sin_cos();
         (cos, sin / theta)
     };
-    nalgebra::Quaternion::from_parts(c, phi * s_over_theta)
-}
-
-/// `q / |q|` for a quaternion that is unit to rounding (the product of
-/// two unit quaternions): one Newton step of 1/√s from 1, 1.5 − s/2, is
-/// exact to (3/8)(s − 1)², far below rounding, and needs no square root
-/// or division; anything further from unit takes the exact quotient.
-#[inline]
-fn renormalised(q: nalgebra::Quaternion<f64>) -> nalgebra::Quaternion<f64> {
-    let s = q.norm_squared();
-    if (s - 1.0).abs() < 1e-8 {
-        q * (1.5 - 0.5 * s)
+    let (rx, ry, rz) = (
+        phi.x * s_over_theta,
+        phi.y * s_over_theta,
+        phi.z * s_over_theta,
+    );
+    let (qw, qx, qy, qz) = (q.w, q.i, q.j, q.k);
+    let w = c * qw - (rx * qx + ry * qy + rz * qz);
+    let x = c * qx + rx * qw + (ry * qz - rz * qy);
+    let y = c * qy + ry * qw + (rz * qx - rx * qz);
+    let z = c * qz + rz * qw + (rx * qy - ry * qx);
+    let s = w * w + x * x + y * y + z * z;
+    let k = if (s - 1.0).abs() < 1e-8 {
+        1.5 - 0.5 * s
     } else {
-        q * (1.0 / s.sqrt())
-    }
+        1.0 / s.sqrt()
+    };
+    UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(k * w, k * x, k * y, k * z))
 }
 
 /// Half a kick of one particle: v += h F/m and ω += h T/I on the free
 /// degrees of freedom (damped); fixed translations take their prescribed
 /// velocity and fixed rotations stay at rest.
-#[inline]
+#[inline(always)]
 fn half_kick(
     v: &mut Vector3<f64>,
     w: &mut Vector3<f64>,
@@ -366,17 +371,23 @@ impl Explicit {
                 // Σ unbalanced, count, Σ |f_bond|, then FIRE's
                 // power F·v + T·ω, |v|², |F|², |ω|², |T|².
                 let mut acc = [0.0; SUMS];
-                for (k, ((load, vp), wp)) in lc.iter_mut().zip(vc).zip(wc).enumerate() {
-                    let p = c * super::ORDERED_CHUNK + k;
-                    let (gathered, own) = system.particle_load(&bonds, p);
+                // The gathers first, then the kicks and sums: each loop's
+                // chains of dependent operations are short enough for
+                // several particles to overlap.
+                for (k, load) in lc.iter_mut().enumerate() {
+                    let (gathered, own) =
+                        system.particle_load(&bonds, c * super::ORDERED_CHUNK + k);
                     *load = gathered;
-                    let (f, t) = gathered;
+                    acc[2] += own;
+                }
+                for (k, ((load, vp), wp)) in lc.iter().zip(vc).zip(wc).enumerate() {
+                    let p = c * super::ORDERED_CHUNK + k;
+                    let (f, t) = *load;
                     let fx = &fixed[6 * p..6 * p + 6];
                     if let Some(u) = super::unbalanced_load(&f, &t, fx, ell) {
                         acc[0] += u;
                         acc[1] += 1.0;
                     }
-                    acc[2] += own;
                     let Some(kick) = &kick else { continue };
                     half_kick(vp, wp, (&f, &t), fx, &prescribed_v[p], kick);
                     if fire {
@@ -503,31 +514,46 @@ impl Explicit {
             prescribed_v,
             ..
         } = self;
+        // In chunks, each in two loops: the kicks and drifts, then the
+        // rotations. A rotation update is one long chain of dependent
+        // operations (~75 cycles); alone in its loop, several particles'
+        // chains overlap, where behind the kick they ran one after the
+        // other (the rotations were 60 % of this pass).
+        let chunk = super::ORDERED_CHUNK;
         state
             .u
-            .par_iter_mut()
-            .zip(state.q.par_iter_mut())
-            .zip(v.par_iter_mut().zip(w.par_iter_mut()))
+            .par_chunks_mut(chunk)
+            .zip(state.q.par_chunks_mut(chunk))
+            .zip(v.par_chunks_mut(chunk).zip(w.par_chunks_mut(chunk)))
             .enumerate()
-            .with_min_len(1024)
-            .for_each(|(p, ((u, q), (vp, wp)))| {
-                let (f, t) = &loads[p];
-                let fx = &fixed[6 * p..6 * p + 6];
-                if mix != Mix::NONE {
-                    for a in 0..3 {
-                        if !fx[a] {
-                            vp[a] = mix.keep * vp[a] + mix.along_force * f[a];
-                        }
-                        if !fx[3 + a] {
-                            wp[a] = mix.keep * wp[a] + mix.along_torque * t[a];
+            .with_min_len(4)
+            .for_each(|(c, ((uc, qc), (vc, wc)))| {
+                for (k, ((u, vp), wp)) in uc
+                    .iter_mut()
+                    .zip(vc.iter_mut())
+                    .zip(wc.iter_mut())
+                    .enumerate()
+                {
+                    let p = c * chunk + k;
+                    let (f, t) = &loads[p];
+                    let fx = &fixed[6 * p..6 * p + 6];
+                    if mix != Mix::NONE {
+                        for a in 0..3 {
+                            if !fx[a] {
+                                vp[a] = mix.keep * vp[a] + mix.along_force * f[a];
+                            }
+                            if !fx[3 + a] {
+                                wp[a] = mix.keep * wp[a] + mix.along_torque * t[a];
+                            }
                         }
                     }
+                    half_kick(vp, wp, (f, t), fx, &prescribed_v[p], &kick);
+                    *u += dt * *vp;
                 }
-                half_kick(vp, wp, (f, t), fx, &prescribed_v[p], &kick);
-                *u += dt * *vp;
-                if *wp != Vector3::zeros() {
-                    let turned = rotation(*wp * dt) * q.into_inner();
-                    *q = UnitQuaternion::new_unchecked(renormalised(turned));
+                for (q, wp) in qc.iter_mut().zip(wc.iter()) {
+                    if *wp != Vector3::zeros() {
+                        *q = turned(q, &(*wp * dt));
+                    }
                 }
             });
         self.phases.integrate_s += clock.elapsed().as_secs_f64();
