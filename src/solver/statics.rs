@@ -80,11 +80,20 @@ struct Iterative {
     gears: Vec<Vec<f64>>,
     shift: f64,
     max_diag: f64,
+    /// After CG met a softened mode: the tangent itself (pinned, floppy
+    /// shift), which MINRES solves with, the hierarchy being that of its
+    /// copy shifted to definiteness.
+    indefinite: Option<Box<BlockCsr>>,
 }
 
 /// Relative residual of each inexact Newton correction on the iterative
 /// path.
 const CG_TOLERANCE: f64 = 1e-3;
+
+/// The largest shift (× the largest diagonal) the iterative path puts on
+/// an indefinite tangent's copy to precondition MINRES with: a tangent that
+/// is still not positive with it has a strongly negative mode.
+const MAX_PRECONDITIONER_SHIFT: f64 = 1e-2;
 
 impl StaticSolver {
     /// Sets up the linear path: the sparsity pattern and its symbolic
@@ -191,6 +200,11 @@ impl StaticSolver {
         (a, max_diag)
     }
 
+    /// Whether the iterative path met an indefinite tangent in this solve.
+    fn indefinite_met(&self) -> bool {
+        matches!(&self.linear, Linear::Iterative(it) if it.indefinite_met)
+    }
+
     /// The iterative path's counterpart of a factorisation: the tangent in
     /// `state` with its multigrid hierarchy and the gear modes it confirms,
     /// kept and reused by the following Newton steps while they still
@@ -210,63 +224,96 @@ impl StaticSolver {
     /// step, so the outer iteration converges linearly at about that rate
     /// while every residual stays exact.
     ///
-    /// A search direction of non-positive curvature is evidence, not a
-    /// verdict: its Rayleigh quotient is an upper bound of the lowest
-    /// eigenvalue, so a quotient below −`stability_shift` · max diag proves
-    /// the instability the direct path would report; a milder one is a
-    /// prestress softening a near-zero mode, and the step is repeated with
-    /// the stability shift (as the direct path goes on with LDLᵀ) and the
-    /// equilibrium checked at the end.
+    /// A search direction of non-positive curvature says that the tangent
+    /// at this iterate is indefinite, not that the specimen is unstable: an
+    /// iterate on the way to a stable equilibrium can be (compression with
+    /// sliding grips, measured: a Rayleigh quotient of −1.8e-5 of the
+    /// largest diagonal in the first Newton step of a 10-cell BCC cube at
+    /// −10 %, which the direct path solves). So the correction goes on as
+    /// the direct path's LDLᵀ does: MINRES with the tangent itself,
+    /// preconditioned by the hierarchy of its copy shifted to definiteness
+    /// (four times the quotient, at least the stability shift; ten times
+    /// more while the preconditioner is not positive), and the equilibrium
+    /// it converges to is checked for stability at the end
+    /// ([`Self::check_stability_iteratively`]), the direct path's
+    /// criterion. Only a tangent that no shift up to `MAX_PRECONDITIONER_SHIFT`
+    /// makes definite is refused at once, with its Rayleigh quotient.
     fn iterative_step(&mut self, system: &System, rhs: &[f64]) -> Result<Vec<f64>> {
         let b = self.pad(rhs);
+        let max_iterations = 20 * b.len().max(100);
         loop {
             let Linear::Iterative(path) = &mut self.linear else {
                 unreachable!("iterative path")
             };
-            let it = path.kept.as_ref().expect("prepared");
+            let it = path.kept.as_mut().expect("prepared");
             let mut x = vec![0.0; b.len()];
-            let max_iterations = 20 * b.len().max(100);
-            let outcome = multigrid::pcg(
-                &it.hierarchy,
-                &it.gears,
-                &b,
-                &mut x,
-                CG_TOLERANCE,
-                max_iterations,
-            )?;
-            match outcome {
-                CgOutcome::Converged(its) => {
-                    self.cg_iterations += its;
-                    return Ok(self.unpad(&x));
-                }
-                CgOutcome::NegativeCurvature {
-                    rayleigh,
-                    iterations,
-                } => {
-                    self.cg_iterations += iterations;
-                    let quotient = (rayleigh - it.shift * it.max_diag) / it.max_diag;
-                    if quotient < -self.options.stability_shift
-                        || it.shift >= self.options.stability_shift
-                    {
-                        return Err(Error::UnstableLattice(format!(
-                            "the tangent stiffness is indefinite: conjugate gradients found a direction whose stiffness (Rayleigh quotient) is {quotient:.3e} of the largest diagonal, below the stability threshold -{:.0e}: the specimen has a mode of negative stiffness under this load (buckling or a mechanism)",
-                            self.options.stability_shift
-                        )));
+            // The shift the preconditioner needs next, with the evidence.
+            let (next_shift, quotient) = if let Some(tangent) = &it.indefinite {
+                let solved = multigrid::minres(
+                    tangent,
+                    &it.hierarchy,
+                    &it.gears,
+                    &b,
+                    &mut x,
+                    CG_TOLERANCE,
+                    max_iterations,
+                )?;
+                match solved {
+                    Some(its) => {
+                        self.cg_iterations += its;
+                        return Ok(self.unpad(&x));
                     }
-                    path.indefinite_met = true;
-                    // The same tangent with the stability shift: its matrix
-                    // taken back from the hierarchy, the shift changed.
-                    let it = path.kept.take().expect("prepared");
-                    let (old, max_diag) = (it.shift, it.max_diag);
-                    let mut a = it.hierarchy.into_matrix();
-                    block_tangent::shift(
-                        &mut a,
-                        &self.fixed,
-                        (self.options.stability_shift - old) * max_diag,
-                    );
-                    let shift = self.options.stability_shift;
-                    self.keep_shifted(system, a, shift, max_diag);
+                    None => (10.0 * it.shift, -it.shift),
                 }
+            } else {
+                match multigrid::pcg(
+                    &it.hierarchy,
+                    &it.gears,
+                    &b,
+                    &mut x,
+                    CG_TOLERANCE,
+                    max_iterations,
+                )? {
+                    CgOutcome::Converged(its) => {
+                        self.cg_iterations += its;
+                        return Ok(self.unpad(&x));
+                    }
+                    CgOutcome::NegativeCurvature {
+                        rayleigh,
+                        iterations,
+                    } => {
+                        self.cg_iterations += iterations;
+                        let quotient = (rayleigh - it.shift * it.max_diag) / it.max_diag;
+                        let shift = (-4.0 * quotient).max(self.options.stability_shift);
+                        (shift, quotient)
+                    }
+                }
+            };
+            if next_shift > MAX_PRECONDITIONER_SHIFT {
+                return Err(Error::UnstableLattice(format!(
+                    "the tangent stiffness is indefinite beyond any preconditioner: a direction of stiffness (Rayleigh quotient) {quotient:.3e} of the largest diagonal, and the tangent shifted by {MAX_PRECONDITIONER_SHIFT:.0e} of it still not positive: the specimen has a mode of negative stiffness under this load (buckling or a mechanism)"
+                )));
+            }
+            path.indefinite_met = true;
+            // The hierarchy rebuilt on a shifted copy; the tangent itself
+            // (pinned, floppy shift) kept as MINRES's operator.
+            let it = path.kept.take().expect("prepared");
+            let max_diag = it.max_diag;
+            let tangent = match it.indefinite {
+                Some(tangent) => tangent,
+                None => Box::new(it.hierarchy.into_matrix()),
+            };
+            // Either way the tangent carries the floppy shift (CG's kept
+            // matrix is prepared with it, MINRES's operator is that matrix).
+            let mut a = BlockCsr::clone(&tangent);
+            block_tangent::shift(
+                &mut a,
+                &self.fixed,
+                (next_shift - self.options.floppy_shift) * max_diag,
+            );
+            self.keep_shifted(system, a, next_shift, max_diag);
+            if let Linear::Iterative(path) = &mut self.linear {
+                path.kept.as_mut().expect("kept").indefinite = Some(tangent);
             }
         }
     }
@@ -313,6 +360,7 @@ impl StaticSolver {
             gears,
             shift,
             max_diag,
+            indefinite: None,
         });
     }
 
@@ -397,7 +445,7 @@ impl StaticSolver {
         // iterations, where a full Newton step can overshoot: a step that
         // raises the unbalanced force is halved, up to 8 times. Elastic laws
         // are smooth and keep the plain iteration (and its bits).
-        let globalise = !system.law.is_elastic();
+        let path_dependent = !system.law.is_elastic();
         let mut last_step: Option<(State, Vec<f64>)> = None;
         let mut halvings = 0;
         loop {
@@ -418,6 +466,9 @@ impl StaticSolver {
                 .options
                 .tolerance
                 .max(system.round_off_ratio(&bond_loads));
+            // So are the steps of an indefinite tangent (MINRES on the
+            // iterative path), which can head for a saddle.
+            let globalise = path_dependent || self.indefinite_met();
             if globalise && ratio > tolerance && ratio > prev_ratio && halvings < 8 {
                 if let Some((before, step)) = &last_step {
                     halvings += 1;
@@ -523,7 +574,7 @@ impl StaticSolver {
                     delta
                 }
             };
-            if globalise {
+            if path_dependent || self.indefinite_met() {
                 last_step = Some((state.clone(), delta.clone()));
             }
             self.apply(state, &delta);

@@ -1,6 +1,6 @@
-//! Conjugate gradients and LOBPCG preconditioned by the hierarchy.
+//! Conjugate gradients, MINRES and LOBPCG preconditioned by the hierarchy.
 
-use super::{dot, Hierarchy};
+use super::{dot, BlockCsr, Hierarchy};
 use crate::error::{Error, Result};
 use nalgebra::DMatrix;
 use rayon::prelude::*;
@@ -83,6 +83,106 @@ pub fn pcg(
     }
     Err(Error::Solver(format!(
         "multigrid-preconditioned conjugate gradients did not reach a relative residual of {rel_tol:.0e} in {max_iterations} iterations"
+    )))
+}
+
+/// Preconditioned MINRES (Paige & Saunders 1975, in the form of Elman,
+/// Silvester & Wathen, *Finite Elements and Fast Iterative Solvers*, alg.
+/// 4.1) on `op` x = b for a symmetric `op` that may be indefinite, with the
+/// symmetric positive definite preconditioner `m` (a hierarchy of `op`
+/// shifted to definiteness). Where CG meets a direction of negative
+/// curvature, MINRES minimises the residual over the same Krylov space and
+/// so gives the Newton correction of the tangent itself, as the direct
+/// path's LDLᵀ does, where CG on the shifted tangent gives a damped one
+/// whose iteration stalls along the softened mode. `deflate` as for
+/// [`pcg`]. Stops when the residual in the M⁻¹ norm falls to `rel_tol`
+/// times that of b; returns the iterations, or None when the
+/// preconditioner turned out not to be positive (then no answer is
+/// claimed).
+pub fn minres(
+    op: &BlockCsr,
+    m: &Hierarchy,
+    deflate: &[Vec<f64>],
+    b: &[f64],
+    x: &mut [f64],
+    rel_tol: f64,
+    max_iterations: usize,
+) -> Result<Option<usize>> {
+    let n = b.len();
+    let project = |v: &mut [f64]| project_out(deflate, v);
+    x.iter_mut().for_each(|v| *v = 0.0);
+    let mut v = b.to_vec();
+    project(&mut v);
+    let mut z = vec![0.0; n];
+    m.precondition(&v, &mut z);
+    project(&mut z);
+    let zv = dot(&z, &v);
+    if zv == 0.0 {
+        return Ok(Some(0));
+    }
+    if zv.is_nan() || zv < 0.0 {
+        return Ok(None);
+    }
+    let mut gamma = zv.sqrt();
+    let gamma_start = gamma;
+    let (mut gamma_prev, mut eta) = (1.0, gamma);
+    let (mut s_prev, mut s, mut c_prev, mut c) = (0.0, 0.0, 1.0, 1.0);
+    let mut v_prev = vec![0.0; n];
+    let (mut w_prev, mut w) = (vec![0.0; n], vec![0.0; n]);
+    let mut az = vec![0.0; n];
+    for it in 1..=max_iterations {
+        z.par_iter_mut().for_each(|zi| *zi /= gamma);
+        op.apply(&z, &mut az);
+        let delta = dot(&az, &z);
+        // v_{j+1} = A z_j − (δ/γ_j) v_j − (γ_j/γ_{j−1}) v_{j−1}, into v_prev.
+        let (a1, a2) = (delta / gamma, gamma / gamma_prev);
+        v_prev
+            .par_iter_mut()
+            .zip(&az)
+            .zip(&v)
+            .for_each(|((vp, a), vj)| *vp = a - a1 * vj - a2 * *vp);
+        std::mem::swap(&mut v, &mut v_prev);
+        // z_{j+1} = M⁻¹ v_{j+1}; z_j is still needed for w.
+        let mut z_next = vec![0.0; n];
+        m.precondition(&v, &mut z_next);
+        project(&mut z_next);
+        let zv = dot(&z_next, &v);
+        if zv.is_nan() || zv < 0.0 {
+            return Ok(None);
+        }
+        let gamma_next = zv.sqrt();
+        // The QR factorisation of the tridiagonal Lanczos matrix by Givens
+        // rotations, one column per iteration.
+        let alpha0 = c * delta - c_prev * s * gamma;
+        let alpha1 = alpha0.hypot(gamma_next);
+        let alpha2 = s * delta + c_prev * c * gamma;
+        let alpha3 = s_prev * gamma;
+        (c_prev, s_prev) = (c, s);
+        (c, s) = (alpha0 / alpha1, gamma_next / alpha1);
+        // w_{j+1} = (z_j − α3 w_{j−1} − α2 w_j)/α1, into w_prev.
+        w_prev
+            .par_iter_mut()
+            .zip(&w)
+            .zip(&z)
+            .for_each(|((wp, wj), zj)| *wp = (zj - alpha3 * *wp - alpha2 * wj) / alpha1);
+        std::mem::swap(&mut w, &mut w_prev);
+        let step = c * eta;
+        x.par_iter_mut()
+            .zip(&w)
+            .for_each(|(xi, wi)| *xi += step * wi);
+        eta *= -s;
+        if !eta.is_finite() || !alpha1.is_finite() {
+            return Ok(None);
+        }
+        if eta.abs() <= rel_tol * gamma_start || gamma_next == 0.0 {
+            project(x);
+            return Ok(Some(it));
+        }
+        (gamma_prev, gamma) = (gamma, gamma_next);
+        z = z_next;
+    }
+    Err(Error::Solver(format!(
+        "multigrid-preconditioned MINRES did not reach a relative residual of {rel_tol:.0e} in {max_iterations} iterations"
     )))
 }
 

@@ -22,7 +22,7 @@ mod krylov;
 use blocks::Transpose;
 pub use blocks::{dot, Block, BlockCsr};
 pub use gears::{gear_modes, sublattices};
-pub use krylov::{lowest_eigenvalue, pcg, CgOutcome};
+pub use krylov::{lowest_eigenvalue, minres, pcg, CgOutcome};
 
 use aggregation::{aggregate, tentative, NearNull, ISOLATED, STRENGTH};
 use blocks::invert_spd;
@@ -474,5 +474,42 @@ mod tests {
             (lambda - exact).abs() < 1e-6 * exact.max(1.0) + 1e-9,
             "{lambda} vs {exact}"
         );
+    }
+    #[test]
+    fn minres_solves_an_indefinite_chain_to_the_dense_solution() {
+        // The chain's Laplacian minus 0.01: nine of its axial eigenvalues
+        // (2 − 2 cos(kπ/301), k ≤ 9) fall below zero, none within 1e-3 of
+        // it. Preconditioned by the hierarchy of the definite chain, MINRES
+        // must reach the dense LU solution.
+        let n = 300;
+        let sigma = 0.01;
+        let (a, x0) = chain(n);
+        let mut shifted = a.clone();
+        for i in 0..n {
+            let d = shifted.diagonal_mut(i);
+            for k in 0..6 {
+                d[(k, k)] -= sigma;
+            }
+        }
+        let m = Hierarchy::new(a, &x0, &vec![false; 6 * n], 1.0, None);
+        let b: Vec<f64> = (0..6 * n).map(|k| ((k % 7) as f64) - 3.0).collect();
+        let mut x = vec![0.0; 6 * n];
+        let its = minres(&shifted, &m, &[], &b, &mut x, 1e-12, 2000)
+            .unwrap()
+            .expect("a positive preconditioner");
+        let exact = dense(&shifted)
+            .lu()
+            .solve(&DVector::from_column_slice(&b))
+            .expect("nonsingular");
+        let scale = exact.amax();
+        for k in 0..6 * n {
+            assert!(
+                (x[k] - exact[k]).abs() < 1e-8 * scale,
+                "{k}: {} vs {}",
+                x[k],
+                exact[k]
+            );
+        }
+        assert!(its < 200, "{its}");
     }
 }
