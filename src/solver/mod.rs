@@ -3,6 +3,7 @@
 //! method on the energy, with the sparse factorisation of [`sparse`].
 
 pub mod block_tangent;
+mod direct;
 pub mod dynamics;
 pub mod dynamics_options;
 pub mod memory;

@@ -6,16 +6,16 @@
 //! Newton), refreshed when it does not.
 
 use super::block_tangent::{self, BlockTangent};
+use super::direct::Direct;
 use super::multigrid::{self, BlockCsr, CgOutcome};
-use super::sparse::{Factor, Factorizer, LowerPattern};
 use super::{LinearSolver, SolverOptions, State, System};
 use crate::error::{Error, Result};
-use crate::law::{BondLoad, ParticleResponse};
+use crate::law::BondLoad;
 use nalgebra::{UnitQuaternion, Vector3};
-use rayon::prelude::*;
 use serde::Serialize;
 
-const NONE: u32 = u32::MAX;
+/// A prescribed unknown's place in the free numbering: none.
+pub(super) const NONE: u32 = u32::MAX;
 
 /// Convergence record of one static solve.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
@@ -48,17 +48,6 @@ pub struct StaticSolver {
 enum Linear {
     Direct(Box<Direct>),
     Iterative(IterativePath),
-}
-
-/// The direct path: the scalar lower triangle of the free unknowns, where
-/// each bond's blocks go in it, and its sparse Cholesky factor.
-struct Direct {
-    pattern: LowerPattern,
-    diag_slots: Vec<[u32; 36]>,
-    off_slots: Vec<[u32; 36]>,
-    factorizer: Factorizer,
-    factor: Option<Factor>,
-    values: Vec<f64>,
 }
 
 /// The iterative path: the block pattern of the tangent, the bond graph's
@@ -248,8 +237,10 @@ impl StaticSolver {
             let it = path.kept.as_mut().expect("prepared");
             let mut x = vec![0.0; b.len()];
             // The shift the preconditioner needs next, with the evidence.
-            let (next_shift, quotient) = if let Some(tangent) = &it.indefinite {
-                let solved = multigrid::minres(
+            // Ok(iterations), or Err(the shift the preconditioner needs
+            // next, with the evidence).
+            let attempt = if let Some(tangent) = &it.indefinite {
+                multigrid::minres(
                     tangent,
                     &it.hierarchy,
                     &it.gears,
@@ -257,14 +248,8 @@ impl StaticSolver {
                     &mut x,
                     CG_TOLERANCE,
                     max_iterations,
-                )?;
-                match solved {
-                    Some(its) => {
-                        self.cg_iterations += its;
-                        return Ok(self.unpad(&x));
-                    }
-                    None => (10.0 * it.shift, -it.shift),
-                }
+                )?
+                .ok_or((10.0 * it.shift, -it.shift))
             } else {
                 match multigrid::pcg(
                     &it.hierarchy,
@@ -274,10 +259,7 @@ impl StaticSolver {
                     CG_TOLERANCE,
                     max_iterations,
                 )? {
-                    CgOutcome::Converged(its) => {
-                        self.cg_iterations += its;
-                        return Ok(self.unpad(&x));
-                    }
+                    CgOutcome::Converged(its) => Ok(its),
                     CgOutcome::NegativeCurvature {
                         rayleigh,
                         iterations,
@@ -285,9 +267,16 @@ impl StaticSolver {
                         self.cg_iterations += iterations;
                         let quotient = (rayleigh - it.shift * it.max_diag) / it.max_diag;
                         let shift = (-4.0 * quotient).max(self.options.stability_shift);
-                        (shift, quotient)
+                        Err((shift, quotient))
                     }
                 }
+            };
+            let (next_shift, quotient) = match attempt {
+                Ok(its) => {
+                    self.cg_iterations += its;
+                    return Ok(self.unpad(&x));
+                }
+                Err(need) => need,
             };
             if next_shift > MAX_PRECONDITIONER_SHIFT {
                 return Err(Error::UnstableLattice(format!(
@@ -599,227 +588,6 @@ impl StaticSolver {
             }
             if w != Vector3::zeros() {
                 state.q[p] = UnitQuaternion::from_scaled_axis(w) * state.q[p];
-            }
-        }
-    }
-}
-
-impl Direct {
-    /// The scalar lower triangle of the free unknowns (each particle with
-    /// itself, every bond, and with a star term every pair of a star's
-    /// nodes), where each bond's blocks go in it, and the symbolic
-    /// factorisation in nested-dissection order.
-    fn new(system: &System, free_index: &[u32], nfree: usize) -> Result<Self> {
-        let n = system.specimen.len();
-        let block = |p: usize, q: usize, lower_only: bool| -> Vec<(usize, (usize, usize))> {
-            let mut out = Vec::new();
-            for a in 0..6 {
-                for b in 0..6 {
-                    let (r, c) = (free_index[6 * p + a], free_index[6 * q + b]);
-                    if r != NONE && c != NONE && (!lower_only || r >= c) {
-                        out.push((a * 6 + b, (r as usize, c as usize)));
-                    }
-                }
-            }
-            out
-        };
-        let mut entries = Vec::new();
-        for p in 0..n {
-            entries.extend(block(p, p, true).into_iter().map(|e| e.1));
-        }
-        for bond in &system.specimen.bonds {
-            let (i, j) = (bond.i.index(), bond.j.index());
-            if i != j {
-                entries.extend(block(j, i, false).into_iter().map(|e| e.1));
-            }
-        }
-        // Particle couplings: the bonds, and with a star term every pair of
-        // a particle's neighbours.
-        let mut couplings: Vec<(usize, usize)> = system
-            .specimen
-            .bonds
-            .iter()
-            .map(|b| (b.i.index(), b.j.index()))
-            .collect();
-        if system.law.star_term().is_some() {
-            for p in 0..n {
-                let mut nodes = vec![p];
-                nodes.extend(system.neighbours(p));
-                for (k, &x) in nodes.iter().enumerate() {
-                    for &y in &nodes[k + 1..] {
-                        couplings.push((x, y));
-                    }
-                }
-                for &x in &nodes {
-                    for &y in &nodes {
-                        for a in 0..3 {
-                            for b in 0..3 {
-                                let (r, c) = (free_index[6 * x + a], free_index[6 * y + b]);
-                                if r != NONE && c != NONE && r >= c {
-                                    entries.push((r as usize, c as usize));
-                                }
-                            }
-                        }
-                    }
-                }
-            }
-        }
-        let pattern = LowerPattern::from_entries(nfree, entries);
-        let slots = |p: usize, q: usize, lower_only: bool| -> [u32; 36] {
-            let mut s = [NONE; 36];
-            for (k, (r, c)) in block(p, q, lower_only) {
-                s[k] = pattern.slot(r, c) as u32;
-            }
-            s
-        };
-        let diag_slots = (0..n).map(|p| slots(p, p, true)).collect();
-        let off_slots = system
-            .specimen
-            .bonds
-            .iter()
-            .map(|b| {
-                if b.i == b.j {
-                    [NONE; 36]
-                } else {
-                    slots(b.j.index(), b.i.index(), false)
-                }
-            })
-            .collect();
-        // Elimination order: nested dissection of the particles, each
-        // particle's free unknowns together.
-        let mut order = Vec::with_capacity(nfree);
-        for p in super::ordering::nested_dissection(&system.specimen.positions, &couplings) {
-            order.extend(
-                (0..6)
-                    .map(|a| free_index[6 * p + a])
-                    .filter(|&f| f != NONE)
-                    .map(|f| f as usize),
-            );
-        }
-        let factorizer = Factorizer::new(&pattern, Some(&order), faer::Par::Seq)?;
-        let values = vec![0.0; pattern.nnz()];
-        Ok(Direct {
-            pattern,
-            diag_slots,
-            off_slots,
-            factorizer,
-            factor: None,
-            values,
-        })
-    }
-
-    /// The tangent in `state`, assembled and pinned, ready to factorise.
-    fn refresh(&mut self, system: &System, state: &State, ell: f64, free_index: &[u32]) {
-        self.assemble(
-            system,
-            state,
-            &system.responses(state, true),
-            ell,
-            free_index,
-        );
-        self.pin_local_floppy_modes();
-    }
-
-    fn max_diagonal(&self) -> f64 {
-        (0..self.pattern.n)
-            .map(|c| self.values[self.pattern.col_ptr[c]])
-            .fold(0.0f64, f64::max)
-    }
-
-    /// Fills the tangent values in bond order, then the star couplings in
-    /// particle order (deterministic). A star term without an energy has a
-    /// non-symmetric tangent: its symmetric part is used (Newton then
-    /// converges linearly, the residual stays exact).
-    fn assemble(
-        &mut self,
-        system: &System,
-        state: &State,
-        responses: &[ParticleResponse],
-        ell: f64,
-        free_index: &[u32],
-    ) {
-        self.values.iter_mut().for_each(|v| *v = 0.0);
-        let s: [f64; 12] = std::array::from_fn(|k| if k % 6 < 3 { 1.0 } else { 1.0 / ell });
-        for (b, (bond, r)) in system.specimen.bonds.iter().zip(responses).enumerate() {
-            let (i, j) = (bond.i.index(), bond.j.index());
-            let h = &r.hess;
-            let mut add = |slots: &[u32; 36], ro: usize, co: usize| {
-                for a in 0..6 {
-                    for c in 0..6 {
-                        let slot = slots[a * 6 + c];
-                        if slot != NONE {
-                            self.values[slot as usize] +=
-                                h[(ro + a, co + c)] * s[ro + a] * s[co + c];
-                        }
-                    }
-                }
-            };
-            add(&self.diag_slots[i], 0, 0);
-            add(&self.diag_slots[j], 6, 6);
-            if i == j {
-                add(&self.diag_slots[i], 0, 6);
-                add(&self.diag_slots[i], 6, 0);
-            } else {
-                add(&self.off_slots[b], 6, 0);
-            }
-        }
-        if let Some(st) = system.star_state(state) {
-            let rows = system.star_rows(&st);
-            for (p, rows) in rows.iter().enumerate() {
-                let (nodes, u, w) = system.star_vectors(&st, rows, p);
-                for (x, &nx) in nodes.iter().enumerate() {
-                    for (y, &ny) in nodes.iter().enumerate() {
-                        for a in 0..3 {
-                            for c in 0..3 {
-                                let (r, col) = (free_index[6 * nx + a], free_index[6 * ny + c]);
-                                if r != NONE && col != NONE && r >= col {
-                                    let slot = self.pattern.slot(r as usize, col as usize);
-                                    self.values[slot] +=
-                                        0.5 * (u[x][a] * w[y][c] + w[x][a] * u[y][c]);
-                                }
-                            }
-                        }
-                    }
-                }
-            }
-        }
-    }
-
-    /// Adds a stiff spring, in the iteration matrix only, along every local
-    /// floppy mode: a null vector of a particle's own diagonal block (its
-    /// motion with all neighbours held), e.g. the twist and two hinges of a
-    /// particle with one bond, the hinge of an edge particle with two. These
-    /// modes are exact mechanisms whose direction turns as the specimen
-    /// deforms, so a reused tangent would see residual components along them;
-    /// the pin keeps the Newton update from amplifying those. The residual
-    /// is always the true energy gradient, so the converged state is an exact
-    /// equilibrium (a pinned mechanism carries no force).
-    fn pin_local_floppy_modes(&mut self) {
-        let max_diag = self.max_diagonal();
-        let pins: Vec<(usize, nalgebra::Matrix6<f64>)> = (0..self.diag_slots.len())
-            .into_par_iter()
-            .filter_map(|p| {
-                let slots = &self.diag_slots[p];
-                let free: Vec<usize> = (0..6).filter(|&a| slots[a * 6 + a] != NONE).collect();
-                if free.is_empty() {
-                    return None;
-                }
-                let block = nalgebra::DMatrix::from_fn(free.len(), free.len(), |x, y| {
-                    let (a, b) = (free[x].max(free[y]), free[x].min(free[y]));
-                    self.values[slots[a * 6 + b] as usize]
-                });
-                block_tangent::floppy_pin(block, &free, max_diag).map(|add| (p, add))
-            })
-            .collect();
-        for (p, add) in pins {
-            let slots = &self.diag_slots[p];
-            for a in 0..6 {
-                for b in 0..=a {
-                    let slot = slots[a * 6 + b];
-                    if slot != NONE {
-                        self.values[slot as usize] += add[(a, b)];
-                    }
-                }
             }
         }
     }
