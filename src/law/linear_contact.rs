@@ -140,8 +140,8 @@ impl BondLaw for LinearContact {
         _state: &[f64],
         out: &mut [BondLoad],
     ) {
-        // One scratch per run, not per lane pass: zeroing it was a
-        // twentieth of the step.
+        // One scratch per run, not per lane pass: zeroing it per 32 bonds
+        // was 3.5 % of the explicit step.
         let mut scratch = Lanes {
             x: [[0.0; LANES]; 17],
             y: [[0.0; LANES]; 10],

@@ -102,8 +102,7 @@ impl Damping {
 /// The product is written out on plain numbers and the renormalisation of
 /// a quaternion that is unit to rounding is one Newton step of 1/√s from
 /// 1, 1.5 − s/2 (exact to (3/8)(s − 1)², far below rounding): no square
-/// root, no division. Through nalgebra's quaternion product and a division
-/// this took 60 % of the integration pass.
+/// root, no division; anything further from unit takes the exact quotient.
 #[inline(always)]
 fn turned(q: &UnitQuaternion<f64>, phi: &Vector3<f64>) -> UnitQuaternion<f64> {
     let theta2 = phi.norm_squared();
@@ -140,7 +139,7 @@ fn turned(q: &UnitQuaternion<f64>, phi: &Vector3<f64>) -> UnitQuaternion<f64> {
 /// Half a kick of one particle: v += h F/m and ω += h T/I on the free
 /// degrees of freedom (damped); fixed translations take their prescribed
 /// velocity and fixed rotations stay at rest.
-#[inline(always)]
+#[inline]
 fn half_kick(
     v: &mut Vector3<f64>,
     w: &mut Vector3<f64>,

@@ -236,9 +236,8 @@ impl StaticSolver {
             };
             let it = path.kept.as_mut().expect("prepared");
             let mut x = vec![0.0; b.len()];
-            // The shift the preconditioner needs next, with the evidence.
             // Ok(iterations), or Err(the shift the preconditioner needs
-            // next, with the evidence).
+            // next, with the evidence that it needs one).
             let attempt = if let Some(tangent) = &it.indefinite {
                 multigrid::minres(
                     tangent,
@@ -249,7 +248,15 @@ impl StaticSolver {
                     CG_TOLERANCE,
                     max_iterations,
                 )?
-                .ok_or((10.0 * it.shift, -it.shift))
+                .ok_or_else(|| {
+                    (
+                        10.0 * it.shift,
+                        format!(
+                            "shifted by {:.1e} of its largest diagonal it is still not positive",
+                            it.shift
+                        ),
+                    )
+                })
             } else {
                 match multigrid::pcg(
                     &it.hierarchy,
@@ -267,11 +274,14 @@ impl StaticSolver {
                         self.cg_iterations += iterations;
                         let quotient = (rayleigh - it.shift * it.max_diag) / it.max_diag;
                         let shift = (-4.0 * quotient).max(self.options.stability_shift);
-                        Err((shift, quotient))
+                        Err((
+                            shift,
+                            format!("conjugate gradients found a direction whose stiffness (Rayleigh quotient) is {quotient:.3e} of the largest diagonal"),
+                        ))
                     }
                 }
             };
-            let (next_shift, quotient) = match attempt {
+            let (next_shift, evidence) = match attempt {
                 Ok(its) => {
                     self.cg_iterations += its;
                     return Ok(self.unpad(&x));
@@ -280,7 +290,7 @@ impl StaticSolver {
             };
             if next_shift > MAX_PRECONDITIONER_SHIFT {
                 return Err(Error::UnstableLattice(format!(
-                    "the tangent stiffness is indefinite beyond any preconditioner: a direction of stiffness (Rayleigh quotient) {quotient:.3e} of the largest diagonal, and the tangent shifted by {MAX_PRECONDITIONER_SHIFT:.0e} of it still not positive: the specimen has a mode of negative stiffness under this load (buckling or a mechanism)"
+                    "the tangent stiffness is indefinite beyond any preconditioner: {evidence}, and no shift up to {MAX_PRECONDITIONER_SHIFT:.0e} of the largest diagonal makes it positive: the specimen has a mode of negative stiffness under this load (buckling or a mechanism)"
                 )));
             }
             path.indefinite_met = true;
