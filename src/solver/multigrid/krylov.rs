@@ -130,6 +130,7 @@ pub fn minres(
     let mut v_prev = vec![0.0; n];
     let (mut w_prev, mut w) = (vec![0.0; n], vec![0.0; n]);
     let mut az = vec![0.0; n];
+    let mut z_next = vec![0.0; n];
     for it in 1..=max_iterations {
         z.par_iter_mut().for_each(|zi| *zi /= gamma);
         op.apply(&z, &mut az);
@@ -143,7 +144,6 @@ pub fn minres(
             .for_each(|((vp, a), vj)| *vp = a - a1 * vj - a2 * *vp);
         std::mem::swap(&mut v, &mut v_prev);
         // z_{j+1} = M⁻¹ v_{j+1}; z_j is still needed for w.
-        let mut z_next = vec![0.0; n];
         m.precondition(&v, &mut z_next);
         project(&mut z_next);
         let zv = dot(&z_next, &v);
@@ -179,7 +179,7 @@ pub fn minres(
             return Ok(Some(it));
         }
         (gamma_prev, gamma) = (gamma, gamma_next);
-        z = z_next;
+        std::mem::swap(&mut z, &mut z_next);
     }
     Err(Error::Solver(format!(
         "multigrid-preconditioned MINRES did not reach a relative residual of {rel_tol:.0e} in {max_iterations} iterations"
