@@ -6,11 +6,15 @@
 //! 2.3 kB per bond of pattern and index map on top of the blocks (measured
 //! on a 20-cell BCC cube), and it was the largest item of the iterative
 //! path's memory. Each block row gathers its own particle's bonds in bond
-//! order, in parallel, so the bits do not depend on the thread count.
+//! order, in parallel, so the bits do not depend on the thread count, and
+//! evaluates each of them itself: a bond's Hessian is evaluated twice, once
+//! from each end, and no bond's Hessian outlives its use. Holding them all
+//! (1.25 kB per bond) was the iterative path's peak memory at 1 M spheres
+//! (4.8 GB beside the 2.5 GB tangent), and writing them cost more time than
+//! evaluating them twice.
 
 use super::multigrid::{Block, BlockCsr};
 use super::{State, System};
-use crate::law::ParticleResponse;
 use nalgebra::{DMatrix, Matrix6};
 use rayon::prelude::*;
 
@@ -63,18 +67,12 @@ impl BlockTangent {
                 .expect("coupling in the block pattern")
     }
 
-    /// The tangent in `state` from the bonds' `responses` (with their
-    /// Hessians), in the scaled unknowns (u, ψ = ℓθ), plus the symmetric
-    /// part of the star coupling; the rows and columns of the `fixed`
-    /// unknowns are zero (their diagonals are set by [`finish`]).
-    pub fn assemble(
-        &self,
-        system: &System,
-        state: &State,
-        responses: &[ParticleResponse],
-        ell: f64,
-        fixed: &[bool],
-    ) -> BlockCsr {
+    /// The tangent in `state` from the bonds' Hessians, in the scaled
+    /// unknowns (u, ψ = ℓθ), plus the symmetric part of the star coupling;
+    /// the rows and columns of the `fixed` unknowns are zero (their
+    /// diagonals are set by [`finish`]).
+    pub fn assemble(&self, system: &System, state: &State, ell: f64, fixed: &[bool]) -> BlockCsr {
+        let star = system.star_context(state);
         let n = self.row_ptr.len() - 1;
         let s: [f64; 12] = std::array::from_fn(|k| if k % 6 < 3 { 1.0 } else { 1.0 / ell });
         let mut blocks = vec![Block::zeros(); self.col.len()];
@@ -94,7 +92,9 @@ impl BlockTangent {
                 let at = |c: usize| cols.binary_search(&(c as u32)).expect("in pattern");
                 let diagonal = at(p);
                 for &(b, is_i) in system.bonds_of(p) {
-                    let h = &responses[b as usize].hess;
+                    let h = system
+                        .bond_response(state, b as usize, true, star.as_ref())
+                        .hess;
                     // p's own rows of the bond's Hessian: 0..6 if it is i.
                     let (own, other) = if is_i { (0, 6) } else { (6, 0) };
                     let q = system.other_end(b, is_i);

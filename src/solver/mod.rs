@@ -177,6 +177,13 @@ impl State {
     }
 }
 
+/// The star tensions of one state and each bond's share of the stars'
+/// energy: what every bond's response in that state shares.
+pub(crate) struct StarContext {
+    st: StarState,
+    energies: Vec<Option<f64>>,
+}
+
 /// A specimen bound to a bond law, with per-bond physics and history.
 pub struct System<'a> {
     pub specimen: &'a Specimen,
@@ -487,48 +494,62 @@ impl<'a> System<'a> {
         with_tangent: bool,
         f: impl Fn(ParticleResponse) -> T + Sync,
     ) -> Vec<T> {
-        let star = self
-            .law
+        let star = self.star_context(state);
+        (0..self.specimen.bonds.len())
+            .into_par_iter()
+            .with_min_len(1024)
+            .map(|b| f(self.bond_response(state, b, with_tangent, star.as_ref())))
+            .collect()
+    }
+
+    /// What every bond's response in `state` shares: with a star term, the
+    /// stars' tensions and each bond's share of their energy.
+    pub(crate) fn star_context(&self, state: &State) -> Option<StarContext> {
+        self.law
             .star_term()
             .zip(self.star_state(state))
             .map(|(term, st)| {
                 let energies = self.star_energy_per_bond(term, &st);
-                (st, energies)
-            });
-        (0..self.specimen.bonds.len())
-            .into_par_iter()
-            .with_min_len(1024)
-            .map(|b| {
-                let kin = self.kinematics(state, b);
-                let mut r = self.law.particle_response(
-                    &self.physics[b],
-                    &kin,
-                    self.history_of(b),
-                    with_tangent,
-                );
-                if let Some((st, energies)) = &star {
-                    let (t, n, l) = (&st.tensions[b], st.directions[b], st.lengths[b]);
-                    for a in 0..3 {
-                        r.grad[a] -= t.tension * n[a];
-                        r.grad[6 + a] += t.tension * n[a];
-                    }
-                    if with_tangent {
-                        let nn = n * n.transpose();
-                        let h = t.d_length * nn + (t.tension / l) * (Matrix3::identity() - nn);
-                        for a in 0..3 {
-                            for c in 0..3 {
-                                r.hess[(a, c)] += h[(a, c)];
-                                r.hess[(6 + a, 6 + c)] += h[(a, c)];
-                                r.hess[(a, 6 + c)] -= h[(a, c)];
-                                r.hess[(6 + a, c)] -= h[(a, c)];
-                            }
-                        }
-                    }
-                    r.energy = r.energy.zip(energies[b]).map(|(a, e)| a + e);
-                }
-                f(r)
+                StarContext { st, energies }
             })
-            .collect()
+    }
+
+    /// Bond `b`'s response in `state`, its star tension added (`star`, from
+    /// [`Self::star_context`] of the same state). A pure function of the
+    /// state: the iterative path's tangent evaluates each bond once from
+    /// each end rather than holding every Hessian.
+    pub(crate) fn bond_response(
+        &self,
+        state: &State,
+        b: usize,
+        with_tangent: bool,
+        star: Option<&StarContext>,
+    ) -> ParticleResponse {
+        let kin = self.kinematics(state, b);
+        let mut r =
+            self.law
+                .particle_response(&self.physics[b], &kin, self.history_of(b), with_tangent);
+        if let Some(StarContext { st, energies }) = star {
+            let (t, n, l) = (&st.tensions[b], st.directions[b], st.lengths[b]);
+            for a in 0..3 {
+                r.grad[a] -= t.tension * n[a];
+                r.grad[6 + a] += t.tension * n[a];
+            }
+            if with_tangent {
+                let nn = n * n.transpose();
+                let h = t.d_length * nn + (t.tension / l) * (Matrix3::identity() - nn);
+                for a in 0..3 {
+                    for c in 0..3 {
+                        r.hess[(a, c)] += h[(a, c)];
+                        r.hess[(6 + a, 6 + c)] += h[(a, c)];
+                        r.hess[(a, 6 + c)] -= h[(a, c)];
+                        r.hess[(6 + a, c)] -= h[(a, c)];
+                    }
+                }
+            }
+            r.energy = r.energy.zip(energies[b]).map(|(a, e)| a + e);
+        }
+        r
     }
 
     /// Every bond's forces and torques (no tangent), in parallel, in bond order.

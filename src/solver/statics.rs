@@ -173,17 +173,12 @@ impl StaticSolver {
 
     /// The iterative path's tangent in `state`, assembled into blocks with
     /// its local floppy modes pinned (as the direct path pins them), and
-    /// its largest free diagonal. The bonds' Hessians live only while it is
-    /// assembled.
+    /// its largest free diagonal.
     fn block_tangent(&self, system: &System, state: &State) -> (BlockCsr, f64) {
         let Linear::Iterative(it) = &self.linear else {
             unreachable!("iterative path")
         };
-        let responses = system.responses(state, true);
-        let mut a = it
-            .tangent
-            .assemble(system, state, &responses, self.ell, &self.fixed);
-        drop(responses);
+        let mut a = it.tangent.assemble(system, state, self.ell, &self.fixed);
         block_tangent::pin_local_floppy_modes(&mut a, &self.fixed);
         let max_diag = block_tangent::max_free_diagonal(&a, &self.fixed);
         (a, max_diag)
