@@ -1,7 +1,7 @@
 //! Aggregation and the tentative prolongation: how one level's particles or
 //! aggregates are grouped into the next level's unknowns.
 
-use super::{Block, BlockCsr};
+use super::{Block, BlockCsr, Stored};
 use rayon::prelude::*;
 
 /// A block row's near-null space: the six rigid-body motions, and the gear
@@ -20,7 +20,7 @@ pub(super) const STRENGTH: f64 = 0.08;
 /// The strong neighbours of each node (the node itself excluded), a node
 /// being `per_node` consecutive block rows (the rigid and gear rows of one
 /// coarse aggregate): norms are taken over all blocks between two nodes.
-fn strong_graph(a: &BlockCsr, theta: f64, per_node: usize) -> Vec<Vec<u32>> {
+fn strong_graph<S: Stored>(a: &BlockCsr<S>, theta: f64, per_node: usize) -> Vec<Vec<u32>> {
     let nodes = a.rows / per_node;
     let couplings: Vec<Vec<(u32, f64)>> = (0..nodes)
         .into_par_iter()
@@ -28,7 +28,7 @@ fn strong_graph(a: &BlockCsr, theta: f64, per_node: usize) -> Vec<Vec<u32>> {
         .map(|u| {
             let mut row: Vec<(u32, f64)> = Vec::new();
             for r in per_node * u..per_node * (u + 1) {
-                for (c, b) in a.row(r) {
+                for (c, b) in a.wide_row(r) {
                     let v = (c / per_node) as u32;
                     let w = b.norm_squared();
                     match row.iter_mut().find(|e| e.0 == v) {
@@ -73,7 +73,7 @@ fn strong_graph(a: &BlockCsr, theta: f64, per_node: usize) -> Vec<Vec<u32>> {
 /// particle's identity row) is left out of the coarse levels: the smoother
 /// solves it exactly. Sequential, in node order: the aggregates do not
 /// depend on the thread count. Returned per block row.
-pub(super) fn aggregate(a: &BlockCsr, theta: f64, per_node: usize) -> Vec<u32> {
+pub(super) fn aggregate<S: Stored>(a: &BlockCsr<S>, theta: f64, per_node: usize) -> Vec<u32> {
     let graph = strong_graph(a, theta, per_node);
     let nodes = graph.len();
     let mut agg = vec![FREE; nodes];

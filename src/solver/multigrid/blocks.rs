@@ -1,23 +1,153 @@
 //! 6 × 6 block matrices: the storage of every multigrid level.
+//!
+//! The finest level is the tangent itself and is stored in double
+//! precision; the prolongations and the coarse levels are only the
+//! preconditioner's, and are stored in single precision (computed in double,
+//! rounded once when stored). Rounding them changes the preconditioner, not
+//! the equation CG solves, and halves what every V-cycle reads from memory
+//! on them, and what they hold: the first coarse level has as many blocks as
+//! the finest, the first prolongation about 0.8 of it.
 
 use crate::solver::ordered_sums;
-use nalgebra::{Matrix6, Vector6};
+use nalgebra::Matrix6;
 use rayon::prelude::*;
 
 pub type Block = Matrix6<f64>;
-type Vec6 = Vector6<f64>;
 
-/// A block-sparse matrix of 6 × 6 blocks in compressed rows (columns sorted).
+/// The number type a block matrix is stored in: every computation widens
+/// its blocks to double precision first.
+pub trait Stored: nalgebra::Scalar + Copy + Default + Send + Sync {
+    fn to_f64(self) -> f64;
+    fn widen(b: &Matrix6<Self>) -> Block;
+    fn narrow(b: &Block) -> Matrix6<Self>;
+}
+
+impl Stored for f64 {
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self
+    }
+    #[inline(always)]
+    fn widen(b: &Block) -> Block {
+        *b
+    }
+    #[inline(always)]
+    fn narrow(b: &Block) -> Block {
+        *b
+    }
+}
+
+impl Stored for f32 {
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        f64::from(self)
+    }
+    #[inline(always)]
+    fn widen(b: &Matrix6<f32>) -> Block {
+        b.cast::<f64>()
+    }
+    #[inline(always)]
+    fn narrow(b: &Block) -> Matrix6<f32> {
+        b.cast::<f32>()
+    }
+}
+
+/// acc += B x for a stored block B and x's six entries: written out on the
+/// column-major storage, so that the compiler keeps the six sums in
+/// registers and widens each column as it loads it (nalgebra's product of a
+/// widened copy took about twice the time on the single-precision levels).
+#[inline(always)]
+fn mul_add<S: Stored>(b: &Matrix6<S>, x: &[f64], acc: &mut [f64; 6]) {
+    let b = b.as_slice();
+    for c in 0..6 {
+        let xc = x[c];
+        for r in 0..6 {
+            acc[r] += b[6 * c + r].to_f64() * xc;
+        }
+    }
+}
+
+/// acc += Bᵀ x, as [`mul_add`].
+#[inline(always)]
+fn tr_mul_add<S: Stored>(b: &Matrix6<S>, x: &[f64], acc: &mut [f64; 6]) {
+    let b = b.as_slice();
+    for c in 0..6 {
+        let mut s = 0.0;
+        for r in 0..6 {
+            s += b[6 * c + r].to_f64() * x[r];
+        }
+        acc[c] += s;
+    }
+}
+
+/// out += A B for a double-precision A and a stored B.
+#[inline(always)]
+fn mat_mul_add<S: Stored>(a: &Block, b: &Matrix6<S>, out: &mut Block) {
+    let (a, b, out) = (a.as_slice(), b.as_slice(), out.as_mut_slice());
+    for j in 0..6 {
+        for k in 0..6 {
+            let bkj = b[6 * j + k].to_f64();
+            for r in 0..6 {
+                out[6 * j + r] += a[6 * k + r] * bkj;
+            }
+        }
+    }
+}
+
+/// Block rows per parallel task of a product.
+const ROWS_PER_TASK: usize = 256;
+/// Rows of a restriction Pᵀ per task: a coarse row gathers ~10× the
+/// blocks of a fine one.
+const RESTRICTED_ROWS_PER_TASK: usize = 64;
+
+/// The rows of y = A x from row `first` on (y holds them), each summed in
+/// column order. Compiled also for AVX2, chosen at run time, as
+/// [`product_row`]: the single-precision levels' products are bound by the
+/// widening and the arithmetic, not by memory.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn apply_rows<S: Stored>(a: &BlockCsr<S>, first: usize, x: &[f64], y: &mut [f64]) {
+    for (r, yi) in y.chunks_exact_mut(6).enumerate() {
+        let mut acc = [0.0; 6];
+        for (c, b) in a.row(first + r) {
+            mul_add(b, &x[6 * c..6 * c + 6], &mut acc);
+        }
+        yi.copy_from_slice(&acc);
+    }
+}
+
+/// The rows of y = mᵀ x from row `first` on (`t` the transpose of m), as
+/// [`apply_rows`].
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn transpose_rows<S: Stored>(
+    t: &Transpose,
+    m: &BlockCsr<S>,
+    first: usize,
+    x: &[f64],
+    y: &mut [f64],
+) {
+    for (r, yc) in y.chunks_exact_mut(6).enumerate() {
+        let c = first + r;
+        let mut acc = [0.0; 6];
+        for &(i, k) in &t.entries[t.row_ptr[c]..t.row_ptr[c + 1]] {
+            let i = i as usize;
+            tr_mul_add(&m.blocks[k as usize], &x[6 * i..6 * i + 6], &mut acc);
+        }
+        yc.copy_from_slice(&acc);
+    }
+}
+
+/// A block-sparse matrix of 6 × 6 blocks in compressed rows (columns
+/// sorted), stored in `S` (double precision unless said).
 #[derive(Debug, Clone, Default)]
-pub struct BlockCsr {
+pub struct BlockCsr<S: Stored = f64> {
     pub rows: usize,
     pub cols: usize,
     pub row_ptr: Vec<usize>,
     pub col: Vec<u32>,
-    pub blocks: Vec<Block>,
+    pub blocks: Vec<Matrix6<S>>,
 }
 
-impl BlockCsr {
+impl<S: Stored> BlockCsr<S> {
     /// From each row's (column, block) entries, already sorted by column.
     pub(crate) fn from_rows(cols: usize, rows: Vec<Vec<(u32, Block)>>) -> Self {
         let mut row_ptr = Vec::with_capacity(rows.len() + 1);
@@ -27,7 +157,7 @@ impl BlockCsr {
         for row in &rows {
             for &(c, b) in row {
                 col.push(c);
-                blocks.push(b);
+                blocks.push(S::narrow(&b));
             }
             row_ptr.push(col.len());
         }
@@ -40,7 +170,7 @@ impl BlockCsr {
         }
     }
 
-    pub(crate) fn row(&self, i: usize) -> impl Iterator<Item = (usize, &Block)> {
+    pub(crate) fn row(&self, i: usize) -> impl Iterator<Item = (usize, &Matrix6<S>)> {
         let r = self.row_ptr[i]..self.row_ptr[i + 1];
         self.col[r.clone()]
             .iter()
@@ -48,47 +178,47 @@ impl BlockCsr {
             .zip(&self.blocks[r])
     }
 
+    /// Row `i`'s blocks in double precision.
+    pub(crate) fn wide_row(&self, i: usize) -> impl Iterator<Item = (usize, Block)> + '_ {
+        self.row(i).map(|(c, b)| (c, S::widen(b)))
+    }
+
     /// The diagonal block of row `i` (zero if absent).
     pub fn diagonal(&self, i: usize) -> Block {
         self.row(i)
             .find(|&(c, _)| c == i)
-            .map_or(Block::zeros(), |(_, b)| *b)
+            .map_or(Block::zeros(), |(_, b)| S::widen(b))
     }
 
-    /// The diagonal block of row `i` (which must be in the pattern).
-    pub fn diagonal_mut(&mut self, i: usize) -> &mut Block {
+    /// Where row `i`'s diagonal block is stored (it must be in the pattern).
+    fn diagonal_at(&self, i: usize) -> usize {
         let r = self.row_ptr[i]..self.row_ptr[i + 1];
         let at = self.col[r.clone()]
             .binary_search(&(i as u32))
             .expect("diagonal block in the pattern");
-        &mut self.blocks[r.start + at]
+        r.start + at
+    }
+
+    /// Changes row `i`'s diagonal block (which must be in the pattern),
+    /// in double precision.
+    pub(crate) fn update_diagonal(&mut self, i: usize, change: impl FnOnce(&mut Block)) {
+        let k = self.diagonal_at(i);
+        let mut d = S::widen(&self.blocks[k]);
+        change(&mut d);
+        self.blocks[k] = S::narrow(&d);
     }
 
     /// y = A x, each row in parallel.
     pub fn apply(&self, x: &[f64], y: &mut [f64]) {
-        y.par_chunks_mut(6)
+        y.par_chunks_mut(6 * ROWS_PER_TASK)
             .enumerate()
-            .with_min_len(256)
-            .for_each(|(i, yi)| {
-                let mut acc = Vec6::zeros();
-                for (c, b) in self.row(i) {
-                    acc += b * Vec6::from_column_slice(&x[6 * c..6 * c + 6]);
-                }
-                yi.copy_from_slice(acc.as_slice());
-            });
-    }
-
-    /// The product self · other, each row in parallel; each row's blocks
-    /// are accumulated in the order the terms appear (deterministic).
-    pub(crate) fn times(&self, other: &BlockCsr) -> BlockCsr {
-        assert_eq!(self.cols, other.rows);
-        multiply(self.rows, |i| self.row(i).map(|(k, a)| (k, *a)), other)
+            .for_each(|(t, y)| apply_rows(self, t * ROWS_PER_TASK, x, y));
     }
 
     /// The block rows built by `row` (each sorted by column), computed in
     /// parallel a chunk at a time and appended: the rows in flight are one
     /// chunk, not a second copy of the whole matrix.
-    pub(crate) fn from_row_fn<F>(rows: usize, cols: usize, row: F) -> BlockCsr
+    pub(crate) fn from_row_fn<F>(rows: usize, cols: usize, row: F) -> BlockCsr<S>
     where
         F: Fn(usize) -> Vec<(u32, Block)> + Sync,
     {
@@ -109,7 +239,7 @@ impl BlockCsr {
             for r in chunk {
                 for (c, b) in r {
                     m.col.push(c);
-                    m.blocks.push(b);
+                    m.blocks.push(S::narrow(&b));
                 }
                 m.row_ptr.push(m.col.len());
             }
@@ -130,43 +260,66 @@ impl BlockCsr {
     }
 }
 
+impl BlockCsr {
+    /// The diagonal block of row `i` (which must be in the pattern).
+    pub fn diagonal_mut(&mut self, i: usize) -> &mut Block {
+        let k = self.diagonal_at(i);
+        &mut self.blocks[k]
+    }
+}
+
 /// The product L · other, L given by its rows (`left_row(i)`: column and
 /// block of each entry), every row in parallel and its blocks accumulated in
 /// the order the terms appear (deterministic).
-fn multiply<F, I>(rows: usize, left_row: F, other: &BlockCsr) -> BlockCsr
+fn multiply<F, I, T, O>(rows: usize, left_row: F, other: &BlockCsr<T>) -> BlockCsr<O>
 where
     F: Fn(usize) -> I + Sync,
     I: Iterator<Item = (usize, Block)>,
+    T: Stored,
+    O: Stored,
 {
+    BlockCsr::from_row_fn(rows, other.cols, |i| product_row(left_row(i), other))
+}
+
+/// One row of L · other from L's row (column and block of each entry), its
+/// blocks accumulated in the order the terms appear, sorted by column.
+///
+/// Compiled also for AVX2 and chosen at run time (`multiversion`): the
+/// Galerkin products are bound by these 6 × 6 products, which the baseline
+/// x86-64 target does two numbers at a time. The operations and their order
+/// are the same in every version (Rust does not fuse a multiply and an add),
+/// so the bits do not depend on the machine.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+pub(crate) fn product_row<T: Stored>(
+    left: impl Iterator<Item = (usize, Block)>,
+    other: &BlockCsr<T>,
+) -> Vec<(u32, Block)> {
     // Where column j sits in the row being built (u32::MAX: not yet), one
     // array per thread, reset after each row.
     thread_local! {
         static SLOT: std::cell::RefCell<Vec<u32>> = const { std::cell::RefCell::new(Vec::new()) };
     }
-    BlockCsr::from_row_fn(rows, other.cols, |i| {
-        SLOT.with(|slot| {
-            let mut slot = slot.borrow_mut();
-            if slot.len() < other.cols {
-                slot.resize(other.cols, u32::MAX);
-            }
-            let mut row: Vec<(u32, Block)> = Vec::new();
-            for (k, a) in left_row(i) {
-                for (j, b) in other.row(k) {
-                    let s = &mut slot[j];
-                    if *s == u32::MAX {
-                        *s = row.len() as u32;
-                        row.push((j as u32, a * b));
-                    } else {
-                        row[*s as usize].1 += a * b;
-                    }
+    SLOT.with(|slot| {
+        let mut slot = slot.borrow_mut();
+        if slot.len() < other.cols {
+            slot.resize(other.cols, u32::MAX);
+        }
+        let mut row: Vec<(u32, Block)> = Vec::new();
+        for (k, a) in left {
+            for (j, b) in other.row(k) {
+                let s = &mut slot[j];
+                if *s == u32::MAX {
+                    *s = row.len() as u32;
+                    row.push((j as u32, Block::zeros()));
                 }
+                mat_mul_add(&a, b, &mut row[*s as usize].1);
             }
-            for &(j, _) in &row {
-                slot[j as usize] = u32::MAX;
-            }
-            row.sort_unstable_by_key(|e| e.0);
-            row
-        })
+        }
+        for &(j, _) in &row {
+            slot[j as usize] = u32::MAX;
+        }
+        row.sort_unstable_by_key(|e| e.0);
+        row
     })
 }
 
@@ -182,7 +335,7 @@ pub struct Transpose {
 }
 
 impl Transpose {
-    pub(crate) fn of(m: &BlockCsr) -> Self {
+    pub(crate) fn of<S: Stored>(m: &BlockCsr<S>) -> Self {
         let mut row_ptr = vec![0usize; m.cols + 1];
         for &c in &m.col {
             row_ptr[c as usize + 1] += 1;
@@ -202,26 +355,21 @@ impl Transpose {
         Transpose { row_ptr, entries }
     }
 
-    fn row<'a>(&'a self, m: &'a BlockCsr, c: usize) -> impl Iterator<Item = (usize, Block)> + 'a {
+    fn row<'a, S: Stored>(
+        &'a self,
+        m: &'a BlockCsr<S>,
+        c: usize,
+    ) -> impl Iterator<Item = (usize, Block)> + 'a {
         self.entries[self.row_ptr[c]..self.row_ptr[c + 1]]
             .iter()
-            .map(move |&(i, k)| (i as usize, m.blocks[k as usize].transpose()))
+            .map(move |&(i, k)| (i as usize, S::widen(&m.blocks[k as usize]).transpose()))
     }
 
     /// y = mᵀ x, each row of mᵀ in parallel (summed in row order of m).
-    pub(crate) fn apply(&self, m: &BlockCsr, x: &[f64], y: &mut [f64]) {
-        y.par_chunks_mut(6)
+    pub(crate) fn apply<S: Stored>(&self, m: &BlockCsr<S>, x: &[f64], y: &mut [f64]) {
+        y.par_chunks_mut(6 * RESTRICTED_ROWS_PER_TASK)
             .enumerate()
-            .with_min_len(64)
-            .for_each(|(c, yc)| {
-                let mut acc = Vec6::zeros();
-                for &(i, k) in &self.entries[self.row_ptr[c]..self.row_ptr[c + 1]] {
-                    let i = i as usize;
-                    acc +=
-                        m.blocks[k as usize].tr_mul(&Vec6::from_column_slice(&x[6 * i..6 * i + 6]));
-                }
-                yc.copy_from_slice(acc.as_slice());
-            });
+            .for_each(|(t, y)| transpose_rows(self, m, t * RESTRICTED_ROWS_PER_TASK, x, y));
     }
 
     /// The Galerkin product Pᵀ A P of `a` with `p` (self its transpose),
@@ -230,7 +378,11 @@ impl Transpose {
     /// the largest item of the peak memory (204 MiB of 654 on a 27-cell
     /// cube); the rows two slabs share are formed twice, which the
     /// aggregates' numbering in particle order keeps to a slab's faces.
-    pub(crate) fn galerkin(&self, a: &BlockCsr, p: &BlockCsr) -> BlockCsr {
+    pub(crate) fn galerkin<A: Stored, P: Stored, O: Stored>(
+        &self,
+        a: &BlockCsr<A>,
+        p: &BlockCsr<P>,
+    ) -> BlockCsr<O> {
         const SLABS: usize = 8;
         let nc = p.cols;
         let slab = nc.div_ceil(SLABS).max(1);
@@ -248,12 +400,8 @@ impl Transpose {
                 .collect();
             need.sort_unstable();
             need.dedup();
-            let ap = multiply(
-                need.len(),
-                |k| a.row(need[k] as usize).map(|(c, b)| (c, *b)),
-                p,
-            );
-            let part = multiply(
+            let ap: BlockCsr = multiply(need.len(), |k| a.wide_row(need[k] as usize), p);
+            let part: BlockCsr<O> = multiply(
                 end - start,
                 |k| {
                     self.row(p, start + k).map(|(i, bt)| {

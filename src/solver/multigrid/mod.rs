@@ -19,8 +19,9 @@ mod blocks;
 mod gears;
 mod krylov;
 
-use blocks::Transpose;
+pub(crate) use blocks::Stored;
 pub use blocks::{dot, Block, BlockCsr};
+use blocks::{product_row, Transpose};
 pub use gears::{gear_modes, sublattices};
 pub use krylov::{lowest_eigenvalue, minres, pcg, CgOutcome};
 
@@ -31,16 +32,41 @@ use rayon::prelude::*;
 
 type Vec6 = Vector6<f64>;
 
-/// One level of the hierarchy: its matrix, block-Jacobi inverse and
-/// Chebyshev bounds, and the prolongation to it from the next.
-struct Level {
-    a: BlockCsr,
+/// One level of the hierarchy: its matrix (stored in `S`), block-Jacobi
+/// inverse and Chebyshev bounds, and the prolongation to it from the next.
+struct Level<S: Stored> {
+    a: BlockCsr<S>,
     diag_inv: Vec<Block>,
     /// Upper bound of the spectrum of D⁻¹A (power iteration, ×1.1).
     lambda_max: f64,
-    /// Prolongation from the next level and its transpose, a view of it
-    /// (none on the coarsest).
-    p: Option<(BlockCsr, Transpose)>,
+    /// Prolongation from the next level (single precision) and its
+    /// transpose, a view of it (none on the coarsest).
+    p: Option<(BlockCsr<f32>, Transpose)>,
+}
+
+/// What one coarsening step makes: the level's smoother and prolongation,
+/// and the next level with its near-null space.
+struct Coarsened {
+    diag_inv: Vec<Block>,
+    lambda_max: f64,
+    p: BlockCsr<f32>,
+    pt: Transpose,
+    coarse: BlockCsr<f32>,
+    near_null: Vec<NearNull>,
+}
+
+/// Where a level's near-null space comes from: on the finest level the
+/// rigid-body (and gear) motions of its particles, re-centred on each
+/// aggregate once the aggregates are known; on a coarse level the previous
+/// step's tentative factors.
+enum NearNullOf<'a> {
+    Particles {
+        positions: &'a [Vector3<f64>],
+        fixed: &'a [bool],
+        ell: f64,
+        sublattice: Option<&'a [i8]>,
+    },
+    Aggregates(Vec<NearNull>),
 }
 
 /// The coarsest level's solver: a dense LLᵀ of its matrix (faer, one
@@ -52,7 +78,7 @@ enum Coarsest {
 }
 
 impl Coarsest {
-    fn new(a: &BlockCsr) -> Self {
+    fn new<S: Stored>(a: &BlockCsr<S>) -> Self {
         let matrix = dense(a);
         let n = matrix.nrows();
         let mut l = faer::Mat::<f64>::from_fn(n, n, |i, j| matrix[(i, j)]);
@@ -118,7 +144,9 @@ impl Coarsest {
 /// The multigrid hierarchy: a symmetric positive (semi-)definite
 /// preconditioner M⁻¹ ≈ A⁻¹ applied by one V-cycle.
 pub struct Hierarchy {
-    levels: Vec<Level>,
+    finest: Level<f64>,
+    /// The coarse levels, the last of them the coarsest.
+    coarse: Vec<Level<f32>>,
     coarsest: Coarsest,
 }
 
@@ -168,129 +196,71 @@ impl Hierarchy {
         sublattice: Option<&[i8]>,
     ) -> Self {
         let groups = if sublattice.is_some() { 2 } else { 1 };
-        // Near-null space of the finest level, per particle, before the
-        // aggregates are known: the modes are re-centred per aggregate.
-        let mut near_null: Vec<NearNull> = Vec::new();
-        let mut levels = Vec::new();
-        let mut current = a;
-        let mut first = true;
-        while current.rows > COARSEST_BLOCKS && levels.len() + 1 < MAX_LEVELS {
-            let theta = STRENGTH * 0.5f64.powi(levels.len() as i32);
-            // The finest level's nodes are particles; a coarse level's are
-            // aggregates, each `groups` block rows.
-            let per_node = if levels.is_empty() { 1 } else { groups };
-            let aggregates = aggregate(&current, theta, per_node);
-            let count = aggregates
-                .iter()
-                .filter(|&&g| g != ISOLATED)
-                .map(|&g| g as usize + 1)
-                .max()
-                .unwrap_or(0);
-            if count == 0 || 2 * count * per_node > current.rows {
-                break; // no useful coarsening left
-            }
-            if first {
-                let mut centre = vec![(Vector3::zeros(), 0.0); count];
-                for (p, &g) in aggregates.iter().enumerate() {
-                    if g != ISOLATED {
-                        centre[g as usize].0 += positions[p];
-                        centre[g as usize].1 += 1.0;
-                    }
-                }
-                near_null = (0..current.rows)
-                    .map(|p| {
-                        let Some(&(s, n)) = centre.get(aggregates[p] as usize) else {
-                            return [Block::zeros(); 2];
-                        };
-                        let mut b = rigid_modes(&positions[p], &(s / n), ell);
-                        let mut gear = Block::zeros();
-                        if let Some(colour) = sublattice {
-                            for axis in 0..3 {
-                                gear[(3 + axis, axis)] = f64::from(colour[p]) * ell;
-                            }
-                        }
-                        for k in 0..6 {
-                            if fixed[6 * p + k] {
-                                b.set_row(k, &nalgebra::RowVector6::zeros());
-                                gear.set_row(k, &nalgebra::RowVector6::zeros());
-                            }
-                        }
-                        [b, gear]
-                    })
-                    .collect();
-                first = false;
-            }
-            let (tentative, coarse_near_null) = tentative(&aggregates, count, &near_null, groups);
-            let (diag_inv, lambda_max) = smoother(&current);
-            // P = (I − ω D⁻¹ A) P_tent, ω = 4 / (3 λmax): the prolongation
-            // smoothed once so that the coarse basis has low energy.
-            let omega = 4.0 / (3.0 * lambda_max);
-            let ap = current.times(&tentative);
-            let p = BlockCsr::from_row_fn(current.rows, groups * count, |i| {
-                let d_inv = &diag_inv[i];
-                let mut row: Vec<(u32, Block)> = ap
-                    .row(i)
-                    .map(|(c, b)| (c as u32, -omega * d_inv * b))
-                    .collect();
-                for (g, t) in tentative.row(i) {
-                    match row.binary_search_by_key(&(g as u32), |e| e.0) {
-                        Ok(k) => row[k].1 += t,
-                        Err(k) => row.insert(k, (g as u32, *t)),
-                    }
-                }
-                row
-            });
-            drop((ap, tentative));
-            let pt = Transpose::of(&p);
-            let mut coarse = pt.galerkin(&current, &p);
-            // A coarse unknown the near-null space left empty (an aggregate
-            // of prescribed particles) is decoupled: an identity row.
-            let scale = coarse.max_diagonal().max(f64::MIN_POSITIVE);
-            for i in 0..coarse.rows {
-                for k in coarse.row_ptr[i]..coarse.row_ptr[i + 1] {
-                    if coarse.col[k] as usize == i {
-                        for a in 0..6 {
-                            if coarse.blocks[k][(a, a)].abs() <= 1e-14 * scale {
-                                coarse.blocks[k][(a, a)] = scale;
-                            }
-                        }
-                    }
-                }
-            }
-            levels.push(Level {
+        let particles = NearNullOf::Particles {
+            positions,
+            fixed,
+            ell,
+            sublattice,
+        };
+        let first = if a.rows > COARSEST_BLOCKS && MAX_LEVELS > 1 {
+            coarsen(&a, 0, particles, groups)
+        } else {
+            None
+        };
+        let Some(step) = first else {
+            return Hierarchy {
+                coarsest: Coarsest::new(&a),
+                finest: Level::last(a),
+                coarse: Vec::new(),
+            };
+        };
+        let finest = Level {
+            a,
+            diag_inv: step.diag_inv,
+            lambda_max: step.lambda_max,
+            p: Some((step.p, step.pt)),
+        };
+        let (mut current, mut near_null) = (step.coarse, step.near_null);
+        let mut coarse = Vec::new();
+        while current.rows > COARSEST_BLOCKS && coarse.len() + 2 < MAX_LEVELS {
+            let depth = coarse.len() + 1;
+            let Some(step) = coarsen(&current, depth, NearNullOf::Aggregates(near_null), groups)
+            else {
+                break;
+            };
+            coarse.push(Level {
                 a: current,
-                diag_inv,
-                lambda_max,
-                p: Some((p, pt)),
+                diag_inv: step.diag_inv,
+                lambda_max: step.lambda_max,
+                p: Some((step.p, step.pt)),
             });
-            near_null = coarse_near_null;
-            current = coarse;
+            (current, near_null) = (step.coarse, step.near_null);
         }
         let coarsest = Coarsest::new(&current);
-        let (diag_inv, lambda_max) = (Vec::new(), 0.0);
-        levels.push(Level {
-            a: current,
-            diag_inv,
-            lambda_max,
-            p: None,
-        });
-        Hierarchy { levels, coarsest }
+        coarse.push(Level::last(current));
+        Hierarchy {
+            finest,
+            coarse,
+            coarsest,
+        }
     }
 
     /// Levels, with the block rows of each.
     pub fn sizes(&self) -> Vec<usize> {
-        self.levels.iter().map(|l| l.a.rows).collect()
+        std::iter::once(self.finest.a.rows)
+            .chain(self.coarse.iter().map(|l| l.a.rows))
+            .collect()
     }
 
     /// The finest level's matrix.
     pub fn matrix(&self) -> &BlockCsr {
-        &self.levels[0].a
+        &self.finest.a
     }
 
     /// The finest level's matrix, the rest of the hierarchy dropped (to
     /// rebuild it with another shift without a copy).
-    pub fn into_matrix(mut self) -> BlockCsr {
-        self.levels.swap_remove(0).a
+    pub fn into_matrix(self) -> BlockCsr {
+        self.finest.a
     }
 
     /// z = M⁻¹ r by one V-cycle.
@@ -298,8 +268,15 @@ impl Hierarchy {
         self.cycle(0, r, z);
     }
 
+    /// The V-cycle from level `k` (0 the finest) on A_k x = b.
     fn cycle(&self, k: usize, b: &[f64], x: &mut [f64]) {
-        let level = &self.levels[k];
+        match k {
+            0 => self.cycle_at(&self.finest, k, b, x),
+            _ => self.cycle_at(&self.coarse[k - 1], k, b, x),
+        }
+    }
+
+    fn cycle_at<S: Stored>(&self, level: &Level<S>, k: usize, b: &[f64], x: &mut [f64]) {
         let Some((p, pt)) = &level.p else {
             self.coarsest.solve(b, x);
             return;
@@ -322,13 +299,144 @@ impl Hierarchy {
     }
 }
 
+impl<S: Stored> Level<S> {
+    /// The coarsest level: its matrix only (its solver is [`Coarsest`]).
+    fn last(a: BlockCsr<S>) -> Self {
+        Level {
+            a,
+            diag_inv: Vec::new(),
+            lambda_max: 0.0,
+            p: None,
+        }
+    }
+}
+
+/// One coarsening step of `a`, the level `depth` (0 the finest): its
+/// aggregates, smoother, smoothed prolongation and Galerkin product; None
+/// when no useful coarsening is left.
+fn coarsen<S: Stored>(
+    a: &BlockCsr<S>,
+    depth: usize,
+    near_null: NearNullOf,
+    groups: usize,
+) -> Option<Coarsened> {
+    let theta = STRENGTH * 0.5f64.powi(depth as i32);
+    // The finest level's nodes are particles; a coarse level's are
+    // aggregates, each `groups` block rows.
+    let per_node = if depth == 0 { 1 } else { groups };
+    let aggregates = aggregate(a, theta, per_node);
+    let count = aggregates
+        .iter()
+        .filter(|&&g| g != ISOLATED)
+        .map(|&g| g as usize + 1)
+        .max()
+        .unwrap_or(0);
+    if count == 0 || 2 * count * per_node > a.rows {
+        return None; // no useful coarsening left
+    }
+    let near_null = match near_null {
+        NearNullOf::Aggregates(modes) => modes,
+        NearNullOf::Particles {
+            positions,
+            fixed,
+            ell,
+            sublattice,
+        } => particle_modes(&aggregates, count, positions, fixed, ell, sublattice),
+    };
+    let (tentative, coarse_near_null) = tentative(&aggregates, count, &near_null, groups);
+    drop(near_null);
+    let (diag_inv, lambda_max) = smoother(a);
+    // P = (I − ω D⁻¹ A) P_tent, ω = 4 / (3 λmax): the prolongation
+    // smoothed once so that the coarse basis has low energy; each row of
+    // A·P_tent formed for its own row of P only.
+    let omega = 4.0 / (3.0 * lambda_max);
+    let p = BlockCsr::<f32>::from_row_fn(a.rows, groups * count, |i| {
+        let d_inv = &diag_inv[i];
+        let mut row = product_row(a.wide_row(i), &tentative);
+        for e in &mut row {
+            e.1 = -omega * d_inv * e.1;
+        }
+        for (g, t) in tentative.row(i) {
+            match row.binary_search_by_key(&(g as u32), |e| e.0) {
+                Ok(k) => row[k].1 += t,
+                Err(k) => row.insert(k, (g as u32, *t)),
+            }
+        }
+        row
+    });
+    drop(tentative);
+    let pt = Transpose::of(&p);
+    let mut coarse: BlockCsr<f32> = pt.galerkin(a, &p);
+    // A coarse unknown the near-null space left empty (an aggregate of
+    // prescribed particles) is decoupled: an identity row.
+    let scale = coarse.max_diagonal().max(f64::MIN_POSITIVE);
+    for i in 0..coarse.rows {
+        coarse.update_diagonal(i, |d| {
+            for k in 0..6 {
+                if d[(k, k)].abs() <= 1e-14 * scale {
+                    d[(k, k)] = scale;
+                }
+            }
+        });
+    }
+    Some(Coarsened {
+        diag_inv,
+        lambda_max,
+        p,
+        pt,
+        coarse,
+        near_null: coarse_near_null,
+    })
+}
+
+/// The finest level's near-null space per particle: its rigid-body motions
+/// about its aggregate's centre, and with a sublattice colouring its gear
+/// motions; prescribed rows zero.
+fn particle_modes(
+    aggregates: &[u32],
+    count: usize,
+    positions: &[Vector3<f64>],
+    fixed: &[bool],
+    ell: f64,
+    sublattice: Option<&[i8]>,
+) -> Vec<NearNull> {
+    let mut centre = vec![(Vector3::zeros(), 0.0); count];
+    for (p, &g) in aggregates.iter().enumerate() {
+        if g != ISOLATED {
+            centre[g as usize].0 += positions[p];
+            centre[g as usize].1 += 1.0;
+        }
+    }
+    (0..aggregates.len())
+        .map(|p| {
+            let Some(&(s, n)) = centre.get(aggregates[p] as usize) else {
+                return [Block::zeros(); 2];
+            };
+            let mut b = rigid_modes(&positions[p], &(s / n), ell);
+            let mut gear = Block::zeros();
+            if let Some(colour) = sublattice {
+                for axis in 0..3 {
+                    gear[(3 + axis, axis)] = f64::from(colour[p]) * ell;
+                }
+            }
+            for k in 0..6 {
+                if fixed[6 * p + k] {
+                    b.set_row(k, &nalgebra::RowVector6::zeros());
+                    gear.set_row(k, &nalgebra::RowVector6::zeros());
+                }
+            }
+            [b, gear]
+        })
+        .collect()
+}
+
 /// Each block row of `a` as a dense matrix (the coarsest level).
-fn dense(a: &BlockCsr) -> DMatrix<f64> {
+fn dense<S: Stored>(a: &BlockCsr<S>) -> DMatrix<f64> {
     let n = 6 * a.rows;
     let mut m = DMatrix::zeros(n, n);
     for i in 0..a.rows {
-        for (c, b) in a.row(i) {
-            m.view_mut((6 * i, 6 * c), (6, 6)).copy_from(b);
+        for (c, b) in a.wide_row(i) {
+            m.view_mut((6 * i, 6 * c), (6, 6)).copy_from(&b);
         }
     }
     m
@@ -336,7 +444,7 @@ fn dense(a: &BlockCsr) -> DMatrix<f64> {
 
 /// Block-Jacobi inverses and an upper bound of the spectrum of D⁻¹A (15
 /// power iterations from a fixed start, ×1.1: the usual safety margin).
-fn smoother(a: &BlockCsr) -> (Vec<Block>, f64) {
+fn smoother<S: Stored>(a: &BlockCsr<S>) -> (Vec<Block>, f64) {
     let diag_inv: Vec<Block> = (0..a.rows)
         .into_par_iter()
         .with_min_len(256)
@@ -376,7 +484,7 @@ fn apply_blocks(d: &[Block], v: &mut [f64]) {
 /// aimed at the eigenvalues of D⁻¹A in [λmax/30, λmax] (Saad, Iterative
 /// Methods, alg. 12.1), from zero when `from_zero`. The polynomial is fixed, so pre- and post-smoothing
 /// are the same symmetric operator and the V-cycle is symmetric.
-fn chebyshev(level: &Level, b: &[f64], x: &mut [f64], from_zero: bool) {
+fn chebyshev<S: Stored>(level: &Level<S>, b: &[f64], x: &mut [f64], from_zero: bool) {
     let (hi, lo) = (level.lambda_max, level.lambda_max / CHEBYSHEV_RATIO);
     let (theta, delta) = (0.5 * (hi + lo), 0.5 * (hi - lo));
     let sigma = theta / delta;
