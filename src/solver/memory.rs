@@ -40,16 +40,18 @@ fn direct_bytes(particles: f64, bonds: f64, star: bool) -> f64 {
 }
 
 /// Memory of the iterative path at its peak, the first Galerkin product:
-/// the tangent in 6 × 6 blocks, the smoothed prolongation, a slab of A·P
-/// and the coarse level being built (the bonds' Hessians are gone by then):
-/// measured 3.4, 3.0, 2.9 and 2.9 kB per bond in peak resident memory on
-/// BCC cubes of 27, 40, 60 and 79 cells (BENCHMARKS.md), 3.8× that with a
-/// star term's two-hop couplings (13.2 kB per bond at 14 cells).
+/// the tangent in 6 × 6 blocks (double precision), the smoothed
+/// prolongation and the coarse level being built (single precision), a
+/// slab of A·P (no bond's Hessian is held): measured 2.6, 2.3, 2.1 and 2.1
+/// kB per bond in peak resident memory on BCC cubes of 27, 40, 60 and 79
+/// cells (BENCHMARKS.md). With a star term's two-hop couplings 5.5× that:
+/// 13.2 kB per bond measured at 14 cells before the coarse levels went to
+/// single precision, kept as it was rather than scaled by a guess.
 fn iterative_bytes(particles: f64, bonds: f64, star: bool) -> f64 {
-    ITERATIVE_BYTES_PER_BOND * bonds * if star { 3.8 } else { 1.0 } + particles * BYTES_PER_PARTICLE
+    ITERATIVE_BYTES_PER_BOND * bonds * if star { 5.5 } else { 1.0 } + particles * BYTES_PER_PARTICLE
 }
 
-const ITERATIVE_BYTES_PER_BOND: f64 = 3_500.0;
+const ITERATIVE_BYTES_PER_BOND: f64 = 2_400.0;
 
 /// The static solver's choice of linear path under `linear = "auto"`.
 #[derive(Debug, Clone, PartialEq)]
@@ -69,10 +71,14 @@ fn direct_seconds(particles: f64, bonds: f64, star: bool) -> f64 {
 }
 
 /// Predicted seconds of an iterative static solve of one load step: about
-/// linear in the bonds (multigrid keeps the iterations flat), fitted to
-/// BENCHMARKS.md's cg rows (2.8, 3.9, 3.6, 4.0 and 5.5e-5 s per bond at 14,
-/// 27, 40, 60 and 79 cells; ~N^1.05), and 12× with a star term (3.7e-4 s
-/// per bond at 14 cells: more blocks, and 5× the CG iterations).
+/// linear in the bonds (multigrid keeps the iterations flat; BENCHMARKS.md's
+/// cg rows: 2.0, 3.0, 2.8, 3.4 and 5.1e-5 s per bond at 14, 27, 40, 60 and
+/// 79 cells, ~N^1.05), and 12× with a star term (3.7e-4 s per bond at 14
+/// cells: more blocks, and 5× the CG iterations). `ITERATIVE_S_PER_BOND`
+/// stays at the 4e-5 fitted before the single-precision coarse levels, above
+/// the rows now: refitting it would move `auto`'s crossover (~16,000
+/// spheres) toward the sizes where the iterative path's pinned-mode stall
+/// was seen, for a prediction whose only use is that choice.
 fn iterative_seconds(bonds: f64, star: bool) -> f64 {
     ITERATIVE_S_PER_BOND * bonds * if star { 12.0 } else { 1.0 }
 }
