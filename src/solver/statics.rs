@@ -56,7 +56,10 @@ enum Linear {
 struct IterativePath {
     tangent: BlockTangent,
     sublattice: Option<Vec<i8>>,
-    kept: Option<Iterative>,
+    /// Boxed: the hierarchy's finest level is held inline (its matrix,
+    /// smoother and prolongation), hundreds of bytes beside the direct
+    /// variant's pointer.
+    kept: Option<Box<Iterative>>,
     /// A softened mode was met: check the equilibrium.
     indefinite_met: bool,
 }
@@ -349,13 +352,13 @@ impl StaticSolver {
         let Linear::Iterative(it) = &mut self.linear else {
             unreachable!("iterative path")
         };
-        it.kept = Some(Iterative {
+        it.kept = Some(Box::new(Iterative {
             hierarchy,
             gears,
             shift,
             max_diag,
             indefinite: None,
-        });
+        }));
     }
 
     /// The iterative path's stability check of a converged state reached
