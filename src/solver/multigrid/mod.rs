@@ -5,7 +5,9 @@
 //! Every unknown belongs to a particle (u and ψ = ℓθ, six per particle), so
 //! the matrices are stored as 6 × 6 blocks, one per coupled particle pair;
 //! a prescribed degree of freedom keeps its row as an identity row, which
-//! keeps every block 6 × 6 at every level. The near-null space of a bonded
+//! keeps every block 6 × 6 at every level. The finest level is the tangent
+//! in double precision; the prolongations and coarse levels, which only
+//! precondition, are stored in single precision (`blocks`). The near-null space of a bonded
 //! packing is its six rigid-body motions (u = t + ω × x, θ = ω); each
 //! aggregate of particles carries them to the next level, so that the coarse
 //! levels represent the smooth, nearly rigid motions the block-Jacobi
