@@ -448,3 +448,76 @@ pub(super) fn invert_spd(b: &Block) -> Block {
     }
     inv
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{DMatrix, DVector};
+
+    /// A block matrix of `rows` × `cols` blocks with a fixed, irregular
+    /// pattern and entries (no randomness: the same every run).
+    fn sample(rows: usize, cols: usize, seed: usize) -> Vec<Vec<(u32, Block)>> {
+        (0..rows)
+            .map(|i| {
+                let mut row: Vec<(u32, Block)> = (0..cols)
+                    .filter(|&j| (i * 7 + j * 3 + seed) % 5 < 2 || i % cols == j)
+                    .map(|j| {
+                        let b = Block::from_fn(|r, c| {
+                            let k = (i * 131 + j * 71 + r * 13 + c * 5 + seed) % 97;
+                            k as f64 / 97.0 - 0.5
+                        });
+                        (j as u32, b)
+                    })
+                    .collect();
+                row.sort_unstable_by_key(|e| e.0);
+                row
+            })
+            .collect()
+    }
+
+    fn dense<S: Stored>(m: &BlockCsr<S>) -> DMatrix<f64> {
+        let mut d = DMatrix::zeros(6 * m.rows, 6 * m.cols);
+        for i in 0..m.rows {
+            for (c, b) in m.wide_row(i) {
+                d.view_mut((6 * i, 6 * c), (6, 6)).copy_from(&b);
+            }
+        }
+        d
+    }
+
+    #[test]
+    fn products_equal_the_dense_products_of_the_stored_values() {
+        // The written-out kernels (and whichever version the machine runs)
+        // against nalgebra's dense products of the same stored values: A x,
+        // Pᵀ x and Pᵀ A P, with A in double and P in single precision.
+        let (n, nc) = (700, 90);
+        let a = BlockCsr::<f64>::from_rows(n, sample(n, n, 1));
+        let p = BlockCsr::<f32>::from_rows(nc, sample(n, nc, 2));
+        let (da, dp) = (dense(&a), dense(&p));
+        let x: Vec<f64> = (0..6 * n).map(|k| ((k * 37) % 11) as f64 - 5.0).collect();
+        let close = |got: &[f64], want: &DVector<f64>| {
+            let scale = want.amax().max(1.0);
+            got.iter()
+                .zip(want.iter())
+                .all(|(g, w)| (g - w).abs() <= 1e-12 * scale)
+        };
+        let mut y = vec![0.0; 6 * n];
+        a.apply(&x, &mut y);
+        assert!(close(&y, &(&da * DVector::from_column_slice(&x))), "A x");
+        let pt = Transpose::of(&p);
+        let mut yc = vec![0.0; 6 * nc];
+        pt.apply(&p, &x, &mut yc);
+        assert!(
+            close(&yc, &(dp.transpose() * DVector::from_column_slice(&x))),
+            "Pᵀ x"
+        );
+        let coarse: BlockCsr = pt.galerkin(&a, &p);
+        let want = dp.transpose() * &da * &dp;
+        let got = dense(&coarse);
+        let scale = want.amax();
+        assert!(
+            (got - want).amax() <= 1e-12 * scale,
+            "Pᵀ A P off by more than 1e-12"
+        );
+    }
+}
