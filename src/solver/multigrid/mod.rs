@@ -152,8 +152,14 @@ pub struct Hierarchy {
     coarsest: Coarsest,
 }
 
-/// Degree of the Chebyshev smoother (pre and post).
-const CHEBYSHEV_DEGREE: usize = 2;
+/// Degree of the Chebyshev smoother (pre and post). Degree 1 (block
+/// Jacobi damped by the Chebyshev scaling) costs the finest level three
+/// products per CG iteration instead of five, and those products run at the
+/// memory's bandwidth; measured on BCC cubes (1 % tension): CG iterations
+/// 34 → 36, 39 → 42 and 42 → 44 on 6, 20 and 40 cells against degree 2, a
+/// 40-cell solve 14.4–15.7 → 11.5–12.0 s, 20 cells 1.8 → 1.5 s. Degree 3:
+/// 31 iterations on 40 cells, no faster than degree 2 (14.3 s).
+const CHEBYSHEV_DEGREE: usize = 1;
 /// Chebyshev targets [λmax / 30, λmax]: the upper part of the spectrum that
 /// the coarse levels do not represent (the usual choice in ML and MueLu).
 const CHEBYSHEV_RATIO: f64 = 30.0;
