@@ -75,8 +75,8 @@ fn direct_seconds(particles: f64, bonds: f64, star: bool) -> f64 {
 /// cg rows: 2.2, 2.8, 2.4, 3.0 and 4.0e-5 s per bond at 14, 27, 40, 60 and
 /// 79 cells, ~N^1.04), and 12× with a star term (3.7e-4 s per bond at 14
 /// cells: more blocks, and 5× the CG iterations). `ITERATIVE_S_PER_BOND`
-/// stays at the 4e-5 fitted before the single-precision coarse levels, above
-/// the rows now: refitting it would move `auto`'s crossover (~16,000
+/// stays at the 4e-5 fitted before the single-precision coarse levels, at or
+/// above the rows now: refitting it would move `auto`'s crossover (~16,000
 /// spheres) toward the sizes where the iterative path's pinned-mode stall
 /// was seen, for a prediction whose only use is that choice.
 fn iterative_seconds(bonds: f64, star: bool) -> f64 {
