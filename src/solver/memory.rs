@@ -44,11 +44,11 @@ fn direct_bytes(particles: f64, bonds: f64, star: bool) -> f64 {
 /// prolongation and the coarse level being built (single precision), a
 /// slab of A·P (no bond's Hessian is held): measured 2.6, 2.3, 2.1 and 2.1
 /// kB per bond in peak resident memory on BCC cubes of 27, 40, 60 and 79
-/// cells (BENCHMARKS.md). With a star term's two-hop couplings 5.5× that:
-/// 13.2 kB per bond measured at 14 cells before the coarse levels went to
-/// single precision, kept as it was rather than scaled by a guess.
+/// cells (BENCHMARKS.md). With a star term's two-hop couplings 4.2× that:
+/// 9.8 kB per bond measured at 14 cells (`bench --volumetric --linear cg`,
+/// 184 MiB; 11.7 kB before the coarse levels went to single precision).
 fn iterative_bytes(particles: f64, bonds: f64, star: bool) -> f64 {
-    ITERATIVE_BYTES_PER_BOND * bonds * if star { 5.5 } else { 1.0 } + particles * BYTES_PER_PARTICLE
+    ITERATIVE_BYTES_PER_BOND * bonds * if star { 4.2 } else { 1.0 } + particles * BYTES_PER_PARTICLE
 }
 
 const ITERATIVE_BYTES_PER_BOND: f64 = 2_400.0;
@@ -73,8 +73,8 @@ fn direct_seconds(particles: f64, bonds: f64, star: bool) -> f64 {
 /// Predicted seconds of an iterative static solve of one load step: about
 /// linear in the bonds (multigrid keeps the iterations flat; BENCHMARKS.md's
 /// cg rows: 2.2, 2.8, 2.4, 3.0 and 4.0e-5 s per bond at 14, 27, 40, 60 and
-/// 79 cells, ~N^1.04), and 12× with a star term (3.7e-4 s per bond at 14
-/// cells: more blocks, and 5× the CG iterations). `ITERATIVE_S_PER_BOND`
+/// 79 cells, ~N^1.04), and 12× with a star term (3.4e-4 s per bond at 14
+/// cells: more blocks, and 6× the CG iterations). `ITERATIVE_S_PER_BOND`
 /// stays at the 4e-5 fitted before the single-precision coarse levels, at or
 /// above the rows now: refitting it would move `auto`'s crossover (~16,000
 /// spheres) toward the sizes where the iterative path's pinned-mode stall
