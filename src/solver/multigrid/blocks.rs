@@ -451,8 +451,9 @@ pub(super) fn invert_spd(b: &Block) -> Block {
 
 #[cfg(test)]
 mod tests {
+    use super::super::dense;
     use super::*;
-    use nalgebra::{DMatrix, DVector};
+    use nalgebra::DVector;
 
     /// A block matrix of `rows` × `cols` blocks with a fixed, irregular
     /// pattern and entries (no randomness: the same every run).
@@ -473,16 +474,6 @@ mod tests {
                 row
             })
             .collect()
-    }
-
-    fn dense<S: Stored>(m: &BlockCsr<S>) -> DMatrix<f64> {
-        let mut d = DMatrix::zeros(6 * m.rows, 6 * m.cols);
-        for i in 0..m.rows {
-            for (c, b) in m.wide_row(i) {
-                d.view_mut((6 * i, 6 * c), (6, 6)).copy_from(&b);
-            }
-        }
-        d
     }
 
     #[test]

@@ -438,10 +438,9 @@ fn particle_modes(
         .collect()
 }
 
-/// Each block row of `a` as a dense matrix (the coarsest level).
+/// `a` as a dense matrix (the coarsest level's solver; checks).
 fn dense<S: Stored>(a: &BlockCsr<S>) -> DMatrix<f64> {
-    let n = 6 * a.rows;
-    let mut m = DMatrix::zeros(n, n);
+    let mut m = DMatrix::zeros(6 * a.rows, 6 * a.cols);
     for i in 0..a.rows {
         for (c, b) in a.wide_row(i) {
             m.view_mut((6 * i, 6 * c), (6, 6)).copy_from(&b);
