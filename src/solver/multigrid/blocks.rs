@@ -69,7 +69,7 @@ fn mul_add<S: Stored>(b: &Matrix6<S>, x: &[f64], acc: &mut [f64; 6]) {
 
 /// acc += Bᵀ x, as [`mul_add`].
 #[inline(always)]
-fn tr_mul_add<S: Stored>(b: &Matrix6<S>, x: &[f64], acc: &mut [f64; 6]) {
+fn tr_mul_add<S: Stored>(b: &Matrix6<S>, x: &[f64], acc: &mut [f64]) {
     let b = b.as_slice();
     for c in 0..6 {
         let mut s = 0.0;
@@ -96,43 +96,54 @@ fn mat_mul_add<S: Stored>(a: &Block, b: &Matrix6<S>, out: &mut Block) {
 
 /// Block rows per parallel task of a product.
 const ROWS_PER_TASK: usize = 256;
-/// Rows of a restriction Pᵀ per task: a coarse row gathers ~10× the
-/// blocks of a fine one.
-const RESTRICTED_ROWS_PER_TASK: usize = 64;
+/// Rows of P per part of a restriction Pᵀ x: fixed (not per thread), so
+/// that the parts, and the order their sums are added in, do not depend
+/// on the thread count; big enough that the coarse rows two neighbouring
+/// parts share (those of the aggregates across their boundary) are few.
+const RESTRICTION_PART_ROWS: usize = 8192;
+/// Coarse rows per parallel task when a restriction's parts are added.
+const COARSE_ROWS_PER_TASK: usize = 1024;
 
-/// The rows of y = A x from row `first` on (y holds them), each summed in
-/// column order. Compiled also for AVX2, chosen at run time, as
-/// [`product_row`]: the single-precision levels' products are bound by the
-/// widening and the arithmetic, not by memory.
+/// The rows of A x from row `first` on, each summed in column order and
+/// handed with its row to `store`, which writes it into its six entries of
+/// `out` (y = A x, r = b − A x, y += A x: one pass each, where a product
+/// and a vector operation took two). Compiled also for AVX2, chosen at run
+/// time, as [`product_row`]: the single-precision levels' products are
+/// bound by the widening and the arithmetic, not by memory.
 #[multiversion::multiversion(targets("x86_64+avx2"))]
-fn apply_rows<S: Stored>(a: &BlockCsr<S>, first: usize, x: &[f64], y: &mut [f64]) {
-    for (r, yi) in y.chunks_exact_mut(6).enumerate() {
+fn product_rows<S: Stored, F: Fn(usize, &[f64; 6], &mut [f64])>(
+    a: &BlockCsr<S>,
+    first: usize,
+    x: &[f64],
+    out: &mut [f64],
+    store: F,
+) {
+    for (k, oi) in out.chunks_exact_mut(6).enumerate() {
         let mut acc = [0.0; 6];
-        for (c, b) in a.row(first + r) {
+        for (c, b) in a.row(first + k) {
             mul_add(b, &x[6 * c..6 * c + 6], &mut acc);
         }
-        yi.copy_from_slice(&acc);
+        store(first + k, &acc, oi);
     }
 }
 
-/// The rows of y = mᵀ x from row `first` on (`t` the transpose of m), as
-/// [`apply_rows`].
+/// acc += the part of mᵀ x from m's rows `rows`, acc holding the coarse
+/// rows from `first` on: m's blocks are read in their stored order, as
+/// [`apply_rows`] reads them.
 #[multiversion::multiversion(targets("x86_64+avx2"))]
-fn transpose_rows<S: Stored>(
-    t: &Transpose,
+fn scatter_rows<S: Stored>(
     m: &BlockCsr<S>,
+    rows: std::ops::Range<usize>,
     first: usize,
     x: &[f64],
-    y: &mut [f64],
+    acc: &mut [f64],
 ) {
-    for (r, yc) in y.chunks_exact_mut(6).enumerate() {
-        let c = first + r;
-        let mut acc = [0.0; 6];
-        for &(i, k) in &t.entries[t.row_ptr[c]..t.row_ptr[c + 1]] {
-            let i = i as usize;
-            tr_mul_add(&m.blocks[k as usize], &x[6 * i..6 * i + 6], &mut acc);
+    for i in rows {
+        let xi = &x[6 * i..6 * i + 6];
+        for k in m.row_ptr[i]..m.row_ptr[i + 1] {
+            let c = m.col[k] as usize - first;
+            tr_mul_add(&m.blocks[k], xi, &mut acc[6 * c..6 * c + 6]);
         }
-        yc.copy_from_slice(&acc);
     }
 }
 
@@ -210,9 +221,32 @@ impl<S: Stored> BlockCsr<S> {
 
     /// y = A x, each row in parallel.
     pub fn apply(&self, x: &[f64], y: &mut [f64]) {
-        y.par_chunks_mut(6 * ROWS_PER_TASK)
+        self.rows_in_parallel(x, y, |_, s, y| y.copy_from_slice(s));
+    }
+
+    /// r = b − A x, each row in parallel.
+    pub fn residual(&self, b: &[f64], x: &[f64], r: &mut [f64]) {
+        self.rows_in_parallel(x, r, |i, s, r| {
+            for (d, (ri, s)) in r.iter_mut().zip(s).enumerate() {
+                *ri = b[6 * i + d] - s;
+            }
+        });
+    }
+
+    /// y += A x, each row in parallel.
+    pub fn apply_add(&self, x: &[f64], y: &mut [f64]) {
+        self.rows_in_parallel(x, y, |_, s, y| {
+            y.iter_mut().zip(s).for_each(|(yi, s)| *yi += s);
+        });
+    }
+
+    fn rows_in_parallel<F>(&self, x: &[f64], out: &mut [f64], store: F)
+    where
+        F: Fn(usize, &[f64; 6], &mut [f64]) + Sync,
+    {
+        out.par_chunks_mut(6 * ROWS_PER_TASK)
             .enumerate()
-            .for_each(|(t, y)| apply_rows(self, t * ROWS_PER_TASK, x, y));
+            .for_each(|(t, out)| product_rows(self, t * ROWS_PER_TASK, x, out, &store));
     }
 
     /// The block rows built by `row` (each sorted by column), computed in
@@ -325,8 +359,8 @@ pub(crate) fn product_row<T: Stored>(
 
 /// The transpose of a block matrix without a copy of its blocks: for each
 /// of its rows (a column of the matrix) the matrix's rows and block indices,
-/// in row order. The restriction Pᵀ of every level is one, which saves the
-/// prolongation's size again.
+/// in row order: the Galerkin product's view of Pᵀ, dropped with it (the
+/// V-cycle restricts by P's rows, [`Restriction`]).
 #[derive(Debug, Clone, Default)]
 pub struct Transpose {
     row_ptr: Vec<usize>,
@@ -363,13 +397,6 @@ impl Transpose {
         self.entries[self.row_ptr[c]..self.row_ptr[c + 1]]
             .iter()
             .map(move |&(i, k)| (i as usize, S::widen(&m.blocks[k as usize]).transpose()))
-    }
-
-    /// y = mᵀ x, each row of mᵀ in parallel (summed in row order of m).
-    pub(crate) fn apply<S: Stored>(&self, m: &BlockCsr<S>, x: &[f64], y: &mut [f64]) {
-        y.par_chunks_mut(6 * RESTRICTED_ROWS_PER_TASK)
-            .enumerate()
-            .for_each(|(t, y)| transpose_rows(self, m, t * RESTRICTED_ROWS_PER_TASK, x, y));
     }
 
     /// The Galerkin product Pᵀ A P of `a` with `p` (self its transpose),
@@ -420,6 +447,76 @@ impl Transpose {
         out.col.shrink_to_fit();
         out.blocks.shrink_to_fit();
         out
+    }
+}
+
+/// The restriction y = Pᵀ x of a V-cycle, by P's rows: each part of
+/// `RESTRICTION_PART_ROWS` rows scatters its blocks' products into the
+/// range of coarse rows it touches, and the parts are added in order. Read
+/// by its columns instead ([`Transpose`]), P's blocks were gathered out of
+/// their stored order and the restriction took about twice the time of the
+/// prolongation P x (33 ms against 8 ms of a bandwidth-bound read of the
+/// same blocks on a 40-cell cube).
+#[derive(Debug, Clone, Default)]
+pub struct Restriction {
+    /// Rows of P per part.
+    part_rows: usize,
+    /// The coarse rows each part touches, first and one past the last.
+    parts: Vec<(usize, usize)>,
+}
+
+impl Restriction {
+    pub(crate) fn of<S: Stored>(p: &BlockCsr<S>) -> Self {
+        Self::in_parts(p, RESTRICTION_PART_ROWS)
+    }
+
+    fn in_parts<S: Stored>(p: &BlockCsr<S>, part_rows: usize) -> Self {
+        let parts = (0..p.rows.div_ceil(part_rows))
+            .map(|k| {
+                let rows = k * part_rows..((k + 1) * part_rows).min(p.rows);
+                let cols = &p.col[p.row_ptr[rows.start]..p.row_ptr[rows.end]];
+                match (cols.iter().min(), cols.iter().max()) {
+                    (Some(&lo), Some(&hi)) => (lo as usize, hi as usize + 1),
+                    _ => (0, 0),
+                }
+            })
+            .collect();
+        Restriction { part_rows, parts }
+    }
+
+    /// y = Pᵀ x: each coarse entry the sum of its parts' sums in part
+    /// order, each part's in P's row order (the same bits for any thread
+    /// count).
+    pub(crate) fn apply<S: Stored>(&self, p: &BlockCsr<S>, x: &[f64], y: &mut [f64]) {
+        let sums: Vec<Vec<f64>> = self
+            .parts
+            .par_iter()
+            .enumerate()
+            .map(|(k, &(lo, hi))| {
+                let rows = k * self.part_rows..((k + 1) * self.part_rows).min(p.rows);
+                let mut acc = vec![0.0; 6 * (hi - lo)];
+                scatter_rows(p, rows, lo, x, &mut acc);
+                acc
+            })
+            .collect();
+        y.par_chunks_mut(6 * COARSE_ROWS_PER_TASK)
+            .enumerate()
+            .for_each(|(t, y)| {
+                y.fill(0.0);
+                let first = t * COARSE_ROWS_PER_TASK;
+                let end = first + y.len() / 6;
+                for (&(lo, hi), sum) in self.parts.iter().zip(&sums) {
+                    let (from, to) = (lo.max(first), hi.min(end));
+                    if from >= to {
+                        continue;
+                    }
+                    let part = &sum[6 * (from - lo)..6 * (to - lo)];
+                    y[6 * (from - first)..6 * (to - first)]
+                        .iter_mut()
+                        .zip(part)
+                        .for_each(|(yi, s)| *yi += s);
+                }
+            });
     }
 }
 
@@ -495,14 +592,16 @@ mod tests {
         let mut y = vec![0.0; 6 * n];
         a.apply(&x, &mut y);
         assert!(close(&y, &(&da * DVector::from_column_slice(&x))), "A x");
-        let pt = Transpose::of(&p);
-        let mut yc = vec![0.0; 6 * nc];
-        pt.apply(&p, &x, &mut yc);
-        assert!(
-            close(&yc, &(dp.transpose() * DVector::from_column_slice(&x))),
-            "Pᵀ x"
-        );
-        let coarse: BlockCsr = pt.galerkin(&a, &p);
+        // In one part, and in parts of 64 rows whose coarse rows overlap.
+        for restriction in [Restriction::of(&p), Restriction::in_parts(&p, 64)] {
+            let mut yc = vec![0.0; 6 * nc];
+            restriction.apply(&p, &x, &mut yc);
+            assert!(
+                close(&yc, &(dp.transpose() * DVector::from_column_slice(&x))),
+                "Pᵀ x"
+            );
+        }
+        let coarse: BlockCsr = Transpose::of(&p).galerkin(&a, &p);
         let want = dp.transpose() * &da * &dp;
         let got = dense(&coarse);
         let scale = want.amax();

@@ -23,7 +23,7 @@ mod krylov;
 
 pub(crate) use blocks::Stored;
 pub use blocks::{dot, Block, BlockCsr};
-use blocks::{product_row, Transpose};
+use blocks::{product_row, Restriction, Transpose};
 pub use gears::{gear_modes, sublattices};
 pub use krylov::{lowest_eigenvalue, minres, pcg, CgOutcome};
 
@@ -41,9 +41,9 @@ struct Level<S: Stored> {
     diag_inv: Vec<Block>,
     /// Upper bound of the spectrum of D⁻¹A (power iteration, ×1.1).
     lambda_max: f64,
-    /// Prolongation from the next level (single precision) and its
-    /// transpose, a view of it (none on the coarsest).
-    p: Option<(BlockCsr<f32>, Transpose)>,
+    /// Prolongation from the next level (single precision) and the
+    /// restriction by its rows (none on the coarsest).
+    p: Option<(BlockCsr<f32>, Restriction)>,
 }
 
 /// What one coarsening step makes: the level's smoother and prolongation,
@@ -52,7 +52,7 @@ struct Coarsened {
     diag_inv: Vec<Block>,
     lambda_max: f64,
     p: BlockCsr<f32>,
-    pt: Transpose,
+    pt: Restriction,
     coarse: BlockCsr<f32>,
     near_null: Vec<NearNull>,
 }
@@ -289,20 +289,14 @@ impl Hierarchy {
             self.coarsest.solve(b, x);
             return;
         };
-        x.iter_mut().for_each(|v| *v = 0.0);
         chebyshev(level, b, x, true);
         let mut r = vec![0.0; b.len()];
-        level.a.apply(x, &mut r);
-        r.par_iter_mut().zip(b).for_each(|(ri, bi)| *ri = bi - *ri);
+        level.a.residual(b, x, &mut r);
         let mut rc = vec![0.0; 6 * p.cols];
         pt.apply(p, &r, &mut rc);
         let mut xc = vec![0.0; rc.len()];
         self.cycle(k + 1, &rc, &mut xc);
-        let mut correction = vec![0.0; b.len()];
-        p.apply(&xc, &mut correction);
-        x.par_iter_mut()
-            .zip(&correction)
-            .for_each(|(xi, ci)| *xi += ci);
+        p.apply_add(&xc, x);
         chebyshev(level, b, x, false);
     }
 }
@@ -373,8 +367,8 @@ fn coarsen<S: Stored>(
         row
     });
     drop(tentative);
-    let pt = Transpose::of(&p);
-    let mut coarse: BlockCsr<f32> = pt.galerkin(a, &p);
+    let mut coarse: BlockCsr<f32> = Transpose::of(&p).galerkin(a, &p);
+    let pt = Restriction::of(&p);
     // A coarse unknown the near-null space left empty (an aggregate of
     // prescribed particles) is decoupled: an identity row.
     let scale = coarse.max_diagonal().max(f64::MIN_POSITIVE);
@@ -489,38 +483,82 @@ fn apply_blocks(d: &[Block], v: &mut [f64]) {
 
 /// Chebyshev smoothing of A x = b from x, preconditioned by block Jacobi,
 /// aimed at the eigenvalues of D⁻¹A in [λmax/30, λmax] (Saad, Iterative
-/// Methods, alg. 12.1), from zero when `from_zero`. The polynomial is fixed, so pre- and post-smoothing
-/// are the same symmetric operator and the V-cycle is symmetric.
+/// Methods, alg. 12.1); from zero (x's values ignored) when `from_zero`.
+/// The polynomial is fixed, so pre- and post-smoothing are the same
+/// symmetric operator and the V-cycle is symmetric. Each step's update is
+/// one pass over the rows, and the first step's residual is one fused
+/// product (b itself from zero), so degree 1, the kept one, reads each
+/// vector once.
 fn chebyshev<S: Stored>(level: &Level<S>, b: &[f64], x: &mut [f64], from_zero: bool) {
     let (hi, lo) = (level.lambda_max, level.lambda_max / CHEBYSHEV_RATIO);
     let (theta, delta) = (0.5 * (hi + lo), 0.5 * (hi - lo));
     let sigma = theta / delta;
-    // From x = 0 (pre-smoothing) the residual is b: one product saved.
-    let mut r = b.to_vec();
-    if !from_zero {
-        level.a.apply(x, &mut r);
-        r.par_iter_mut().zip(b).for_each(|(ri, bi)| *ri = bi - *ri);
+    let n = b.len();
+    let mut r = if from_zero {
+        std::borrow::Cow::Borrowed(b)
+    } else {
+        let mut r = vec![0.0; n];
+        level.a.residual(b, x, &mut r);
+        std::borrow::Cow::Owned(r)
+    };
+    // Only a higher degree needs the step d and the residual afterwards.
+    let later = CHEBYSHEV_DEGREE > 1;
+    let mut d = vec![0.0; if later { n } else { 0 }];
+    jacobi_step(&level.diag_inv, &r, theta, x, &mut d, from_zero);
+    if !later {
+        return;
     }
-    let mut z = r.clone();
-    apply_blocks(&level.diag_inv, &mut z);
-    let mut d: Vec<f64> = z.iter().map(|v| v / theta).collect();
     let mut rho = 1.0 / sigma;
-    let mut ad = vec![0.0; b.len()];
-    for step in 0..CHEBYSHEV_DEGREE {
-        x.par_iter_mut().zip(&d).for_each(|(xi, di)| *xi += di);
-        if step + 1 == CHEBYSHEV_DEGREE {
-            break;
-        }
+    let (mut ad, mut z) = (vec![0.0; n], vec![0.0; n]);
+    // Empty for the kept degree 1 (returned above); the steps of a higher
+    // degree, kept so that the degree stays a constant to re-measure.
+    #[allow(clippy::reversed_empty_ranges)]
+    for _ in 1..CHEBYSHEV_DEGREE {
         level.a.apply(&d, &mut ad);
+        let r = r.to_mut();
         r.par_iter_mut().zip(&ad).for_each(|(ri, a)| *ri -= a);
-        z.copy_from_slice(&r);
+        z.copy_from_slice(r);
         apply_blocks(&level.diag_inv, &mut z);
         let rho_next = 1.0 / (2.0 * sigma - rho);
         let (c1, c2) = (rho_next * rho, 2.0 * rho_next / delta);
         d.par_iter_mut()
             .zip(&z)
             .for_each(|(di, zi)| *di = c1 * *di + c2 * zi);
+        x.par_iter_mut().zip(&d).for_each(|(xi, di)| *xi += di);
         rho = rho_next;
+    }
+}
+
+/// The first Chebyshev step in one pass: x ← x + D⁻¹r/θ (x ← 0 + D⁻¹r/θ
+/// from zero), and d ← D⁻¹r/θ when d is not empty.
+fn jacobi_step(
+    diag_inv: &[Block],
+    r: &[f64],
+    theta: f64,
+    x: &mut [f64],
+    d: &mut [f64],
+    from_zero: bool,
+) {
+    let step = |k: usize, xi: &mut [f64]| -> Vec6 {
+        let s = diag_inv[k] * Vec6::from_column_slice(&r[6 * k..6 * k + 6]) / theta;
+        for (xa, sa) in xi.iter_mut().zip(s.iter()) {
+            *xa = if from_zero { 0.0 } else { *xa } + sa;
+        }
+        s
+    };
+    if d.is_empty() {
+        x.par_chunks_mut(6)
+            .enumerate()
+            .with_min_len(256)
+            .for_each(|(k, xi)| {
+                step(k, xi);
+            });
+    } else {
+        x.par_chunks_mut(6)
+            .zip(d.par_chunks_mut(6))
+            .enumerate()
+            .with_min_len(256)
+            .for_each(|(k, (xi, di))| di.copy_from_slice(step(k, xi).as_slice()));
     }
 }
 
