@@ -23,6 +23,7 @@ pub struct BenchRow {
     pub total_s: f64,
     pub newton_iterations: usize,
     pub factorizations: usize,
+    pub tangents: usize,
     pub cg_iterations: usize,
     /// The linear solver the run used ("direct" or "cg") and, for "cg",
     /// the levels of its multigrid hierarchy.
@@ -112,6 +113,7 @@ pub fn run_one(cells: usize, volumetric: bool, linear: LinearSolver) -> Result<B
         total_s: start.elapsed().as_secs_f64(),
         newton_iterations: r.newton_iterations,
         factorizations: r.factorizations,
+        tangents: r.tangents,
         cg_iterations: r.cg_iterations,
         linear: r.linear.unwrap_or("-").to_string(),
         multigrid_levels: r.multigrid_levels,
@@ -124,11 +126,11 @@ pub fn run_one(cells: usize, volumetric: bool, linear: LinearSolver) -> Result<B
 /// Markdown table of rows, with the fitted growth of time and memory.
 pub fn table(rows: &[BenchRow]) -> String {
     let mut s = String::from(
-        "| cells | particles | bonds | free DOF | linear | levels | nnz(L) | build s | solve s | total s | Newton it. | factorisations | CG it. | peak RSS MiB | E MPa | nu |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| cells | particles | bonds | free DOF | linear | levels | nnz(L) | build s | solve s | total s | Newton it. | factorisations | tangents | CG it. | peak RSS MiB | E MPa | nu |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         s += &format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {} | {} | {} | {:.0} | {:.4} | {:.4} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {} | {} | {} | {} | {:.0} | {:.4} | {:.4} |\n",
             r.cells,
             r.particles,
             r.bonds,
@@ -141,6 +143,7 @@ pub fn table(rows: &[BenchRow]) -> String {
             r.total_s,
             r.newton_iterations,
             r.factorizations,
+            r.tangents,
             r.cg_iterations,
             r.peak_rss_mib,
             r.young_modulus_pa / 1e6,

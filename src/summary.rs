@@ -274,9 +274,18 @@ impl std::fmt::Display for RunSummary {
                 last.unbalanced_ratio, s.metadata.wall_time_s
             ),
             _ => {
+                // A tangent refreshed under a kept multigrid hierarchy is
+                // no factorisation; said only when there was one.
+                let lagged = s.specimen.tangents.saturating_sub(s.specimen.factorizations);
+                let refreshed = if lagged > 0 {
+                    let noun = if lagged == 1 { "tangent" } else { "tangents" };
+                    format!(" (and {lagged} {noun} refreshed under a kept hierarchy)")
+                } else {
+                    String::new()
+                };
                 writeln!(
                     f,
-                    "solver: {} Newton iterations, {} factorisations, final unbalanced-force ratio {:.2e}; {:.3} s",
+                    "solver: {} Newton iterations, {} factorisations{refreshed}, final unbalanced-force ratio {:.2e}; {:.3} s",
                     s.specimen.newton_iterations, s.specimen.factorizations, last.unbalanced_ratio, s.metadata.wall_time_s
                 )?;
                 match (s.specimen.linear, &s.specimen.linear_reason) {

@@ -486,3 +486,61 @@ fn the_iterative_path_refuses_the_unstable_central_bond_bcc_specimen_too() {
     .expect("refused");
     assert!(err.to_string().starts_with("unstable lattice"), "{err}");
 }
+
+#[test]
+fn the_iterative_path_reaches_the_direct_equilibrium_at_large_strains_too() {
+    // A 6-cell BCC cube (two multigrid levels) at strains of 5–10 % in one
+    // or two steps, both grips: the iterative path must reach the
+    // factorisation's E and ν (1e-8), as on the small-strain cubes above.
+    // These cases stalled (+5 %: ratio 1.016e-10 against 1e-10, a hinge of
+    // an edge particle loaded by the first correction's error) or, with
+    // sliding grips in compression, did not converge, before the first
+    // correction of a step was solved to 1e-5. Some of them go stale and
+    // refresh the tangent under the kept hierarchy (a lagged
+    // preconditioner), which must not change the equilibrium either.
+    let sp = rubberdem::bench::bcc_cube(6);
+    let s = Specimen::build(&sp).unwrap();
+    let law = law();
+    let mut lagged = 0;
+    for (strain, steps, grips) in [
+        (0.05, 1, GripMode::Clamped),
+        (0.10, 2, GripMode::Clamped),
+        (0.10, 2, GripMode::Sliding),
+        (-0.05, 2, GripMode::Sliding),
+    ] {
+        let what = format!("{strain} in {steps} steps, {grips:?}");
+        let t = test(strain, steps, grips, 0.6 * sp.width_m);
+        let mut o = SolverOptions::default();
+        o.linear = rubberdem::solver::LinearSolver::Direct;
+        let direct = uniaxial::run(&s, law.as_ref(), &t, &o)
+            .unwrap_or_else(|e| panic!("direct {what}: {e}"))
+            .result;
+        o.linear = rubberdem::solver::LinearSolver::Cg;
+        let cg = uniaxial::run(&s, law.as_ref(), &t, &o)
+            .unwrap_or_else(|e| panic!("iterative {what}: {e}"))
+            .result;
+        assert!(
+            cg.multigrid_levels >= 2,
+            "{what}: {} levels",
+            cg.multigrid_levels
+        );
+        lagged += cg.tangents - cg.factorizations;
+        let (a, b) = (direct.summary, cg.summary);
+        assert!(
+            (a.young_modulus_pa - b.young_modulus_pa).abs() / a.young_modulus_pa < 1e-8,
+            "{what}: E {} vs {}",
+            a.young_modulus_pa,
+            b.young_modulus_pa
+        );
+        assert!(
+            (a.poisson_ratio - b.poisson_ratio).abs() < 1e-8,
+            "{what}: nu {} vs {}",
+            a.poisson_ratio,
+            b.poisson_ratio
+        );
+    }
+    assert!(
+        lagged > 0,
+        "no tangent was refreshed under a kept hierarchy"
+    );
+}

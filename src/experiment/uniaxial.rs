@@ -58,8 +58,12 @@ pub struct UniaxialResult {
     pub grip_particles: usize,
     pub free_dofs: usize,
     pub factor_nonzeros: usize,
-    /// Tangent factorisations (direct) or conjugate-gradient solves (iterative).
+    /// Tangent factorisations (direct) or multigrid hierarchies built
+    /// (iterative).
     pub factorizations: usize,
+    /// Tangent stiffness evaluations: one per factorisation, and on the
+    /// iterative path also those refreshed under a kept hierarchy.
+    pub tangents: usize,
     pub newton_iterations: usize,
     /// Conjugate-gradient iterations in all (iterative linear solver).
     pub cg_iterations: usize,
@@ -336,6 +340,7 @@ pub fn run_observed<'a>(
                 .solve(&system, &mut state)?;
             totals.iterations += stats.iterations;
             totals.factorizations += stats.factorizations;
+            totals.tangents += stats.tangents;
             (stats.iterations, stats.unbalanced_ratio)
         };
         last_strain = strain;
@@ -372,6 +377,7 @@ pub fn run_observed<'a>(
         free_dofs: solver.as_ref().map_or(6 * n, |s| s.free_dofs()),
         factor_nonzeros: solver.as_ref().map_or(0, |s| s.factor_nnz()),
         factorizations: totals.factorizations,
+        tangents: totals.tangents,
         newton_iterations: totals.iterations,
         cg_iterations: solver.as_ref().map_or(0, |s| s.cg_iterations),
         linear: solver.as_ref().map(|s| s.linear_path()),

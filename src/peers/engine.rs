@@ -217,6 +217,7 @@ pub fn run(
         free_dofs: 6 * (n - grips.len()),
         factor_nonzeros: 0,
         factorizations: 0,
+        tangents: 0,
         newton_iterations: 0,
         cg_iterations: 0,
         linear: None,

@@ -21,7 +21,12 @@ pub(super) const NONE: u32 = u32::MAX;
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct SolveStats {
     pub iterations: usize,
+    /// Tangent factorisations (direct) or multigrid hierarchies built
+    /// (iterative).
     pub factorizations: usize,
+    /// Tangent stiffness evaluations: one per factorisation, and on the
+    /// iterative path also those refreshed under a kept hierarchy.
+    pub tangents: usize,
     /// Final unbalanced-force ratio (mean unbalanced / mean bond force).
     pub unbalanced_ratio: f64,
 }
@@ -76,11 +81,34 @@ struct Iterative {
     /// shift), which MINRES solves with, the hierarchy being that of its
     /// copy shifted to definiteness.
     indefinite: Option<Box<BlockCsr>>,
+    /// CG iterations of the first correction with this hierarchy, and of
+    /// the last: how much a lagged hierarchy has lost.
+    first_iterations: Option<usize>,
+    last_iterations: usize,
 }
+
+/// A tangent refresh keeps the hierarchy (lagged preconditioner) while a
+/// correction with it takes at most this many times the iterations of its
+/// first correction; past that the hierarchy is rebuilt with the tangent.
+const LAG_ITERATION_GROWTH: f64 = 1.5;
 
 /// Relative residual of each inexact Newton correction on the iterative
 /// path.
 const CG_TOLERANCE: f64 = 1e-3;
+
+/// Relative residual of the first correction of each solve (a load step),
+/// the largest one. Its error is not only a slower outer iteration: it
+/// breaks the specimen's symmetry, and at second order loads the hinge of
+/// an edge particle (a local floppy mode, pinned: no first-order stiffness),
+/// which no later Newton step can see or remove. Measured on a 6-cell BCC
+/// cube at +5 % in one step: with the first correction to 1e-3 the moment
+/// about the hinge of the particle at (1.0, 0.3, 0.3) mm became 1.6e-6
+/// after it (1e-16 on the direct path) and the ratio stalled at 1.016e-10
+/// against 1e-10; no tighter later correction (1e-5 … 1e-11) moved it. To
+/// 1e-4, one of 18 cubes (+10 % in two steps) ended on the wrong branch,
+/// refused as unstable; to 1e-5, all 18 (±2 … 10 %, 1–5 steps, both grips)
+/// reach the direct path's E within 6e-11.
+const FIRST_CG_TOLERANCE: f64 = 1e-5;
 
 /// The largest shift (× the largest diagonal) the iterative path puts on
 /// an indefinite tangent's copy to precondition MINRES with: a tangent that
@@ -205,11 +233,65 @@ impl StaticSolver {
         self.keep_hierarchy(system, a, shift, max_diag);
     }
 
+    /// A stale kept tangent refreshed: the tangent in `state` evaluated
+    /// and pinned again, with its gear modes, under the kept hierarchy's
+    /// coarse levels (a lagged preconditioner: the refreshed tangent is
+    /// what CG solves with; the coarse levels only set how fast). The whole
+    /// hierarchy is rebuilt instead when the lagged one has lost more than
+    /// `LAG_ITERATION_GROWTH` in iterations, when it is one level, or on the
+    /// indefinite path (MINRES, whose hierarchy is of a shifted copy).
+    /// Returns whether the hierarchy was rebuilt.
+    ///
+    /// Measured on the 79-cell cube (1 M spheres): the fifth correction
+    /// contracted the ratio only 2.8×, and the refresh that followed
+    /// rebuilt the hierarchy, 38 of the run's 160 s; refreshed under the
+    /// kept hierarchy, the run took 107–109 s with the same 47 CG
+    /// iterations, E and ν (11.3668 MPa, 0.3425).
+    fn refresh_iterative(&mut self, system: &System, state: &State) -> bool {
+        let Linear::Iterative(path) = &self.linear else {
+            unreachable!("iterative path")
+        };
+        let it = path.kept.as_ref().expect("kept");
+        let lagging = it.first_iterations.is_some_and(|first| {
+            it.last_iterations as f64 <= LAG_ITERATION_GROWTH * first.max(1) as f64
+        });
+        if it.indefinite.is_some() || !it.hierarchy.can_lag() || !lagging {
+            self.prepare_iterative(system, state, self.options.floppy_shift);
+            return true;
+        }
+        let shift = it.shift;
+        let Linear::Iterative(path) = &mut self.linear else {
+            unreachable!("iterative path")
+        };
+        let mut kept = path.kept.take().expect("kept");
+        let mut max_diag = 0.0;
+        kept.hierarchy.refresh_finest(|| {
+            let (mut a, diag) = self.block_tangent(system, state);
+            block_tangent::finish(&mut a, &self.fixed, shift * diag, diag);
+            max_diag = diag;
+            a
+        });
+        let Linear::Iterative(path) = &self.linear else {
+            unreachable!("iterative path")
+        };
+        kept.gears = multigrid::gear_modes(
+            path.sublattice.as_deref(),
+            &self.fixed,
+            kept.hierarchy.matrix(),
+            shift * max_diag,
+        );
+        kept.max_diag = max_diag;
+        if let Linear::Iterative(path) = &mut self.linear {
+            path.kept = Some(kept);
+        }
+        false
+    }
+
     /// One Newton correction with the kept tangent by conjugate gradients
     /// preconditioned by its multigrid hierarchy (the gear modes projected
-    /// out), to a relative residual of `CG_TOLERANCE`: an inexact Newton
-    /// step, so the outer iteration converges linearly at about that rate
-    /// while every residual stays exact.
+    /// out), to a relative residual of `rel_tol`: an inexact Newton step,
+    /// so the outer iteration converges linearly at about that rate while
+    /// every residual stays exact.
     ///
     /// A search direction of non-positive curvature says that the tangent
     /// at this iterate is indefinite, not that the specimen is unstable: an
@@ -225,7 +307,7 @@ impl StaticSolver {
     /// ([`Self::check_stability_iteratively`]), the direct path's
     /// criterion. Only a tangent that no shift up to `MAX_PRECONDITIONER_SHIFT`
     /// makes definite is refused at once, with its Rayleigh quotient.
-    fn iterative_step(&mut self, system: &System, rhs: &[f64]) -> Result<Vec<f64>> {
+    fn iterative_step(&mut self, system: &System, rhs: &[f64], rel_tol: f64) -> Result<Vec<f64>> {
         let b = self.pad(rhs);
         let max_iterations = 20 * b.len().max(100);
         loop {
@@ -243,7 +325,7 @@ impl StaticSolver {
                     &it.gears,
                     &b,
                     &mut x,
-                    CG_TOLERANCE,
+                    rel_tol,
                     max_iterations,
                 )?
                 .ok_or_else(|| {
@@ -261,7 +343,7 @@ impl StaticSolver {
                     &it.gears,
                     &b,
                     &mut x,
-                    CG_TOLERANCE,
+                    rel_tol,
                     max_iterations,
                 )? {
                     CgOutcome::Converged(its) => Ok(its),
@@ -282,6 +364,8 @@ impl StaticSolver {
             let (next_shift, evidence) = match attempt {
                 Ok(its) => {
                     self.cg_iterations += its;
+                    it.first_iterations.get_or_insert(its);
+                    it.last_iterations = its;
                     return Ok(self.unpad(&x));
                 }
                 Err(need) => need,
@@ -358,6 +442,8 @@ impl StaticSolver {
             shift,
             max_diag,
             indefinite: None,
+            first_iterations: None,
+            last_iterations: 0,
         }));
     }
 
@@ -497,6 +583,7 @@ impl StaticSolver {
                             self.options.stability_shift,
                         )?);
                         stats.factorizations += 1;
+                        stats.tangents += 1;
                     }
                     _ => {}
                 }
@@ -513,18 +600,28 @@ impl StaticSolver {
             let delta = match &mut self.linear {
                 Linear::Iterative(it) => {
                     // As below for the factor: a kept tangent that no
-                    // longer contracts fast is refreshed.
-                    if it.kept.is_some() && !fresh && ratio > 0.2 * prev_ratio {
-                        it.kept = None;
-                    }
+                    // longer contracts fast is refreshed, here under the
+                    // kept hierarchy while that still pays.
                     if it.kept.is_none() {
                         self.prepare_iterative(system, state, self.options.floppy_shift);
                         stats.factorizations += 1;
+                        stats.tangents += 1;
+                        fresh = true;
+                    } else if !fresh && ratio > 0.2 * prev_ratio {
+                        if self.refresh_iterative(system, state) {
+                            stats.factorizations += 1;
+                        }
+                        stats.tangents += 1;
                         fresh = true;
                     } else {
                         fresh = false;
                     }
-                    self.iterative_step(system, &rhs)?
+                    let rel_tol = if stats.iterations == 0 {
+                        FIRST_CG_TOLERANCE
+                    } else {
+                        CG_TOLERANCE
+                    };
+                    self.iterative_step(system, &rhs, rel_tol)?
                 }
                 Linear::Direct(d) => {
                     // A stale tangent that no longer contracts fast is
@@ -556,6 +653,7 @@ impl StaticSolver {
                         };
                         d.factor = Some(factor);
                         stats.factorizations += 1;
+                        stats.tangents += 1;
                         fresh = true;
                     } else {
                         fresh = false;

@@ -265,6 +265,35 @@ impl Hierarchy {
         &self.finest.a
     }
 
+    /// Whether the finest level has coarse levels under it, which a
+    /// refreshed finest matrix can keep ([`Self::refresh_finest`]); a
+    /// one-level hierarchy's solver factorised its matrix itself.
+    pub fn can_lag(&self) -> bool {
+        self.finest.p.is_some()
+    }
+
+    /// A refreshed tangent `a` (the same unknowns) on the finest level,
+    /// with its own block-Jacobi smoother and spectral bound, under the
+    /// prolongations and coarse levels built from the matrix before: a
+    /// lagged preconditioner (PETSc's `-snes_lag_preconditioner`). CG
+    /// solves with `a` exactly; only how fast depends on how far `a` has
+    /// moved from the matrix the coarse levels came from. The old matrix
+    /// is dropped before `make` assembles the new one, so that the two are
+    /// never held together.
+    pub fn refresh_finest(&mut self, make: impl FnOnce() -> BlockCsr) {
+        assert!(
+            self.can_lag(),
+            "a one-level hierarchy is rebuilt, not lagged"
+        );
+        self.finest.a = BlockCsr::default();
+        self.finest.diag_inv = Vec::new();
+        let a = make();
+        let (diag_inv, lambda_max) = smoother(&a);
+        self.finest.a = a;
+        self.finest.diag_inv = diag_inv;
+        self.finest.lambda_max = lambda_max;
+    }
+
     /// The finest level's matrix, the rest of the hierarchy dropped (to
     /// rebuild it with another shift without a copy).
     pub fn into_matrix(self) -> BlockCsr {
