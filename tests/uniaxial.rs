@@ -3,6 +3,7 @@
 //! periodic limit, unit invariance and thread-count invariance.
 
 use nalgebra::{UnitQuaternion, Vector3};
+use rubberdem::experiment::uniaxial::UniaxialSummary;
 use rubberdem::experiment::{periodic, uniaxial, GripMode, TestParams};
 use rubberdem::law::{self, BondLaw, LawParams};
 use rubberdem::solver::{with_threads, SolverOptions};
@@ -384,6 +385,23 @@ fn volumetric_law() -> Box<dyn BondLaw> {
     law::build(&p).unwrap()
 }
 
+/// The direct (`a`) and iterative (`b`) paths' E to 1e-8 relative and ν to
+/// 1e-8.
+fn assert_same_equilibrium(what: &str, a: &UniaxialSummary, b: &UniaxialSummary) {
+    assert!(
+        (a.young_modulus_pa - b.young_modulus_pa).abs() / a.young_modulus_pa < 1e-8,
+        "{what}: E {} vs {}",
+        a.young_modulus_pa,
+        b.young_modulus_pa
+    );
+    assert!(
+        (a.poisson_ratio - b.poisson_ratio).abs() < 1e-8,
+        "{what}: nu {} vs {}",
+        a.poisson_ratio,
+        b.poisson_ratio
+    );
+}
+
 #[test]
 fn iterative_and_direct_linear_solvers_reach_the_same_equilibrium() {
     // Every packing, both grips, with and without a star term: the
@@ -419,20 +437,8 @@ fn iterative_and_direct_linear_solvers_reach_the_same_equilibrium() {
                 );
                 assert_eq!(cg.result.linear, Some("cg"));
                 assert_eq!(direct.result.linear, Some("direct"));
-                let (a, b) = (direct.result.summary, cg.result.summary);
                 let what = format!("{packing} {grips:?} star {volumetric}");
-                assert!(
-                    (a.young_modulus_pa - b.young_modulus_pa).abs() / a.young_modulus_pa < 1e-8,
-                    "{what}: E {} vs {}",
-                    a.young_modulus_pa,
-                    b.young_modulus_pa
-                );
-                assert!(
-                    (a.poisson_ratio - b.poisson_ratio).abs() < 1e-8,
-                    "{what}: nu {} vs {}",
-                    a.poisson_ratio,
-                    b.poisson_ratio
-                );
+                assert_same_equilibrium(&what, &direct.result.summary, &cg.result.summary);
             }
         }
     }
@@ -525,19 +531,7 @@ fn the_iterative_path_reaches_the_direct_equilibrium_at_large_strains_too() {
             cg.multigrid_levels
         );
         lagged += cg.tangents - cg.factorizations;
-        let (a, b) = (direct.summary, cg.summary);
-        assert!(
-            (a.young_modulus_pa - b.young_modulus_pa).abs() / a.young_modulus_pa < 1e-8,
-            "{what}: E {} vs {}",
-            a.young_modulus_pa,
-            b.young_modulus_pa
-        );
-        assert!(
-            (a.poisson_ratio - b.poisson_ratio).abs() < 1e-8,
-            "{what}: nu {} vs {}",
-            a.poisson_ratio,
-            b.poisson_ratio
-        );
+        assert_same_equilibrium(&what, &direct.summary, &cg.summary);
     }
     assert!(
         lagged > 0,

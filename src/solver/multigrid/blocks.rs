@@ -129,7 +129,7 @@ fn product_rows<S: Stored, F: Fn(usize, &[f64; 6], &mut [f64])>(
 
 /// acc += the part of mᵀ x from m's rows `rows`, acc holding the coarse
 /// rows from `first` on: m's blocks are read in their stored order, as
-/// [`apply_rows`] reads them.
+/// [`product_rows`] reads them.
 #[multiversion::multiversion(targets("x86_64+avx2"))]
 fn scatter_rows<S: Stored>(
     m: &BlockCsr<S>,
