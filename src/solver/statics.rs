@@ -229,8 +229,26 @@ impl StaticSolver {
         if let Linear::Iterative(it) = &mut self.linear {
             it.kept = None; // its memory back before the next is built
         }
-        let (a, max_diag) = self.block_tangent(system, state);
-        self.keep_hierarchy(system, a, shift, max_diag);
+        let (a, max_diag) = self.finished_tangent(system, state, shift);
+        self.keep_shifted(system, a, shift, max_diag);
+    }
+
+    /// The pinned tangent in `state` with `shift` · its largest free
+    /// diagonal on the free diagonal and identity rows for the prescribed
+    /// unknowns, the iteration matrix of the iterative path; and that
+    /// largest diagonal.
+    fn finished_tangent(&self, system: &System, state: &State, shift: f64) -> (BlockCsr, f64) {
+        let (mut a, max_diag) = self.block_tangent(system, state);
+        block_tangent::finish(&mut a, &self.fixed, shift * max_diag, max_diag);
+        (a, max_diag)
+    }
+
+    /// The gear modes `a` (with σ on its free diagonal) confirms.
+    fn gear_modes_of(&self, a: &BlockCsr, sigma: f64) -> Vec<Vec<f64>> {
+        let Linear::Iterative(it) = &self.linear else {
+            unreachable!("iterative path")
+        };
+        multigrid::gear_modes(it.sublattice.as_deref(), &self.fixed, a, sigma)
     }
 
     /// A stale kept tangent refreshed: the tangent in `state` evaluated
@@ -252,10 +270,10 @@ impl StaticSolver {
             unreachable!("iterative path")
         };
         let it = path.kept.as_ref().expect("kept");
-        let lagging = it.first_iterations.is_some_and(|first| {
+        let lag_pays = it.first_iterations.is_some_and(|first| {
             it.last_iterations as f64 <= LAG_ITERATION_GROWTH * first.max(1) as f64
         });
-        if it.indefinite.is_some() || !it.hierarchy.can_lag() || !lagging {
+        if it.indefinite.is_some() || !it.hierarchy.can_lag() || !lag_pays {
             self.prepare_iterative(system, state, self.options.floppy_shift);
             return true;
         }
@@ -266,20 +284,11 @@ impl StaticSolver {
         let mut kept = path.kept.take().expect("kept");
         let mut max_diag = 0.0;
         kept.hierarchy.refresh_finest(|| {
-            let (mut a, diag) = self.block_tangent(system, state);
-            block_tangent::finish(&mut a, &self.fixed, shift * diag, diag);
+            let (a, diag) = self.finished_tangent(system, state, shift);
             max_diag = diag;
             a
         });
-        let Linear::Iterative(path) = &self.linear else {
-            unreachable!("iterative path")
-        };
-        kept.gears = multigrid::gear_modes(
-            path.sublattice.as_deref(),
-            &self.fixed,
-            kept.hierarchy.matrix(),
-            shift * max_diag,
-        );
+        kept.gears = self.gear_modes_of(kept.hierarchy.matrix(), shift * max_diag);
         kept.max_diag = max_diag;
         if let Linear::Iterative(path) = &mut self.linear {
             path.kept = Some(kept);
@@ -411,7 +420,7 @@ impl StaticSolver {
             unreachable!("iterative path")
         };
         let sublattice = it.sublattice.as_deref();
-        let gears = multigrid::gear_modes(sublattice, &self.fixed, &a, sigma);
+        let gears = self.gear_modes_of(&a, sigma);
         let m = multigrid::Hierarchy::new(
             a,
             &system.specimen.positions,
@@ -422,14 +431,8 @@ impl StaticSolver {
         (m, gears)
     }
 
-    /// Keeps a hierarchy of the pinned tangent `a` plus `shift` · max diag as
-    /// the iterative path's "factor".
-    fn keep_hierarchy(&mut self, system: &System, mut a: BlockCsr, shift: f64, max_diag: f64) {
-        block_tangent::finish(&mut a, &self.fixed, shift * max_diag, max_diag);
-        self.keep_shifted(system, a, shift, max_diag);
-    }
-
-    /// As [`Self::keep_hierarchy`], with the shift already on `a`.
+    /// Keeps a hierarchy of `a`, the pinned tangent with `shift` · max diag
+    /// already on it, as the iterative path's "factor".
     fn keep_shifted(&mut self, system: &System, a: BlockCsr, shift: f64, max_diag: f64) {
         let (hierarchy, gears) = self.hierarchy(system, a, shift * max_diag);
         self.multigrid_levels = hierarchy.sizes().len();
