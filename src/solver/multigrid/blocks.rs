@@ -104,6 +104,11 @@ const RESTRICTION_PART_ROWS: usize = 8192;
 /// Coarse rows per parallel task when a restriction's parts are added.
 const COARSE_ROWS_PER_TASK: usize = 1024;
 
+/// What a slab of the Galerkin product may hold of A·P, and the most slabs
+/// a level is cut into ([`Transpose::galerkin`]).
+const GALERKIN_SLAB_BYTES: usize = 64 << 20;
+const GALERKIN_SLABS: usize = 8;
+
 /// The rows of A x from row `first` on, each summed in column order and
 /// handed with its row to `store`, which writes it into its six entries of
 /// `out` (y = A x, r = b − A x, y += A x: one pass each, where a product
@@ -357,6 +362,32 @@ pub(crate) fn product_row<T: Stored>(
     })
 }
 
+/// The number of blocks of A·P, from the patterns alone (no block is
+/// formed): what forming the product whole would hold.
+fn product_blocks<A: Stored, P: Stored>(a: &BlockCsr<A>, p: &BlockCsr<P>) -> usize {
+    (0..a.rows)
+        .into_par_iter()
+        .with_min_len(ROWS_PER_TASK)
+        .map_init(
+            || (vec![false; p.cols], Vec::new()),
+            |(seen, touched), i| {
+                for &k in &a.col[a.row_ptr[i]..a.row_ptr[i + 1]] {
+                    let k = k as usize;
+                    for &j in &p.col[p.row_ptr[k]..p.row_ptr[k + 1]] {
+                        if !seen[j as usize] {
+                            seen[j as usize] = true;
+                            touched.push(j);
+                        }
+                    }
+                }
+                let n = touched.len();
+                touched.drain(..).for_each(|j| seen[j as usize] = false);
+                n
+            },
+        )
+        .sum()
+}
+
 /// The transpose of a block matrix without a copy of its blocks: for each
 /// of its rows (a column of the matrix) the matrix's rows and block indices,
 /// in row order: the Galerkin product's view of Pᵀ, dropped with it (the
@@ -403,16 +434,32 @@ impl Transpose {
     /// a slab of coarse rows at a time: the rows of A·P a slab needs are
     /// formed for it and dropped after it, so A·P is never whole. It was
     /// the largest item of the peak memory (204 MiB of 654 on a 27-cell
-    /// cube); the rows two slabs share are formed twice, which the
-    /// aggregates' numbering in particle order keeps to a slab's faces.
+    /// cube). The rows two slabs share are formed twice, which the
+    /// aggregates' numbering in particle order keeps to a slab's faces on a
+    /// big level but not on a small one, so a level is cut into slabs only
+    /// as far as its A·P needs (`GALERKIN_SLAB_BYTES` each, at most
+    /// `GALERKIN_SLABS`). Measured: in eight slabs, the second level of the
+    /// paper's cube formed 3.1× its rows of A·P, and its Galerkin product
+    /// took 0.075 s, 0.030 s whole; the slabs do not change a bit of the
+    /// product (each coarse block sums the same terms in the same order).
     pub(crate) fn galerkin<A: Stored, P: Stored, O: Stored>(
         &self,
         a: &BlockCsr<A>,
         p: &BlockCsr<P>,
     ) -> BlockCsr<O> {
-        const SLABS: usize = 8;
+        let bytes = product_blocks(a, p) * std::mem::size_of::<Block>();
+        let slabs = bytes.div_ceil(GALERKIN_SLAB_BYTES).clamp(1, GALERKIN_SLABS);
+        self.galerkin_in_slabs(a, p, slabs)
+    }
+
+    fn galerkin_in_slabs<A: Stored, P: Stored, O: Stored>(
+        &self,
+        a: &BlockCsr<A>,
+        p: &BlockCsr<P>,
+        slabs: usize,
+    ) -> BlockCsr<O> {
         let nc = p.cols;
-        let slab = nc.div_ceil(SLABS).max(1);
+        let slab = nc.div_ceil(slabs).max(1);
         let mut out = BlockCsr {
             rows: nc,
             cols: nc,
@@ -601,13 +648,21 @@ mod tests {
                 "Pᵀ x"
             );
         }
-        let coarse: BlockCsr = Transpose::of(&p).galerkin(&a, &p);
+        // Whole, and in slabs of coarse rows (the same bits either way).
+        let pt = Transpose::of(&p);
+        let whole: BlockCsr = pt.galerkin_in_slabs(&a, &p, 1);
         let want = dp.transpose() * &da * &dp;
-        let got = dense(&coarse);
+        let got = dense(&whole);
         let scale = want.amax();
         assert!(
             (got - want).amax() <= 1e-12 * scale,
             "Pᵀ A P off by more than 1e-12"
+        );
+        let slabs: BlockCsr = pt.galerkin_in_slabs(&a, &p, 7);
+        assert_eq!(whole.col, slabs.col, "pattern in slabs");
+        assert!(
+            whole.blocks == slabs.blocks,
+            "Pᵀ A P in slabs not the same bits"
         );
     }
 }
