@@ -110,6 +110,16 @@ const CG_TOLERANCE: f64 = 1e-3;
 /// reach the direct path's E within 6e-11.
 const FIRST_CG_TOLERANCE: f64 = 1e-5;
 
+/// The Krylov iterations one Newton correction may take before the
+/// iterative path gives up with an error naming the remedy. Multigrid
+/// keeps a correction at 4–30 iterations on every specimen measured (the
+/// large-strain sweep of BENCHMARKS.md included), so hundreds mean a
+/// preconditioner that does not work on this tangent (e.g. a smoother
+/// whose spectral bound came out low); the cap before this one, 20 × the
+/// unknowns, let such a solve run for hours at a million spheres (1.3 s an
+/// iteration) instead of failing.
+const MAX_KRYLOV_ITERATIONS: usize = 500;
+
 /// The largest shift (× the largest diagonal) the iterative path puts on
 /// an indefinite tangent's copy to precondition MINRES with: a tangent that
 /// is still not positive with it has a strongly negative mode.
@@ -318,7 +328,7 @@ impl StaticSolver {
     /// makes definite is refused at once, with its Rayleigh quotient.
     fn iterative_step(&mut self, system: &System, rhs: &[f64], rel_tol: f64) -> Result<Vec<f64>> {
         let b = self.pad(rhs);
-        let max_iterations = 20 * b.len().max(100);
+        let max_iterations = MAX_KRYLOV_ITERATIONS;
         loop {
             let Linear::Iterative(path) = &mut self.linear else {
                 unreachable!("iterative path")

@@ -82,7 +82,7 @@ pub fn pcg(
             .for_each(|(pi, zi)| *pi = zi + beta * *pi);
     }
     Err(Error::Solver(format!(
-        "multigrid-preconditioned conjugate gradients did not reach a relative residual of {rel_tol:.0e} in {max_iterations} iterations"
+        "multigrid-preconditioned conjugate gradients did not reach a relative residual of {rel_tol:.0e} in {max_iterations} iterations: the preconditioner does not work on this tangent; [solver] linear = \"direct\" solves it by factorisation"
     )))
 }
 
@@ -182,7 +182,7 @@ pub fn minres(
         std::mem::swap(&mut z, &mut z_next);
     }
     Err(Error::Solver(format!(
-        "multigrid-preconditioned MINRES did not reach a relative residual of {rel_tol:.0e} in {max_iterations} iterations"
+        "multigrid-preconditioned MINRES did not reach a relative residual of {rel_tol:.0e} in {max_iterations} iterations: the preconditioner does not work on this tangent; [solver] linear = \"direct\" solves it by factorisation"
     )))
 }
 

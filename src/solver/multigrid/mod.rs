@@ -641,6 +641,11 @@ mod tests {
         }
         // Without a coarse level CG needs ~n iterations on this chain.
         assert!(its < 100, "{its}");
+        // Stopped short of convergence, it is an error that names the
+        // remedy, not a result.
+        let mut x = vec![0.0; 6 * n];
+        let err = pcg(&m, &[], &b, &mut x, 1e-12, 2).expect_err("2 iterations are too few");
+        assert!(err.to_string().contains("linear = \"direct\""), "{err}");
     }
 
     #[test]
