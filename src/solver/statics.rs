@@ -112,9 +112,10 @@ const FIRST_CG_TOLERANCE: f64 = 1e-5;
 
 /// The Krylov iterations one Newton correction may take before the
 /// iterative path gives up with an error naming the remedy. Multigrid
-/// keeps a correction at 4–30 iterations on every specimen measured (the
-/// large-strain sweep of BENCHMARKS.md included), so hundreds mean a
-/// preconditioner that does not work on this tangent (e.g. a smoother
+/// keeps a correction at 4–71 iterations on every specimen measured (at
+/// most 30 in the large-strain sweep of BENCHMARKS.md; 71 on the slender
+/// 100 × 10 × 10 mm strip at 15 %), so hundreds mean a preconditioner
+/// that does not work on this tangent (e.g. a smoother
 /// whose spectral bound came out low); the cap before this one, 20 × the
 /// unknowns, let such a solve run for hours at a million spheres (1.3 s an
 /// iteration) instead of failing.
