@@ -47,7 +47,7 @@ pub fn bcc_cube(cells: usize) -> SpecimenParams {
     }
 }
 
-/// Peak resident set size of this process [MiB] (Linux; 0 elsewhere).
+/// Peak resident set size of this process \[MiB\] (Linux; 0 elsewhere).
 pub fn peak_rss_mib() -> f64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
@@ -194,7 +194,7 @@ pub struct DynamicsRow {
     pub ms_per_step: f64,
     pub bond_updates_per_s: f64,
     pub time_step_s: f64,
-    /// Wall time per step in each phase [ms]: integration (kick, drift,
+    /// Wall time per step in each phase \[ms\]: integration (kick, drift,
     /// rotation), bond loop, particle pass (gather, ratio, kick, FIRE).
     pub integrate_ms: f64,
     pub bonds_ms: f64,

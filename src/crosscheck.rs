@@ -36,7 +36,7 @@ pub struct Row {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub unbalanced_ratio: Option<f64>,
     /// The gripped test's load path: (strain, grip reaction / occupied
-    /// cross-section [Pa]) per relaxed state, one per load step.
+    /// cross-section \[Pa\]) per relaxed state, one per load step.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub path: Vec<[f64; 2]>,
 }
@@ -61,7 +61,7 @@ pub struct PeerRun {
     pub unbalanced_ratio: Option<f64>,
     /// The step the peer stopped at (its last result row).
     pub steps: Option<usize>,
-    /// (strain, grip stress on the occupied cross-section [Pa]) per
+    /// (strain, grip stress on the occupied cross-section \[Pa\]) per
     /// relaxed state, as [`Row::path`].
     pub path: Vec<[f64; 2]>,
 }

@@ -1,7 +1,7 @@
 //! Facts about the machine a run is on, read where it starts (bottom
 //! layer: anything may use it).
 
-/// The memory available to a new process [bytes]: `MemAvailable` of
+/// The memory available to a new process \[bytes\]: `MemAvailable` of
 /// /proc/meminfo (None where there is no such file: no check is made).
 pub fn available_memory_bytes() -> Option<f64> {
     let text = std::fs::read_to_string("/proc/meminfo").ok()?;

@@ -16,7 +16,7 @@ use crate::specimen::{Specimen, SpecimenParams};
 /// The nearest-neighbour bond of a lattice under a law, at small strain.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LatticeBond {
-    /// Grown radius R/(1 − overlap) the law's kn is computed from [m].
+    /// Grown radius R/(1 − overlap) the law's kn is computed from \[m\].
     pub radius_m: f64,
     /// Physics of the nominal bond (L0 = 2R, the lattice's neighbour distance).
     pub phys: BondPhysics,
@@ -51,7 +51,7 @@ impl LatticeBond {
         }
     }
 
-    /// The nominal bond length 2R [m].
+    /// The nominal bond length 2R \[m\].
     pub fn length0_m(&self) -> f64 {
         self.phys.length0
     }

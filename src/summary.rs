@@ -14,7 +14,7 @@ use crate::theory;
 use serde::Serialize;
 use std::time::Instant;
 
-/// Closed-form [100] values of the nearest-neighbour lattice, if it has them.
+/// Closed-form \[100\] values of the nearest-neighbour lattice, if it has them.
 #[derive(Debug, Clone, Serialize)]
 pub struct ClosedForm {
     pub c11_pa: f64,
@@ -27,7 +27,7 @@ pub struct ClosedForm {
 /// Everything `rubberdem run` reports.
 #[derive(Debug, Clone, Serialize)]
 pub struct RunSummary {
-    /// Finite specimen: σ_sphere/ε_grip [Pa] (the paper's E).
+    /// Finite specimen: σ_sphere/ε_grip \[Pa\] (the paper's E).
     pub young_modulus_pa: f64,
     /// Finite specimen: eq. 2, mean of y and z.
     pub poisson_ratio: f64,

@@ -208,7 +208,7 @@ impl Sweep {
 }
 
 /// Displacements of the particles in the mid-plane z = D0/2 (Fig. 7):
-/// (x, y, u_x, u_y) [m].
+/// (x, y, u_x, u_y) \[m\].
 #[derive(Debug, Clone, Serialize)]
 pub struct MidPlane {
     pub strain: f64,

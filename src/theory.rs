@@ -15,7 +15,7 @@
 //! - BCC (a = 4R/√3):   C11 = 2(kn + 2ks)/(3a), C12 = 2(kn − ks)/(3a), C44 = (2kn + ks)/(3a)
 //! - FCC (a = 2√2 R):   C11 = 2(kn + ks)/a,     C12 = (kn − ks)/a,     C44 = (kn + ks)/a
 //!
-//! so along [100]: ν = C12/(C11 + C12) = (kn − ks)/(2kn + ks) (BCC), (kn −
+//! so along \[100\]: ν = C12/(C11 + C12) = (kn − ks)/(2kn + ks) (BCC), (kn −
 //! ks)/(3kn + ks) (FCC), 0 (SC); E = 6 kn ks/(a(2kn + ks)) (BCC),
 //! 4kn(kn + 3ks)/(a(3kn + ks)) (FCC), kn/a (SC). BCC with ks = 0 has C11 =
 //! C12 and SC with ks = 0 has C44 = 0: both are mechanisms.
@@ -60,7 +60,7 @@ fn uniaxial_voigt(d: &Vector3<f64>) -> Vector6<f64> {
 /// Elastic response to a uniaxial stress along one direction.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Uniaxial {
-    /// Young's modulus along the loading direction [Pa].
+    /// Young's modulus along the loading direction \[Pa\].
     pub young_modulus_pa: f64,
     /// ν to the first lateral direction (y for loading along x).
     pub poisson_ratio_1: f64,
@@ -155,14 +155,14 @@ impl Stiffness {
     }
 }
 
-/// How far a lattice is from isotropic: E and ν along the cube's [100],
-/// [110] and [111], and the moduli ratios that summarise it.
+/// How far a lattice is from isotropic: E and ν along the cube's \[100\],
+/// \[110\] and \[111\], and the moduli ratios that summarise it.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Directional {
     pub along_100: Uniaxial,
-    /// Loading along [110]: ν to [001] (`poisson_ratio_1`) and to [1-10].
+    /// Loading along \[110\]: ν to \[001\] (`poisson_ratio_1`) and to [1-10].
     pub along_110: Uniaxial,
-    /// Loading along [111]: ν to [1-10] and to [11-2] (equal for cubic).
+    /// Loading along \[111\]: ν to [1-10] and to [11-2] (equal for cubic).
     pub along_111: Uniaxial,
     /// Zener ratio 2 C44 / (C11 − C12): 1 for an isotropic solid.
     pub zener_ratio: f64,
@@ -372,7 +372,7 @@ pub struct FiniteUniaxial {
     pub strain: f64,
     /// Lateral engineering strain λ2 − 1 at zero lateral stress.
     pub lateral_strain: f64,
-    /// Axial Kirchhoff stress τ_xx = (1/V0) Σ r ⊗ f [Pa], the quantity a
+    /// Axial Kirchhoff stress τ_xx = (1/V0) Σ r ⊗ f \[Pa\], the quantity a
     /// fixed measurement sphere averages.
     pub kirchhoff_stress_pa: f64,
 }

@@ -115,9 +115,9 @@ pub struct Fit {
     pub extension: &'static str,
     /// estar_pa, kn_over_ks and the law's own parameters.
     pub parameters: BTreeMap<String, f64>,
-    /// RMSE of the stress on all points after fitting on all [Pa].
+    /// RMSE of the stress on all points after fitting on all \[Pa\].
     pub train_rmse_pa: f64,
-    /// RMSE of the stress on held-out points (5-fold) [Pa].
+    /// RMSE of the stress on held-out points (5-fold) \[Pa\].
     pub heldout_rmse_pa: f64,
     /// RMSE of the lateral strain on held-out points (None without data).
     pub heldout_rmse_lateral: Option<f64>,

@@ -29,7 +29,7 @@ pub struct Dataset {
 /// with the row count (200 stations take about 20 s on 2 cores).
 pub const MAX_STATIONS: usize = 400;
 
-/// The largest |stress| accepted [Pa] (10 GPa: stiffer than any rubber by
+/// The largest |stress| accepted \[Pa\] (10 GPa: stiffer than any rubber by
 /// a factor 100, and far from overflow in squared residuals).
 pub const MAX_STRESS_PA: f64 = 1e10;
 
@@ -331,7 +331,7 @@ impl Dataset {
             .collect()
     }
 
-    /// Range of the measured stress [Pa].
+    /// Range of the measured stress \[Pa\].
     pub fn stress_range(&self) -> f64 {
         let (lo, hi) = self
             .rows()

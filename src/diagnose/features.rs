@@ -52,9 +52,9 @@ impl Measure {
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct Features {
     /// Tangent modulus at zero strain from the first tension loading
-    /// (σ = a ε + b ε² over the strain range both signs share) [Pa].
+    /// (σ = a ε + b ε² over the strain range both signs share) \[Pa\].
     pub tangent_modulus_tension_pa: Option<Measure>,
-    /// The same from the first compression loading [Pa].
+    /// The same from the first compression loading \[Pa\].
     pub tangent_modulus_compression_pa: Option<Measure>,
     /// Compression over tension tangent modulus (null 1).
     pub compression_over_tension: Option<Measure>,

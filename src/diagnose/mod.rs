@@ -45,7 +45,7 @@ pub enum Cause {
     Hysteresis,
     PermanentSet,
     /// Lateral strain the pair-spring lattice matches only by an extreme
-    /// anisotropy (Zener ratio above [`ZENER_BOUND`]) or not at all: a
+    /// anisotropy (Zener ratio above `ZENER_BOUND`) or not at all: a
     /// nearly incompressible material.
     Compressibility,
 }
@@ -67,7 +67,7 @@ impl Cause {
 /// Statistics of the baseline's residuals: structure or noise?
 #[derive(Debug, Clone, Serialize)]
 pub struct ResidualStatistics {
-    /// Noise of the stress from second differences along each test [Pa].
+    /// Noise of the stress from second differences along each test \[Pa\].
     pub noise_pa: f64,
     /// Baseline stress RMSE over the noise.
     pub rmse_over_noise: f64,
@@ -128,13 +128,13 @@ pub struct Anisotropy {
     pub baseline_kn_over_ks: f64,
     /// Zener ratio 2 C44/(C11 − C12) of the baseline lattice (1 = isotropic).
     pub baseline_zener: f64,
-    /// ν along [111] and the two lateral ratios under [110] loading that the
+    /// ν along \[111\] and the two lateral ratios under \[110\] loading that the
     /// baseline then predicts (an isotropic solid has one ν).
     pub baseline_nu_111: f64,
     pub baseline_nu_110: (f64, f64),
     /// Baseline lateral-strain RMSE (held-out) over the lateral noise.
     pub lateral_rmse_over_noise: f64,
-    /// Zener above [`ZENER_BOUND`] or lateral misfit above [`LATERAL_THRESHOLD`].
+    /// Zener above `ZENER_BOUND` or lateral misfit above `LATERAL_THRESHOLD`.
     pub extreme: bool,
 }
 

@@ -26,20 +26,20 @@ use serde::Serialize;
 pub struct Probes {
     pub left_grip: Vec<usize>,
     pub right_grip: Vec<usize>,
-    /// Reference distance between the grip-layer centres L0 [m].
+    /// Reference distance between the grip-layer centres L0 \[m\].
     pub grip_length0: f64,
     pub sphere: Vec<usize>,
     pub sphere_centre: Vector3<f64>,
     pub sphere_volume: f64,
-    /// N_in × volume per site [m³].
+    /// N_in × volume per site \[m³\].
     pub sphere_lattice_volume: f64,
     pub slab: Vec<usize>,
-    /// Reference slab widths along y and z (centre to centre) [m].
+    /// Reference slab widths along y and z (centre to centre) \[m\].
     pub width0: [f64; 2],
-    /// Nominal cross-section D0² of the box [m²].
+    /// Nominal cross-section D0² of the box \[m²\].
     pub nominal_area: f64,
     /// Cross-section the particle layers occupy: (centre width + one layer
-    /// spacing) along y times the same along z [m²].
+    /// spacing) along y times the same along z \[m²\].
     pub occupied_area: f64,
 }
 
@@ -48,15 +48,15 @@ pub struct Probes {
 pub struct Measurement {
     /// Axial strain from the grips [-].
     pub strain: f64,
-    /// σ_xx in the measurement sphere, porosity-corrected [Pa].
+    /// σ_xx in the measurement sphere, porosity-corrected \[Pa\].
     pub stress_sphere_pa: f64,
-    /// The same divided by the sphere's volume instead [Pa].
+    /// The same divided by the sphere's volume instead \[Pa\].
     pub stress_sphere_uncorrected_pa: f64,
-    /// Mean grip reaction / D0² [Pa].
+    /// Mean grip reaction / D0² \[Pa\].
     pub stress_grip_pa: f64,
-    /// Mean grip reaction / occupied cross-section [Pa].
+    /// Mean grip reaction / occupied cross-section \[Pa\].
     pub stress_grip_occupied_pa: f64,
-    /// Mean grip reaction [N].
+    /// Mean grip reaction \[N\].
     pub grip_force_n: f64,
     /// (D − D0)/D0 along y and z of the mid-length slab [-].
     pub lateral_strain_y: f64,
@@ -182,7 +182,7 @@ impl Probes {
     /// The measurement from what any code can give: the displacements
     /// `u` of the probed particles (grips, slab and sphere; no other is
     /// read), Σ over the sphere's particles of their bonds' (contact point
-    /// − centre)ₓ (force)ₓ [N m], and the mean grip reaction [N].
+    /// − centre)ₓ (force)ₓ [N m], and the mean grip reaction \[N\].
     pub fn assemble(
         &self,
         specimen: &Specimen,

@@ -46,7 +46,7 @@ pub struct TestParams {
     pub unload: bool,
     /// Grip mode of the end layers: "clamped" or "sliding".
     pub grips: GripMode,
-    /// Diameter of the measurement sphere at the specimen centre [m] (paper: 6 mm).
+    /// Diameter of the measurement sphere at the specimen centre \[m\] (paper: 6 mm).
     pub measurement_sphere_diameter_m: f64,
     /// Extra load stations between 0 and `strain` (same sign), merged with
     /// the uniform steps: where a study must see the specimen, e.g. the

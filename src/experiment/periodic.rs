@@ -17,13 +17,13 @@ use serde::Serialize;
 /// E, ν and the stiffness of the infinite lattice.
 #[derive(Debug, Clone, Serialize)]
 pub struct PeriodicResult {
-    /// E along x [Pa].
+    /// E along x \[Pa\].
     pub young_modulus_pa: f64,
     /// Mean of the two lateral Poisson's ratios for loading along x.
     pub poisson_ratio: f64,
     pub poisson_ratio_y: f64,
     pub poisson_ratio_z: f64,
-    /// 6×6 stiffness, Voigt order (xx, yy, zz, yz, xz, xy), engineering shear [Pa].
+    /// 6×6 stiffness, Voigt order (xx, yy, zz, yz, xz, xy), engineering shear \[Pa\].
     pub stiffness_voigt_pa: [[f64; 6]; 6],
     /// Particles and bonds of the periodic cell.
     pub particles: usize,
@@ -284,7 +284,7 @@ pub fn periodic_cells(specimen: &SpecimenParams) -> usize {
 pub struct PathSample {
     /// Axial engineering strain [-].
     pub strain: f64,
-    /// Nominal (engineering) axial stress, force / reference area [Pa].
+    /// Nominal (engineering) axial stress, force / reference area \[Pa\].
     pub nominal_stress_pa: f64,
     /// Lateral engineering strain at zero lateral stress [-].
     pub lateral_strain: f64,
@@ -292,7 +292,7 @@ pub struct PathSample {
 
 /// Uniaxial stress along x of the infinite Bravais lattice, station by
 /// station: `stations` = (axial strain, time since the previous station
-/// [s]) in time order. The sites stay affine (exact for SC, BCC, FCC by
+/// \[s\]) in time order. The sites stay affine (exact for SC, BCC, FCC by
 /// symmetry, for any bond law of the bond vector); at each station the
 /// lateral stretch is found for zero lateral stress (secant on the virial
 /// stress), then the bonds' history is committed: any law, elastic,

@@ -20,7 +20,7 @@ pub struct PathPoint {
     pub unloading: bool,
     #[serde(flatten)]
     pub measurement: Measurement,
-    /// Stored bond energy [J].
+    /// Stored bond energy \[J\].
     pub energy_j: f64,
     pub iterations: usize,
     pub unbalanced_ratio: f64,
@@ -29,17 +29,17 @@ pub struct PathPoint {
 /// E and ν at the target strain, by each convention.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct UniaxialSummary {
-    /// σ_sphere / ε_grip: the paper's E [Pa].
+    /// σ_sphere / ε_grip: the paper's E \[Pa\].
     pub young_modulus_pa: f64,
     /// Eq. 2, mean of the y and z widths: the paper's ν.
     pub poisson_ratio: f64,
     pub poisson_ratio_y: f64,
     pub poisson_ratio_z: f64,
-    /// (grip reaction / D0²) / ε_grip [Pa].
+    /// (grip reaction / D0²) / ε_grip \[Pa\].
     pub young_modulus_grip_pa: f64,
-    /// (grip reaction / occupied cross-section) / ε_grip [Pa].
+    /// (grip reaction / occupied cross-section) / ε_grip \[Pa\].
     pub young_modulus_grip_occupied_pa: f64,
-    /// σ_sphere / ε_xx fitted in the sphere [Pa].
+    /// σ_sphere / ε_xx fitted in the sphere \[Pa\].
     pub young_modulus_sphere_strain_pa: f64,
     /// −ε_yy/ε_xx and −ε_zz/ε_xx fitted in the sphere.
     pub poisson_ratio_sphere_y: f64,

@@ -2,7 +2,7 @@
 //! bond's energy W (normal and shear alike) scaled by g(δ) = 1 + (r_c − 1)
 //! s(δ), s(δ) = ½ (1 − tanh(δ/(w L0))), δ = L − L0: a compressed bond is r_c
 //! times as stiff as a stretched one, switched smoothly over a stretch w.
-//! Why the whole bond: BCC's E along [100] is set mostly by ks (E → 3ks/a
+//! Why the whole bond: BCC's E along \[100\] is set mostly by ks (E → 3ks/a
 //! for kn ≫ ks), so an asymmetric normal spring alone (`bilinear_normal`)
 //! cannot move the specimen's compression modulus by the 30–50 % rubbers
 //! show. E = g W is an energy: forces g ∇W + W g' ∇δ, exact tangent below.

@@ -22,7 +22,7 @@ pub struct BondPhysics {
     pub kn: f64,
     /// Shear stiffness [N/m].
     pub ks: f64,
-    /// Reference centre distance δ0 [m].
+    /// Reference centre distance δ0 \[m\].
     pub length0: f64,
 }
 
@@ -30,7 +30,7 @@ pub struct BondPhysics {
 /// the chain rule needs to map derivatives back to the particles.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BondKinematics {
-    /// Branch vector x_j − x_i [m].
+    /// Branch vector x_j − x_i \[m\].
     pub r: Vector3<f64>,
     /// Reference direction n0 carried by the mean rotation of i and j.
     pub a: Vector3<f64>,
@@ -38,7 +38,7 @@ pub struct BondKinematics {
     /// and vector parts (p = identity when both particles rotate alike).
     pub half_c: f64,
     pub half_v: Vector3<f64>,
-    /// Time from the committed state to this one [s] (0 when no clock
+    /// Time from the committed state to this one \[s\] (0 when no clock
     /// drives the test): what a rate-dependent law integrates over.
     pub dt: f64,
 }
@@ -46,7 +46,7 @@ pub struct BondKinematics {
 /// A law's answer for one bond, in the variables z = (r, ā).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BondResponse {
-    /// Stored energy [J]; None for a law that has none (dissipative).
+    /// Stored energy \[J\]; None for a law that has none (dissipative).
     pub energy: Option<f64>,
     /// Generalised force ∂E/∂z (for non-elastic laws: the force law itself).
     pub grad: Vector6,
@@ -73,7 +73,7 @@ pub struct ParticleResponse {
 /// 112 are a fifth of that traffic.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct BondLoad {
-    /// Force the bond exerts on particle i [N].
+    /// Force the bond exerts on particle i \[N\].
     pub force_i: Vector3<f64>,
     /// Torque the bond exerts on particle i [N m].
     pub torque_i: Vector3<f64>,
@@ -83,7 +83,7 @@ pub struct BondLoad {
 }
 
 impl BondLoad {
-    /// Force the bond exerts on particle j [N]: −force_i.
+    /// Force the bond exerts on particle j \[N\]: −force_i.
     #[inline]
     pub fn force_j(&self) -> Vector3<f64> {
         -self.force_i
@@ -198,7 +198,7 @@ impl BondForces for ParticleResponse {
 }
 
 impl ParticleResponse {
-    /// Force the bond exerts on particle i [N].
+    /// Force the bond exerts on particle i \[N\].
     pub fn force_i(&self) -> Vector3<f64> {
         -self.grad.fixed_rows::<3>(0).into_owned()
     }
@@ -206,7 +206,7 @@ impl ParticleResponse {
     pub fn torque_i(&self) -> Vector3<f64> {
         -self.grad.fixed_rows::<3>(3).into_owned()
     }
-    /// Force the bond exerts on particle j [N].
+    /// Force the bond exerts on particle j \[N\].
     pub fn force_j(&self) -> Vector3<f64> {
         -self.grad.fixed_rows::<3>(6).into_owned()
     }
@@ -216,7 +216,7 @@ impl ParticleResponse {
     }
 }
 
-/// Adds a central force along the bond to a response: `f` = ∂E/∂L [N]
+/// Adds a central force along the bond to a response: `f` = ∂E/∂L \[N\]
 /// (tension positive) and `df` = ∂f/∂L [N/m]. The laws that change only the
 /// normal spring of `linear_contact` are this plus their own f(δ, history).
 pub fn add_normal_force(
@@ -333,7 +333,7 @@ pub mod plain {
 
     /// The torques on i and j of the generalised force ∂E/∂ā = `g_a`:
     /// with w = ā × g_a, A_iᵀ w = ½ w + v × w/(2c) and A_jᵀ w = ½ w − v ×
-    /// w/(2c) ([v]×ᵀ = −[v]×), each torque minus that.
+    /// w/(2c) (\[v\]×ᵀ = −\[v\]×), each torque minus that.
     #[inline(always)]
     pub fn torques(a: [f64; 3], g_a: [f64; 3], c: f64, v: [f64; 3]) -> ([f64; 3], [f64; 3]) {
         let w = cross(a, g_a);
@@ -350,7 +350,7 @@ pub mod plain {
     }
 }
 
-/// Skew matrix [a]× with [a]× v = a × v.
+/// Skew matrix \[a\]× with \[a\]× v = a × v.
 pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
 }
@@ -430,12 +430,12 @@ impl BondKinematics {
     }
 
     /// Chain rule from z = (r, ā) to q = (x_i, ω_i, x_j, ω_j), where ω are
-    /// incremental rotation vectors (Q ← exp([ω]×) Q). The mean rotation
+    /// incremental rotation vectors (Q ← exp(\[ω\]×) Q). The mean rotation
     /// turns by ψ = ψ1 + ψ2 + O(ω³) with, for p = (c, v) and d = ω_i − ω_j,
     ///   ψ1 = ½(ω_i + ω_j) + d × v/(2c),
     ///   ψ2 = −(|ω_i|² − |ω_j|²) v/(8c) + (c(ω_i + ω_j) + d × v)(d·v)/(8c²)
     /// (the normalised quaternion sum expanded to second order), and ā turns as
-    /// exp([ψ]×) ā = ā + ψ × ā + ½ ψ × (ψ × ā). Both second-order terms
+    /// exp(\[ψ\]×) ā = ā + ψ × ā + ½ ψ × (ψ × ā). Both second-order terms
     /// enter the tangent, which is therefore the exact Hessian of
     /// E(x, exp(ω)Q) at ω = 0.
     pub fn to_particles(&self, resp: &BondResponse, with_tangent: bool) -> ParticleResponse {

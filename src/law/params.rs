@@ -13,7 +13,7 @@ use std::collections::BTreeMap;
 pub struct LawParams {
     /// Registered law name (`rubberdem validate-law --list`).
     pub name: String,
-    /// Particle effective modulus E* [Pa]; kn = π R E*/2 (eq. 1).
+    /// Particle effective modulus E* \[Pa\]; kn = π R E*/2 (eq. 1).
     pub estar_pa: f64,
     /// Normal-to-shear stiffness ratio kn/ks [-]; `inf` means ks = 0
     /// (central bonds). Not YADE's `poisson`, which is ks/kn.

@@ -1,6 +1,6 @@
 //! Permanent set: an elastoplastic normal spring with linear isotropic
 //! hardening. Trial force kn (δ − δp); yield at |F| = kn L0 s_y + H α with
-//! H = `hardening` × kn and α the accumulated plastic stretch [m]; the
+//! H = `hardening` × kn and α the accumulated plastic stretch \[m\]; the
 //! return map gives the consistent tangent kn H/(kn + H) while yielding.
 //! s_y = `yield_stretch`. History: δp, α. Shear as in `linear_contact`.
 //! Diagnosis cause `permanent_set`.

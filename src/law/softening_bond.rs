@@ -4,7 +4,7 @@
 //! the factor 1/(1 + W/Wc) — reversibly, the same in tension and
 //! compression. s0 = `saturation_stretch` (the normal stretch δ/L0 at which
 //! a pure stretch has softened the bond to half); s0 → ∞ is the linear bond.
-//! Softening the whole bond matters: BCC's E along [100] is set mostly by
+//! Softening the whole bond matters: BCC's E along \[100\] is set mostly by
 //! ks (E → 3ks/a for kn ≫ ks). Diagnosis cause `nonlinear_elasticity`.
 
 use super::compose::{Composed, Part};

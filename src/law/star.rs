@@ -19,11 +19,11 @@ use std::fmt::Debug;
 /// One particle's star, as a term sees it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Star {
-    /// Volume proxy Σ L_b³ of the particle's bonds now [m³].
+    /// Volume proxy Σ L_b³ of the particle's bonds now \[m³\].
     pub volume: f64,
-    /// The same in the reference state [m³].
+    /// The same in the reference state \[m³\].
     pub volume0: f64,
-    /// The volume of material the particle represents [m³]: the lattice's
+    /// The volume of material the particle represents \[m³\]: the lattice's
     /// volume per site, in proportion V0_p / max V0 for a particle that has
     /// lost bonds at a surface.
     pub omega: f64,
@@ -36,7 +36,7 @@ impl Star {
     }
 }
 
-/// What a term adds to one bond: τ = ∂U/∂L (tension positive) [N] and its
+/// What a term adds to one bond: τ = ∂U/∂L (tension positive) \[N\] and its
 /// partial derivatives in the bond's own length [N/m] and in the star
 /// volumes of its two ends i, j [N/m³].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -54,7 +54,7 @@ pub struct StarTension {
 pub struct StarSmallStrain {
     /// Extra normal bond stiffness [N/m].
     pub extra_kn: f64,
-    /// Added to C11, C12, C13, C22, C23, C33 [Pa].
+    /// Added to C11, C12, C13, C22, C23, C33 \[Pa\].
     pub lambda_pa: f64,
 }
 
@@ -64,7 +64,7 @@ pub trait StarTerm: Send + Sync + Debug {
     /// particles whose stars are `ends` = [star of i, star of j].
     fn tension(&self, length: f64, length0: f64, ends: [&Star; 2]) -> StarTension;
 
-    /// Energy of one particle's star [J], or None if the term is a force
+    /// Energy of one particle's star \[J\], or None if the term is a force
     /// law without an energy.
     fn star_energy(&self, star: &Star) -> Option<f64>;
 

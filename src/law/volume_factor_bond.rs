@@ -13,7 +13,7 @@
 //! neighbours' lengths but not conversely in the same way, so the tangent is
 //! not symmetric off the uniform state and work around a closed loop need
 //! not vanish (the validation suite measures it). The static solver uses the
-//! symmetric part of the tangent. Parameter `volume_factor_n` a_v [N],
+//! symmetric part of the tangent. Parameter `volume_factor_n` a_v \[N\],
 //! > −kn L0 for a stable lattice (default 0 = linear_contact).
 
 use super::compose::{Composed, Part};

@@ -24,7 +24,7 @@ pub struct Input {
     pub script: String,
     pub data_file: String,
     pub data: String,
-    /// The time step the script integrates with [s].
+    /// The time step the script integrates with \[s\].
     pub time_step_s: f64,
 }
 
@@ -484,7 +484,7 @@ const HALT_EVERY: usize = 100;
 /// What a LAMMPS input runs on its specimen.
 #[derive(Debug, Clone, Copy)]
 pub enum Protocol<'a> {
-    /// The gripped uniaxial test ([`write_gripped_protocol`]): the probes
+    /// The gripped uniaxial test (`write_gripped_protocol`): the probes
     /// (grips, sphere, slab), the strains of the load path in order, the
     /// cap on relaxation steps per state.
     Gripped {
@@ -493,12 +493,12 @@ pub enum Protocol<'a> {
         steps: usize,
     },
     /// The periodic cell (`Specimen::build_periodic`): four box-strain
-    /// states ([`write_periodic_protocol`]), relaxation steps per state.
+    /// states (`write_periodic_protocol`), relaxation steps per state.
     Periodic { strain: f64, steps: usize },
 }
 
 /// The one LAMMPS input writer: the specimen in `model`'s bond style
-/// ([`specimen_input`]) read from `data_file`, then `protocol`; None for a
+/// (`specimen_input`) read from `data_file`, then `protocol`; None for a
 /// model that is not a LAMMPS one.
 pub fn input(
     model: PeerModel,

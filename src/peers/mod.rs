@@ -277,8 +277,8 @@ pub fn check_equivalent(
 pub const RESULT_FILE: &str = "rubberdem_result.csv";
 
 /// Its header. `kind` is `gripped` or `periodic`; unused fields are `nan`
-/// (`state` `-`). Stresses tension positive [Pa]; grip forces are the
-/// bonds' x-force on each grip [N]; `max_free_force_n` is the largest force
+/// (`state` `-`). Stresses tension positive \[Pa\]; grip forces are the
+/// bonds' x-force on each grip \[N\]; `max_free_force_n` is the largest force
 /// on a particle that is free to move: the final unbalanced force.
 pub const RESULT_HEADER: &str =
     "kind,step,state,strain,sxx_pa,syy_pa,szz_pa,sxy_pa,grip_left_n,grip_right_n,max_free_force_n";

@@ -77,7 +77,7 @@ pub fn parse_timing(out: &str) -> Option<(usize, f64, f64, f64)> {
 /// balanced inside; then every body stops and the specimen relaxes under
 /// local damping 0.7 until the largest force on a free body is
 /// [`HALT_RATIO`](super::lammps::HALT_RATIO) of the peak strain's bond
-/// force kn |ε| L0, checked every [`CHECK_EVERY`] steps (`steps` caps each
+/// force kn |ε| L0, checked every `CHECK_EVERY` steps (`steps` caps each
 /// relaxation). Writes the grip reactions along the way and at the end of
 /// each state (its number in the `state` column), and prints the final
 /// positions.

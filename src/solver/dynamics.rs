@@ -44,7 +44,7 @@ impl Mix {
     };
 }
 
-/// Wall time spent in each phase of the explicit steps so far [s]: where
+/// Wall time spent in each phase of the explicit steps so far \[s\]: where
 /// the time goes (`bench --dynamics-steps` prints it).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct PhaseTimes {
@@ -623,7 +623,7 @@ impl Explicit {
         ))
     }
 
-    /// Kinetic energy [J] (full-step velocities; with FIRE, before the
+    /// Kinetic energy \[J\] (full-step velocities; with FIRE, before the
     /// mixing the next step applies).
     pub fn kinetic_energy(&self) -> f64 {
         0.5 * self.mass * self.v.iter().map(|v| v.norm_squared()).sum::<f64>()

@@ -53,7 +53,7 @@ pub struct DynamicsOptions {
     pub bond_damping: f64,
     /// Time step as a fraction of the critical one [-].
     pub safety_factor: f64,
-    /// A user time step [s]; 0 = safety_factor × critical. Refused above critical.
+    /// A user time step \[s\]; 0 = safety_factor × critical. Refused above critical.
     pub time_step_s: f64,
     /// Speed at which each grip moves [m/s] (the paper: at most 1 mm/s).
     pub grip_velocity_m_per_s: f64,

@@ -72,7 +72,7 @@ pub struct SolverOptions {
     /// Newton iterations allowed per load step.
     pub max_iterations: usize,
     /// Length that scales rotations into the unknowns (ψ = ℓ θ) so that the
-    /// tangent is well conditioned in any unit system [m]; 0 = particle radius.
+    /// tangent is well conditioned in any unit system \[m\]; 0 = particle radius.
     pub rotation_scale_m: f64,
     /// Worker threads (0 = all cores). Results do not depend on it, so it
     /// is not echoed with the inputs: a run's JSON states the threads it
@@ -158,7 +158,7 @@ impl SolverOptions {
 /// gradient of a periodic box (zero for a finite specimen).
 #[derive(Debug, Clone, PartialEq)]
 pub struct State {
-    /// Particle displacements from the reference centres [m] (for a periodic
+    /// Particle displacements from the reference centres \[m\] (for a periodic
     /// cell, the fluctuation on top of the affine part).
     pub u: Vec<Vector3<f64>>,
     /// Particle rotations from the reference orientation.
@@ -196,7 +196,7 @@ pub struct System<'a> {
     ends: Vec<[u32; 2]>,
     r0: Vec<Vector3<f64>>,
     directions: Vec<Vector3<f64>>,
-    /// Time from the committed state to the state being evaluated [s]: the
+    /// Time from the committed state to the state being evaluated \[s\]: the
     /// clock of rate-dependent laws (0 = no clock; see `BondKinematics::dt`).
     pub step_duration_s: f64,
     /// Bonds of each particle (bond index, particle is its `i`), CSR.
@@ -225,7 +225,7 @@ pub struct StarRow {
     pub bond: u32,
     /// ∂τ_b/∂V_p [N/m³].
     pub u: f64,
-    /// ∂V_p/∂L_b = 3 L_b² [m²].
+    /// ∂V_p/∂L_b = 3 L_b² \[m²\].
     pub w: f64,
 }
 
@@ -388,7 +388,7 @@ impl<'a> System<'a> {
     }
 
     /// The star coupling of particle `p` as vectors over its star's nodes:
-    /// (nodes, U, W) with nodes[0] = p, then the other end of each bond in
+    /// (nodes, U, W) with nodes\[0\] = p, then the other end of each bond in
     /// bond order; its tangent is sym(U Wᵀ) on the nodes' translations.
     pub fn star_vectors(
         &self,
@@ -600,7 +600,7 @@ impl<'a> System<'a> {
         }
     }
 
-    /// Total stored energy [J] (None if the law has no energy).
+    /// Total stored energy \[J\] (None if the law has no energy).
     pub fn energy(&self, state: &State) -> Option<f64> {
         self.bond_loads(state).iter().map(|r| r.energy).sum()
     }

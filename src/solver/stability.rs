@@ -99,7 +99,7 @@ pub fn dashpot_bound(system: &System, mass: f64, inertia: f64, zeta: f64) -> f64
 
 /// The time step the explicit solver takes for `system` without damping or
 /// density scaling: the default safety factor times the Gershgorin bound
-/// 2/√λ_max of M⁻¹K [s]. The generated LAMMPS inputs step with it too, so
+/// 2/√λ_max of M⁻¹K \[s\]. The generated LAMMPS inputs step with it too, so
 /// that every code's step is safe by the same argument.
 pub fn default_time_step(system: &System) -> f64 {
     let mass = system.specimen.particle_mass();

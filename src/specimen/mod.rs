@@ -25,7 +25,7 @@ impl ParticleId {
 pub struct BondId(pub u32);
 
 /// A bond between particles `i` and `j` (i ≤ j). `r0` is the reference
-/// branch vector x_j − x_i [m]; in a periodic cell it includes the image
+/// branch vector x_j − x_i \[m\]; in a periodic cell it includes the image
 /// shift, so the same bond type serves finite and periodic specimens.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Bond {
@@ -38,7 +38,7 @@ impl Bond {
     pub fn new(i: ParticleId, j: ParticleId, r0: Vector3<f64>) -> Self {
         Bond { i, j, r0 }
     }
-    /// Reference centre distance δ [m].
+    /// Reference centre distance δ \[m\].
     pub fn length0(&self) -> f64 {
         self.r0.norm()
     }
@@ -51,11 +51,11 @@ impl Bond {
 pub struct SpecimenParams {
     /// Packing: "sc", "bcc", "fcc" or "hcp" (HCP: ideal c/a, c-axis along z).
     pub packing: Packing,
-    /// Particle radius before growth [m]; neighbouring centres sit at 2R.
+    /// Particle radius before growth \[m\]; neighbouring centres sit at 2R.
     pub radius_m: f64,
-    /// Box length L0 along the loading axis x [m].
+    /// Box length L0 along the loading axis x \[m\].
     pub length_m: f64,
-    /// Box width D0 along y and z [m].
+    /// Box width D0 along y and z \[m\].
     pub width_m: f64,
     /// Particle overlap by eq. 3, (2R − δ)/(2R) as a fraction in [0, 0.3):
     /// radii grow to R/(1 − overlap), centres stay.
@@ -189,7 +189,7 @@ impl SpecimenParams {
 #[derive(Debug, Clone)]
 pub struct Specimen {
     pub params: SpecimenParams,
-    /// Reference sphere centres [m].
+    /// Reference sphere centres \[m\].
     pub positions: Vec<Vector3<f64>>,
     /// Bonds sorted by (i, j).
     pub bonds: Vec<Bond>,
@@ -276,7 +276,7 @@ impl Specimen {
     }
 
     /// The largest edge of the specimen's bounding box (of the periodic
-    /// box for a cell) [m]: no particle of a quasi-static test moves this far.
+    /// box for a cell) \[m\]: no particle of a quasi-static test moves this far.
     pub fn extent(&self) -> f64 {
         if let Some(b) = self.periodic {
             return b.max();
@@ -292,7 +292,7 @@ impl Specimen {
         (hi - lo).max().max(2.0 * self.radius())
     }
 
-    /// Grown particle radius R [m].
+    /// Grown particle radius R \[m\].
     pub fn radius(&self) -> f64 {
         self.params.grown_radius()
     }
@@ -312,7 +312,7 @@ impl Specimen {
         n
     }
 
-    /// Mass of one sphere [kg] (grown radius, so overlapped mass counts twice,
+    /// Mass of one sphere \[kg\] (grown radius, so overlapped mass counts twice,
     /// as in PFC).
     pub fn particle_mass(&self) -> f64 {
         let r = self.radius();

@@ -1,4 +1,4 @@
-//! Fig. 11: the design chart and its inverse. Forward: ν along [100] as a
+//! Fig. 11: the design chart and its inverse. Forward: ν along \[100\] as a
 //! function of kn/ks (E* does not enter: both stiffnesses scale with it), and
 //! E vs strain for several E*. Inverse: the E* and kn/ks that give a target
 //! E and ν, on the infinite lattice (ν(kn/ks) is monotone: bisection; then E
@@ -47,7 +47,7 @@ fn lattice(specimen: &SpecimenParams, estar: f64, ratio: f64) -> Result<(f64, f6
 
 /// E* and kn/ks of the infinite lattice of `specimen`'s packing (and
 /// overlap) that give E = `young_modulus_pa` and ν = `poisson_ratio` along
-/// [100]. Refuses a target outside what the packing can reach, naming it.
+/// \[100\]. Refuses a target outside what the packing can reach, naming it.
 pub fn inverse_periodic(
     specimen: &SpecimenParams,
     young_modulus_pa: f64,

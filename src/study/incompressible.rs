@@ -48,14 +48,14 @@ impl VolumetricForm {
 #[derive(Debug, Clone, Serialize)]
 pub struct Calibration {
     pub packing: Packing,
-    /// Particle radius of the lattice calibrated for [m].
+    /// Particle radius of the lattice calibrated for \[m\].
     pub radius_m: f64,
     pub form: VolumetricForm,
     pub target_young_modulus_pa: f64,
     pub target_poisson_ratio: f64,
     /// The law found (E*, kn/ks, and its volumetric parameter).
     pub law: LawParams,
-    /// E and ν along [100], [110], [111], Zener ratio and K/G of the
+    /// E and ν along \[100\], \[110\], \[111\], Zener ratio and K/G of the
     /// periodic cell run with `law`.
     pub directional: Directional,
     /// The smallest of the six directional Poisson's ratios.
@@ -105,7 +105,7 @@ pub fn calibrate(
 }
 
 /// [`calibrate`] for the lattice of `specimen` (packing, radius, overlap).
-/// E*, kn/ks and K do not depend on the radius; the LAMMPS form's a_v [N]
+/// E*, kn/ks and K do not depend on the radius; the LAMMPS form's a_v \[N\]
 /// does (a_v = −(kn − ks) L0 ∝ R²), so it is calibrated for this one.
 pub fn calibrate_specimen(
     specimen: &SpecimenParams,
@@ -170,7 +170,7 @@ pub struct FiniteCube {
     pub grips: crate::experiment::GripMode,
     pub radius_m: f64,
     pub particles: usize,
-    /// Sphere stress over the sphere's own strain [Pa] (the material's E
+    /// Sphere stress over the sphere's own strain \[Pa\] (the material's E
     /// where the grips leave the centre uniform).
     pub young_modulus_pa: f64,
     /// ν by eq. 2 (mid-length width).
@@ -180,7 +180,7 @@ pub struct FiniteCube {
 }
 
 /// The report's part: directional ν of BCC at E = 20 MPa with pair springs
-/// only (kn/ks chosen for ν[100]) and with the volumetric term (calibrated),
+/// only (kn/ks chosen for ν\[100\]) and with the volumetric term (calibrated),
 /// the calibration table, the finite cube, and their checks.
 #[derive(Debug, Clone, Serialize)]
 pub struct IncompressibleStudy {

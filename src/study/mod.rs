@@ -50,7 +50,7 @@ pub struct StudyOptions {
 }
 
 impl StudyOptions {
-    /// Particle radius of the finite sweep specimens [m].
+    /// Particle radius of the finite sweep specimens \[m\].
     pub fn sweep_radius(&self) -> f64 {
         match self.fidelity {
             Fidelity::Quick => 5e-4,

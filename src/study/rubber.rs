@@ -1,7 +1,7 @@
 //! "Can a bonded lattice be rubber?": what the linear contact bond can and
 //! cannot reach. Rubber's defining property is ν → 0.5 in every direction
 //! at finite E. For each packing and kn/ks this computes E and ν along
-//! [100], [110] (both lateral directions) and [111], the Zener ratio and
+//! \[100\], \[110\] (both lateral directions) and \[111\], the Zener ratio and
 //! K/G of the infinite lattice (exact theory, checked against the periodic
 //! cell), and the best the packing can do: the largest ν that holds in all
 //! directions at once.
@@ -51,7 +51,7 @@ pub struct BestCase {
     pub kn_over_ks: f64,
     pub min_poisson_ratio: f64,
     pub directional: Directional,
-    /// ν along [100] and E there, at kn/ks = 1000 (the near-central limit).
+    /// ν along \[100\] and E there, at kn/ks = 1000 (the near-central limit).
     pub nu_100_at_1000: f64,
     pub e_100_at_1000_pa: f64,
 }

@@ -43,7 +43,7 @@ fn estar_at(table: &[Table2Row], strain: f64, after: bool) -> f64 {
         .estar_pa
 }
 
-/// The reconstructed tyre curve: (strain, stress [Pa], tangent modulus [Pa])
+/// The reconstructed tyre curve: (strain, stress \[Pa\], tangent modulus \[Pa\])
 /// every 0.1 % strain over Table 2's range.
 pub fn reconstructed_curve() -> Result<Vec<(f64, f64, f64)>> {
     let table = reference::table2()?;
@@ -106,7 +106,7 @@ pub struct Switch {
     /// The same right after the switch with PFC's default update (normal
     /// forces rescaled by the E* ratio, shear forces kept).
     pub unbalanced_after_absolute: f64,
-    /// Sphere stress before and right after the switch (absolute update) [Pa].
+    /// Sphere stress before and right after the switch (absolute update) \[Pa\].
     pub stress_before_pa: f64,
     pub stress_after_absolute_pa: f64,
 }
