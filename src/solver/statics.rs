@@ -107,7 +107,9 @@ const CG_TOLERANCE: f64 = 1e-3;
 /// against 1e-10; no tighter later correction (1e-5 … 1e-11) moved it. To
 /// 1e-4, one of 18 cubes (+10 % in two steps) ended on the wrong branch,
 /// refused as unstable; to 1e-5, all 18 (±2 … 10 %, 1–5 steps, both grips)
-/// reach the direct path's E within 6e-11.
+/// reach the direct path's E within 6e-11. It is not enough everywhere: a
+/// wider sweep (72 pairs, BENCHMARKS.md "Large strains") still stalls at
+/// −10 % with clamped grips, the same mechanism.
 const FIRST_CG_TOLERANCE: f64 = 1e-5;
 
 /// The Krylov iterations one Newton correction may take before the
@@ -115,10 +117,10 @@ const FIRST_CG_TOLERANCE: f64 = 1e-5;
 /// keeps a correction at 4–71 iterations on every specimen measured (at
 /// most 30 in the large-strain sweep of BENCHMARKS.md; 71 on the slender
 /// 100 × 10 × 10 mm strip at 15 %), so hundreds mean a preconditioner
-/// that does not work on this tangent (e.g. a smoother
-/// whose spectral bound came out low); the cap before this one, 20 × the
-/// unknowns, let such a solve run for hours at a million spheres (1.3 s an
-/// iteration) instead of failing.
+/// that does not work on this tangent (e.g. a smoother whose spectral
+/// bound came out low); the cap before this one, 20 × the unknowns, let
+/// such a solve run for hours at a million spheres (1.3 s an iteration)
+/// instead of failing.
 const MAX_KRYLOV_ITERATIONS: usize = 500;
 
 /// The largest shift (× the largest diagonal) the iterative path puts on
@@ -329,7 +331,6 @@ impl StaticSolver {
     /// makes definite is refused at once, with its Rayleigh quotient.
     fn iterative_step(&mut self, system: &System, rhs: &[f64], rel_tol: f64) -> Result<Vec<f64>> {
         let b = self.pad(rhs);
-        let max_iterations = MAX_KRYLOV_ITERATIONS;
         loop {
             let Linear::Iterative(path) = &mut self.linear else {
                 unreachable!("iterative path")
@@ -346,7 +347,7 @@ impl StaticSolver {
                     &b,
                     &mut x,
                     rel_tol,
-                    max_iterations,
+                    MAX_KRYLOV_ITERATIONS,
                 )?
                 .ok_or_else(|| {
                     (
@@ -364,7 +365,7 @@ impl StaticSolver {
                     &b,
                     &mut x,
                     rel_tol,
-                    max_iterations,
+                    MAX_KRYLOV_ITERATIONS,
                 )? {
                     CgOutcome::Converged(its) => Ok(its),
                     CgOutcome::NegativeCurvature {
