@@ -622,3 +622,82 @@ fn the_bond_loop_in_lanes_equals_the_bond_by_bond_loads() {
         );
     }
 }
+
+/// The explicit step's team (`solver::team`) deals each pass's pieces to
+/// the threads and lets them take each other's: on a cube big enough for
+/// several pieces per thread in the passes (1,024 spheres: 4 particle
+/// chunks, 3,375 bonds: 14 bond runs), the bits after 150 steps are the same on 1, 2
+/// and 3 threads, for FIRE (its mixing and sums) and for bond dashpots
+/// with the volumetric star term (the dashpot and star passes). (The test
+/// above, on 128 spheres, is one particle chunk: it cannot see how chunks
+/// are dealt; a chunk size that depended on the thread count fails here
+/// and passes there.)
+#[test]
+fn explicit_steps_are_bit_identical_on_one_two_and_three_threads() {
+    let s = Specimen::build(&SpecimenParams {
+        length_m: 6e-3,
+        width_m: 6e-3,
+        ..SpecimenParams::default()
+    })
+    .unwrap();
+    assert!(
+        s.len() > 3 * 256 && s.bonds.len() > 12 * 256,
+        "{} spheres, {} bonds: too few pieces for the test",
+        s.len(),
+        s.bonds.len()
+    );
+    let calibrated = rubberdem::study::incompressible::calibrate(
+        Packing::Bcc,
+        rubberdem::study::incompressible::VolumetricForm::Energy,
+        20e6,
+        0.45,
+    )
+    .unwrap();
+    let cases = [
+        (LawParams::default(), DampingKind::Fire),
+        (calibrated.law, DampingKind::Bond),
+    ];
+    for (params, damping) in cases {
+        let law = law::build(&params).unwrap();
+        let run = |threads| {
+            with_threads(threads, || {
+                let mut sys = System::new(&s, law.as_ref());
+                let options = DynamicsOptions {
+                    damping,
+                    ..DynamicsOptions::default()
+                };
+                let mut ex = Explicit::new(&sys, vec![false; 6 * s.len()], &options).unwrap();
+                let mut state = State::reference(s.len());
+                // A smooth, non-symmetric start, so that every bond pushes.
+                for (p, u) in state.u.iter_mut().enumerate() {
+                    let x = s.positions[p] / 3e-3;
+                    *u = 1e-6 * Vector3::new((3.0 * x.y).sin(), (2.0 * x.z).cos(), x.x * x.y);
+                }
+                for _ in 0..150 {
+                    ex.step(&mut sys, &mut state);
+                }
+                let bits = |v: &[Vector3<f64>]| -> Vec<u64> {
+                    v.iter()
+                        .flat_map(|x| x.iter().map(|c| c.to_bits()).collect::<Vec<_>>())
+                        .collect()
+                };
+                let q: Vec<u64> = state
+                    .q
+                    .iter()
+                    .flat_map(|q| q.coords.iter().map(|c| c.to_bits()).collect::<Vec<_>>())
+                    .collect();
+                assert!(ex.ratio.is_finite() && ex.ratio > 0.0, "ratio {}", ex.ratio);
+                (
+                    bits(&state.u),
+                    q,
+                    bits(&ex.v),
+                    bits(&ex.w),
+                    ex.ratio.to_bits(),
+                )
+            })
+        };
+        let one = run(1);
+        assert_eq!(one, run(2), "{damping:?}: 1 and 2 threads");
+        assert_eq!(one, run(3), "{damping:?}: 1 and 3 threads");
+    }
+}

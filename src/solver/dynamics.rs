@@ -6,10 +6,10 @@
 
 pub use super::dynamics_options::{DampingKind, DynamicsOptions};
 pub use super::stability::{dashpot_bound, default_time_step, gershgorin_bound};
+use super::team::{self, Pass, Shared};
 use super::{State, System};
 use crate::error::{Error, Result};
 use nalgebra::{UnitQuaternion, Vector3};
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -326,122 +326,8 @@ impl Explicit {
 
     /// The force loop outside a step (before the first one and when a
     /// relaxation starts): loads and ratio, no kick.
-    fn refresh_loads(&mut self, system: &System, state: &State) {
-        self.forces(system, state, None);
-    }
-
-    /// The step's force loop, in two parallel passes that allocate nothing
-    /// after the first step. First every bond's loads (with its dashpots)
-    /// into the kept buffer, each bond its own slot. Then the particles in
-    /// chunks of fixed size: each gathers its bonds in bond order, adds its
-    /// share of the unbalanced-force ratio and, with `kick` (the step's
-    /// dt), takes the second half kick and FIRE's power and norms; the
-    /// chunks' sums are added in chunk order. So the bits do not depend on
-    /// the thread count, and the ratio and FIRE cost no pass of their own.
-    fn forces(&mut self, system: &System, state: &State, kick: Option<f64>) {
-        let clock = Instant::now();
-        let mut bonds = std::mem::take(&mut self.bond_loads);
-        system.bond_loads_into(state, &mut bonds);
-        if self.options.damping == DampingKind::Bond {
-            self.add_dashpots(system, state, &mut bonds);
-        }
-        let gathered = Instant::now();
-        self.phases.bonds_s += (gathered - clock).as_secs_f64();
-        let n = system.specimen.len();
-        self.loads.resize(n, (Vector3::zeros(), Vector3::zeros()));
-        let ell = system.specimen.radius();
-        let fire = self.options.damping == DampingKind::Fire;
-        let kick = kick.map(|dt| Kick::new(self, 0.5 * dt));
-        let Explicit {
-            v,
-            w,
-            loads,
-            fixed,
-            prescribed_v,
-            sums,
-            ..
-        } = self;
-        loads
-            .par_chunks_mut(super::ORDERED_CHUNK)
-            .zip(v.par_chunks_mut(super::ORDERED_CHUNK))
-            .zip(w.par_chunks_mut(super::ORDERED_CHUNK))
-            .enumerate()
-            .map(|(c, ((lc, vc), wc))| {
-                // Σ unbalanced, count, Σ |f_bond|, then FIRE's
-                // power F·v + T·ω, |v|², |F|², |ω|², |T|².
-                let mut acc = [0.0; SUMS];
-                // The gathers first, then the kicks and sums: each loop's
-                // chains of dependent operations are short enough for
-                // several particles to overlap.
-                for (k, load) in lc.iter_mut().enumerate() {
-                    let (gathered, own) =
-                        system.particle_load(&bonds, c * super::ORDERED_CHUNK + k);
-                    *load = gathered;
-                    acc[2] += own;
-                }
-                for (k, ((load, vp), wp)) in lc.iter().zip(vc).zip(wc).enumerate() {
-                    let p = c * super::ORDERED_CHUNK + k;
-                    let (f, t) = *load;
-                    let fx = &fixed[6 * p..6 * p + 6];
-                    if let Some(u) = super::unbalanced_load(&f, &t, fx, ell) {
-                        acc[0] += u;
-                        acc[1] += 1.0;
-                    }
-                    let Some(kick) = &kick else { continue };
-                    half_kick(vp, wp, (&f, &t), fx, &prescribed_v[p], kick);
-                    if fire {
-                        for a in 0..3 {
-                            if !fx[a] {
-                                acc[3] += f[a] * vp[a];
-                                acc[4] += vp[a] * vp[a];
-                                acc[5] += f[a] * f[a];
-                            }
-                            if !fx[3 + a] {
-                                acc[3] += t[a] * wp[a];
-                                acc[6] += wp[a] * wp[a];
-                                acc[7] += t[a] * t[a];
-                            }
-                        }
-                    }
-                }
-                acc
-            })
-            .collect_into_vec(sums);
-        let [unbalanced, count, bond_force, power, v2, f2, w2, t2] = super::sum_chunks(sums);
-        (self.ratio, self.round_off) = system.ratio_of_sums(unbalanced, count, bond_force);
-        self.bond_loads = bonds;
-        if fire && kick.is_some() {
-            self.fire_decide(power, (v2, f2), (w2, t2));
-        }
-        self.phases.particles_s += gathered.elapsed().as_secs_f64();
-    }
-
-    /// Bond dashpots: forces on i and j from the relative velocity at the
-    /// contact point, v_c = (v_j − ω_j × r/2) − (v_i + ω_i × r/2).
-    fn add_dashpots(&self, system: &System, state: &State, loads: &mut [crate::law::BondLoad]) {
-        let zeta = self.options.bond_damping;
-        let m_red = 0.5 * self.mass;
-        loads
-            .par_iter_mut()
-            .enumerate()
-            .with_min_len(1024)
-            .for_each(|(b, load)| {
-                let bond = &system.specimen.bonds[b];
-                let (i, j) = (bond.i.index(), bond.j.index());
-                let r = system.kinematics(state, b).r;
-                let n = r.normalize();
-                let half = 0.5 * r;
-                let vc =
-                    (self.v[j] - self.w[j].cross(&half)) - (self.v[i] + self.w[i].cross(&half));
-                let vn = n.dot(&vc) * n;
-                let phys = &system.physics[b];
-                let f_i = 2.0
-                    * zeta
-                    * ((m_red * phys.kn).sqrt() * vn + (m_red * phys.ks).sqrt() * (vc - vn));
-                load.force_i += f_i;
-                load.torque_i += half.cross(&f_i);
-                load.torque_j += half.cross(&f_i);
-            });
+    fn refresh_loads(&mut self, system: &System, state: &mut State) {
+        self.passes(system, state, None);
     }
 
     /// FIRE's decision after a step's second half kick, from the power
@@ -490,9 +376,7 @@ impl Explicit {
     /// clock (`System::step_duration_s`) and the history is committed after
     /// every step, as PFC, LAMMPS and YADE update their contact state.
     /// Fixed degrees of freedom move at their prescribed velocity
-    /// (rotations of fixed particles stay put). Three parallel passes: the
-    /// first half kick with the drift (and FIRE's pending mixing), the
-    /// bonds, the particles' gather with the second half kick.
+    /// (rotations of fixed particles stay put).
     pub fn step(&mut self, system: &mut System, state: &mut State) {
         let history = system.law.state_len() > 0;
         if history {
@@ -501,66 +385,221 @@ impl Explicit {
         if self.loads.len() != state.u.len() {
             self.refresh_loads(system, state);
         }
-        let clock = Instant::now();
-        let dt = self.dt;
-        let kick = Kick::new(self, 0.5 * dt);
-        let mix = std::mem::replace(&mut self.fire_mix, Mix::NONE);
-        let Explicit {
-            v,
-            w,
-            loads,
-            fixed,
-            prescribed_v,
-            ..
-        } = self;
-        // In chunks, each in two loops: the kicks and drifts, then the
-        // rotations. A rotation update is one long chain of dependent
-        // operations (~75 cycles); alone in its loop, several particles'
-        // chains overlap, where behind the kick they ran one after the
-        // other (the rotations were 60 % of this pass).
-        let chunk = super::ORDERED_CHUNK;
-        state
-            .u
-            .par_chunks_mut(chunk)
-            .zip(state.q.par_chunks_mut(chunk))
-            .zip(v.par_chunks_mut(chunk).zip(w.par_chunks_mut(chunk)))
-            .enumerate()
-            .with_min_len(4)
-            .for_each(|(c, ((uc, qc), (vc, wc)))| {
-                for (k, ((u, vp), wp)) in uc
-                    .iter_mut()
-                    .zip(vc.iter_mut())
-                    .zip(wc.iter_mut())
-                    .enumerate()
-                {
-                    let p = c * chunk + k;
-                    let (f, t) = &loads[p];
-                    let fx = &fixed[6 * p..6 * p + 6];
-                    if mix != Mix::NONE {
-                        for a in 0..3 {
-                            if !fx[a] {
-                                vp[a] = mix.keep * vp[a] + mix.along_force * f[a];
-                            }
-                            if !fx[3 + a] {
-                                wp[a] = mix.keep * wp[a] + mix.along_torque * t[a];
-                            }
-                        }
-                    }
-                    half_kick(vp, wp, (f, t), fx, &prescribed_v[p], &kick);
-                    *u += dt * *vp;
-                }
-                for (q, wp) in qc.iter_mut().zip(wc.iter()) {
-                    if *wp != Vector3::zeros() {
-                        *q = turned(q, &(*wp * dt));
-                    }
-                }
-            });
-        self.phases.integrate_s += clock.elapsed().as_secs_f64();
-        self.forces(system, state, Some(dt));
+        self.passes(system, state, Some(self.dt));
         if history {
             system.commit(state);
         }
         self.steps += 1;
+    }
+
+    /// A step's work, on one team of tasks (`team::run_passes`: one
+    /// fork-join per step, not one per pass), in four passes that allocate
+    /// nothing after the first step:
+    /// 1. with `dt`, per chunk of particles: FIRE's pending mixing, the
+    ///    first half kick and the drift, then the rotations;
+    /// 2. per run of bonds: the law's loads (and the dashpots), each bond
+    ///    its own slot;
+    /// 3. the star term, where the law has one (it needs every bond);
+    /// 4. per chunk of particles: the gather of each particle's bonds in
+    ///    bond order, its share of the unbalanced-force ratio and, with
+    ///    `dt`, the second half kick and FIRE's power and norms, summed per
+    ///    chunk and added in chunk order after the team.
+    ///
+    /// So the bits do not depend on the thread count, and the ratio and
+    /// FIRE cost no pass of their own.
+    fn passes(&mut self, system: &System, state: &mut State, dt: Option<f64>) {
+        let n = system.specimen.len();
+        let chunk = super::ORDERED_CHUNK;
+        let chunks = n.div_ceil(chunk);
+        self.loads.resize(n, (Vector3::zeros(), Vector3::zeros()));
+        self.bond_loads
+            .resize(system.specimen.bonds.len(), crate::law::BondLoad::default());
+        self.sums.resize(chunks, [0.0; SUMS]);
+        let ell = system.specimen.radius();
+        let fire = self.options.damping == DampingKind::Fire;
+        // The same half step for both kicks.
+        let kick = dt.map(|dt| Kick::new(self, 0.5 * dt));
+        let mix = match dt {
+            Some(_) => std::mem::replace(&mut self.fire_mix, Mix::NONE),
+            None => Mix::NONE,
+        };
+        let dashpots = (self.options.damping == DampingKind::Bond)
+            .then_some((self.options.bond_damping, 0.5 * self.mass));
+        let box_gradient =
+            (state.box_gradient != nalgebra::Matrix3::zeros()).then_some(state.box_gradient);
+        let h = box_gradient.as_ref();
+        let Explicit {
+            v,
+            w,
+            loads,
+            bond_loads,
+            fixed,
+            prescribed_v,
+            sums,
+            ..
+        } = self;
+        let (us, qs) = (Shared::new(&mut state.u), Shared::new(&mut state.q));
+        let (vs, ws) = (Shared::new(v), Shared::new(w));
+        let (ls, bs, ss) = (
+            Shared::new(loads),
+            Shared::new(bond_loads),
+            Shared::new(sums),
+        );
+
+        // Pass 1. Safety: chunk c of u, q, v and w is this call's alone (a
+        // piece is claimed once), and no pass-1 call reads them whole; the
+        // loads are only read in this pass.
+        let integrate = |c: usize| {
+            let (Some(kick), Some(dt)) = (&kick, dt) else {
+                return;
+            };
+            let (uc, qc) = unsafe { (us.piece(c, chunk), qs.piece(c, chunk)) };
+            let (vc, wc) = unsafe { (vs.piece(c, chunk), ws.piece(c, chunk)) };
+            let lc = unsafe { &ls.whole()[c * chunk..c * chunk + uc.len()] };
+            // Two loops: the kicks and drifts, then the rotations. A
+            // rotation update is one long chain of dependent operations
+            // (~75 cycles); alone in its loop, several particles' chains
+            // overlap, where behind the kick they ran one after the other
+            // (the rotations were 60 % of this pass).
+            for (k, (((u, vp), wp), (f, t))) in uc
+                .iter_mut()
+                .zip(vc.iter_mut())
+                .zip(wc.iter_mut())
+                .zip(lc)
+                .enumerate()
+            {
+                let p = c * chunk + k;
+                let fx = &fixed[6 * p..6 * p + 6];
+                if mix != Mix::NONE {
+                    for a in 0..3 {
+                        if !fx[a] {
+                            vp[a] = mix.keep * vp[a] + mix.along_force * f[a];
+                        }
+                        if !fx[3 + a] {
+                            wp[a] = mix.keep * wp[a] + mix.along_torque * t[a];
+                        }
+                    }
+                }
+                half_kick(vp, wp, (f, t), fx, &prescribed_v[p], kick);
+                *u += dt * *vp;
+            }
+            for (q, wp) in qc.iter_mut().zip(wc.iter()) {
+                if *wp != Vector3::zeros() {
+                    *q = turned(q, &(*wp * dt));
+                }
+            }
+        };
+
+        // Pass 2. Safety: u, q, v and w are only read in this pass; run r
+        // of the bond loads is this call's alone.
+        let bonds = |r: usize| {
+            let (u, q) = unsafe { (us.whole(), qs.whole()) };
+            let run = unsafe { bs.piece(r, super::BOND_RUN) };
+            system.bond_run_loads(u, q, h, r, run);
+            let Some((zeta, m_red)) = dashpots else {
+                return;
+            };
+            let (v, w) = unsafe { (vs.whole(), ws.whole()) };
+            // Bond dashpots: forces on i and j from the relative velocity
+            // at the contact point, v_c = (v_j − ω_j × r/2) − (v_i + ω_i × r/2).
+            for (k, load) in run.iter_mut().enumerate() {
+                let b = r * super::BOND_RUN + k;
+                let bond = &system.specimen.bonds[b];
+                let (i, j) = (bond.i.index(), bond.j.index());
+                let branch = system.branch_at(u, h, b);
+                let normal = branch.normalize();
+                let half = 0.5 * branch;
+                let vc = (v[j] - w[j].cross(&half)) - (v[i] + w[i].cross(&half));
+                let vn = normal.dot(&vc) * normal;
+                let phys = &system.physics[b];
+                let f_i = 2.0
+                    * zeta
+                    * ((m_red * phys.kn).sqrt() * vn + (m_red * phys.ks).sqrt() * (vc - vn));
+                load.force_i += f_i;
+                load.torque_i += half.cross(&f_i);
+                load.torque_j += half.cross(&f_i);
+            }
+        };
+
+        // Pass 3 (one piece). Safety: u is only read in this pass, and the
+        // bond loads are this call's alone.
+        let star = |_: usize| {
+            let all = unsafe { bs.piece(0, bs.len()) };
+            system.add_star_loads(unsafe { us.whole() }, h, all);
+        };
+
+        // Pass 4. Safety: the bond loads are only read in this pass; chunk
+        // c of the loads, v, w and slot c of the sums are this call's alone.
+        let gather = |c: usize| {
+            let bonds = unsafe { bs.whole() };
+            let lc = unsafe { ls.piece(c, chunk) };
+            let (vc, wc) = unsafe { (vs.piece(c, chunk), ws.piece(c, chunk)) };
+            // Σ unbalanced, count, Σ |f_bond|, then FIRE's power
+            // F·v + T·ω, |v|², |F|², |ω|², |T|².
+            let mut acc = [0.0; SUMS];
+            // The gathers first, then the kicks and sums: each loop's
+            // chains of dependent operations are short enough for several
+            // particles to overlap.
+            for (k, load) in lc.iter_mut().enumerate() {
+                let (gathered, own) = system.particle_load(bonds, c * chunk + k);
+                *load = gathered;
+                acc[2] += own;
+            }
+            for (k, ((load, vp), wp)) in lc.iter().zip(vc).zip(wc).enumerate() {
+                let p = c * chunk + k;
+                let (f, t) = *load;
+                let fx = &fixed[6 * p..6 * p + 6];
+                if let Some(u) = super::unbalanced_load(&f, &t, fx, ell) {
+                    acc[0] += u;
+                    acc[1] += 1.0;
+                }
+                let Some(kick) = &kick else { continue };
+                half_kick(vp, wp, (&f, &t), fx, &prescribed_v[p], kick);
+                if fire {
+                    for a in 0..3 {
+                        if !fx[a] {
+                            acc[3] += f[a] * vp[a];
+                            acc[4] += vp[a] * vp[a];
+                            acc[5] += f[a] * f[a];
+                        }
+                        if !fx[3 + a] {
+                            acc[3] += t[a] * wp[a];
+                            acc[6] += wp[a] * wp[a];
+                            acc[7] += t[a] * t[a];
+                        }
+                    }
+                }
+            }
+            let slot = unsafe { ss.piece(c, 1) };
+            slot[0] = acc;
+        };
+
+        let times = team::run_passes(&[
+            Pass {
+                pieces: if dt.is_some() { chunks } else { 0 },
+                run: &integrate,
+            },
+            Pass {
+                pieces: system.specimen.bonds.len().div_ceil(super::BOND_RUN),
+                run: &bonds,
+            },
+            Pass {
+                pieces: usize::from(system.has_star_term()),
+                run: &star,
+            },
+            Pass {
+                pieces: chunks,
+                run: &gather,
+            },
+        ]);
+        self.phases.integrate_s += times[0];
+        self.phases.bonds_s += times[1] + times[2];
+        self.phases.particles_s += times[3];
+        let [unbalanced, count, bond_force, power, v2, f2, w2, t2] = super::sum_chunks(&self.sums);
+        (self.ratio, self.round_off) = system.ratio_of_sums(unbalanced, count, bond_force);
+        if fire && dt.is_some() {
+            self.fire_decide(power, (v2, f2), (w2, t2));
+        }
     }
 
     /// One step as the drivers take it: [`step`](Self::step), then a check

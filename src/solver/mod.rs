@@ -13,6 +13,7 @@ mod ratio;
 pub mod sparse;
 pub mod stability;
 pub mod statics;
+pub mod team;
 
 pub use ratio::unbalanced_load;
 
@@ -335,11 +336,17 @@ impl<'a> System<'a> {
 
     /// The star term in `state` (None if the law has none).
     pub fn star_state(&self, state: &State) -> Option<StarState> {
+        self.star_state_at(&state.u, box_gradient_of(state))
+    }
+
+    /// As [`System::star_state`], from the displacements and the box
+    /// gradient alone.
+    fn star_state_at(&self, u: &[Vector3<f64>], h: Option<&Matrix3<f64>>) -> Option<StarState> {
         let term = self.law.star_term()?;
         let branch: Vec<Vector3<f64>> = (0..self.specimen.bonds.len())
             .into_par_iter()
             .with_min_len(4096)
-            .map(|b| self.branch(state, b))
+            .map(|b| self.branch_at(u, h, b))
             .collect();
         let lengths: Vec<f64> = branch.iter().map(|r| r.norm()).collect();
         let directions = branch.iter().zip(&lengths).map(|(r, l)| r / *l).collect();
@@ -441,14 +448,14 @@ impl<'a> System<'a> {
     /// Branch vector x_j − x_i of bond `b` in `state` (with the periodic
     /// box's affine part).
     fn branch(&self, state: &State, b: usize) -> Vector3<f64> {
+        self.branch_at(&state.u, box_gradient_of(state), b)
+    }
+
+    /// As [`System::branch`], from the displacements and the box gradient
+    /// alone (the explicit step's team holds no whole `State`).
+    fn branch_at(&self, u: &[Vector3<f64>], h: Option<&Matrix3<f64>>, b: usize) -> Vector3<f64> {
         let bond = &self.specimen.bonds[b];
-        let h = (state.box_gradient != Matrix3::zeros()).then_some(&state.box_gradient);
-        crate::law::branch_vector(
-            &bond.r0,
-            h,
-            &state.u[bond.i.index()],
-            &state.u[bond.j.index()],
-        )
+        crate::law::branch_vector(&bond.r0, h, &u[bond.i.index()], &u[bond.j.index()])
     }
 
     /// Kinematics of bond `b` in `state`.
@@ -566,30 +573,53 @@ impl<'a> System<'a> {
     /// thread count.
     pub fn bond_loads_into(&self, state: &State, out: &mut Vec<BondLoad>) {
         out.resize(self.specimen.bonds.len(), BondLoad::default());
-        let box_gradient = (state.box_gradient != Matrix3::zeros()).then_some(&state.box_gradient);
-        let m = self.law.state_len();
+        let h = box_gradient_of(state);
         out.par_chunks_mut(BOND_RUN)
             .enumerate()
             .with_min_len(2)
-            .for_each(|(c, run)| {
-                let bonds = c * BOND_RUN..c * BOND_RUN + run.len();
-                let geometry = BondRun {
-                    ends: &self.ends[bonds.clone()],
-                    r0: &self.r0[bonds.clone()],
-                    n0: &self.directions[bonds.clone()],
-                    u: &state.u,
-                    q: &state.q,
-                    box_gradient,
-                    dt: self.step_duration_s,
-                };
-                self.law.loads_batch(
-                    &self.physics[bonds.clone()],
-                    &geometry,
-                    &self.history[bonds.start * m..bonds.end * m],
-                    run,
-                );
-            });
-        if let (Some(term), Some(st)) = (self.law.star_term(), self.star_state(state)) {
+            .for_each(|(c, run)| self.bond_run_loads(&state.u, &state.q, h, c, run));
+        self.add_star_loads(&state.u, h, out);
+    }
+
+    /// The loads of run `c` of [`BOND_RUN`] bonds, into `run`: one batch
+    /// call of the law (without the star term, which needs every bond).
+    pub fn bond_run_loads(
+        &self,
+        u: &[Vector3<f64>],
+        q: &[UnitQuaternion<f64>],
+        box_gradient: Option<&Matrix3<f64>>,
+        c: usize,
+        run: &mut [BondLoad],
+    ) {
+        let bonds = c * BOND_RUN..c * BOND_RUN + run.len();
+        let m = self.law.state_len();
+        let geometry = BondRun {
+            ends: &self.ends[bonds.clone()],
+            r0: &self.r0[bonds.clone()],
+            n0: &self.directions[bonds.clone()],
+            u,
+            q,
+            box_gradient,
+            dt: self.step_duration_s,
+        };
+        self.law.loads_batch(
+            &self.physics[bonds.clone()],
+            &geometry,
+            &self.history[bonds.start * m..bonds.end * m],
+            run,
+        );
+    }
+
+    /// Adds the star term's tensions (and energies) to every bond's loads,
+    /// where the law has one.
+    pub fn add_star_loads(
+        &self,
+        u: &[Vector3<f64>],
+        box_gradient: Option<&Matrix3<f64>>,
+        out: &mut [BondLoad],
+    ) {
+        if let (Some(term), Some(st)) = (self.law.star_term(), self.star_state_at(u, box_gradient))
+        {
             let energies = self.star_energy_per_bond(term, &st);
             for (b, load) in out.iter_mut().enumerate() {
                 // A tension pulls i towards j.
@@ -598,6 +628,12 @@ impl<'a> System<'a> {
                 load.energy = load.energy.zip(energies[b]).map(|(a, e)| a + e);
             }
         }
+    }
+
+    /// Whether the law has a star term (a pass over every bond after the
+    /// bond loop).
+    pub fn has_star_term(&self) -> bool {
+        self.law.star_term().is_some()
     }
 
     /// Total stored energy \[J\] (None if the law has no energy).
@@ -715,7 +751,13 @@ impl<'a> System<'a> {
 /// Bonds per call of [`BondLaw::loads_batch`] in the explicit step: one
 /// virtual call and one lane scratch per 256 bonds (a law's lanes gather
 /// 32 bonds at a time, about 7 KiB, which stays in the first-level cache).
-const BOND_RUN: usize = 256;
+pub const BOND_RUN: usize = 256;
+
+/// The box gradient where it acts (None for a finite specimen: the branch
+/// vectors then skip its product).
+fn box_gradient_of(state: &State) -> Option<&Matrix3<f64>> {
+    (state.box_gradient != Matrix3::zeros()).then_some(&state.box_gradient)
+}
 
 /// Adds each chunk's sums, in chunk order.
 pub fn sum_chunks<const N: usize>(chunks: &[[f64; N]]) -> [f64; N] {
