@@ -283,9 +283,18 @@ impl std::fmt::Display for RunSummary {
                 } else {
                     String::new()
                 };
+                // The pins' reaction is said where it exceeds the ratio
+                // the solve converged to, i.e. where leaving it out of the
+                // convergence test mattered.
+                let pinned = s.specimen.path.iter().map(|p| p.pinned_ratio).fold(0.0, f64::max);
+                let pinned = if pinned > last.unbalanced_ratio {
+                    format!(" (the pinned local mechanisms carry a reaction of ratio up to {pinned:.2e}, left out of it)")
+                } else {
+                    String::new()
+                };
                 writeln!(
                     f,
-                    "solver: {} Newton iterations, {} factorisations{refreshed}, final unbalanced-force ratio {:.2e}; {:.3} s",
+                    "solver: {} Newton iterations, {} factorisations{refreshed}, final unbalanced-force ratio {:.2e}{pinned}; {:.3} s",
                     s.specimen.newton_iterations, s.specimen.factorizations, last.unbalanced_ratio, s.metadata.wall_time_s
                 )?;
                 match (s.specimen.linear, &s.specimen.linear_reason) {

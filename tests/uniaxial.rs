@@ -504,6 +504,11 @@ fn the_iterative_path_reaches_the_direct_equilibrium_at_large_strains_too() {
     // correction of a step was solved to 1e-5. Some of them go stale and
     // refresh the tangent under the kept hierarchy (a lagged
     // preconditioner), which must not change the equilibrium either.
+    // Clamped −10 % in 2 and 5 steps stalled on the iterative path (ratio
+    // 2.6e-9 and 4.0e-10 after 60 Newton iterations) with the residual on
+    // the pinned hinges of the edge particles, loaded at second order by
+    // the inexact corrections, until the convergence test left the pins'
+    // reactions out (`SolveStats::pinned_ratio`).
     let sp = rubberdem::bench::bcc_cube(6);
     let s = Specimen::build(&sp).unwrap();
     let law = law();
@@ -513,6 +518,8 @@ fn the_iterative_path_reaches_the_direct_equilibrium_at_large_strains_too() {
         (0.10, 2, GripMode::Clamped),
         (0.10, 2, GripMode::Sliding),
         (-0.05, 2, GripMode::Sliding),
+        (-0.10, 2, GripMode::Clamped),
+        (-0.10, 5, GripMode::Clamped),
     ] {
         let what = format!("{strain} in {steps} steps, {grips:?}");
         let t = test(strain, steps, grips, 0.6 * sp.width_m);
@@ -532,6 +539,11 @@ fn the_iterative_path_reaches_the_direct_equilibrium_at_large_strains_too() {
         );
         lagged += cg.tangents - cg.factorizations;
         assert_same_equilibrium(&what, &direct.summary, &cg.summary);
+        let pinned = cg.path.iter().map(|p| p.pinned_ratio).fold(0.0, f64::max);
+        assert!(
+            pinned.is_finite() && pinned <= rubberdem::solver::statics::MAX_PINNED_RATIO,
+            "{what}: pinned reaction ratio {pinned:e}"
+        );
     }
     assert!(
         lagged > 0,

@@ -24,6 +24,10 @@ pub struct PathPoint {
     pub energy_j: f64,
     pub iterations: usize,
     pub unbalanced_ratio: f64,
+    /// The static solver's reaction on the local mechanisms it pins (see
+    /// `SolveStats::pinned_ratio`), as a ratio of the same kind; 0 for
+    /// explicit runs and the peers.
+    pub pinned_ratio: f64,
 }
 
 /// E and ν at the target strain, by each convention.
@@ -292,7 +296,7 @@ pub fn run_observed<'a>(
         * (specimen.positions[probes.left_grip[0]].x + specimen.positions[probes.right_grip[0]].x);
     let mut last_strain = 0.0;
     for (step, &(strain, unloading)) in strains.iter().enumerate() {
-        let (iterations, unbalanced_ratio) = if let Some(dynamic) = dynamic.as_mut() {
+        let (iterations, unbalanced_ratio, pinned_ratio) = if let Some(dynamic) = dynamic.as_mut() {
             let steps = move_grips(
                 dynamic,
                 &mut system,
@@ -300,7 +304,7 @@ pub fn run_observed<'a>(
                 &probes,
                 strain - last_strain,
             )?;
-            (steps, dynamic.ratio)
+            (steps, dynamic.ratio, 0.0)
         } else {
             // Predictor: the previous solution scaled to the new strain (the
             // response is nearly linear), or an affine axial field at the
@@ -341,7 +345,7 @@ pub fn run_observed<'a>(
             totals.iterations += stats.iterations;
             totals.factorizations += stats.factorizations;
             totals.tangents += stats.tangents;
-            (stats.iterations, stats.unbalanced_ratio)
+            (stats.iterations, stats.unbalanced_ratio, stats.pinned_ratio)
         };
         last_strain = strain;
         system.commit(&state);
@@ -358,6 +362,7 @@ pub fn run_observed<'a>(
             energy_j,
             iterations,
             unbalanced_ratio,
+            pinned_ratio,
         });
         observer(&StepView {
             point: path.last().expect("pushed"),

@@ -117,6 +117,7 @@ pub fn path_csv(path: &[PathPoint]) -> String {
         "energy_j",
         "iterations",
         "unbalanced_ratio",
+        "pinned_ratio",
     ];
     w.write_record(header).expect("in-memory write");
     for p in path {
@@ -138,6 +139,7 @@ pub fn path_csv(path: &[PathPoint]) -> String {
             format!("{:e}", p.energy_j),
             p.iterations.to_string(),
             format!("{:e}", p.unbalanced_ratio),
+            format!("{:e}", p.pinned_ratio),
         ];
         w.write_record(&row).expect("in-memory write");
     }

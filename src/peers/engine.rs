@@ -202,6 +202,7 @@ pub fn run(
             energy_j: work,
             iterations: (row.step - last_step) as usize,
             unbalanced_ratio: ratio,
+            pinned_ratio: 0.0,
         });
         (last_step, last_strain, last_force) = (row.step, measurement.strain, force);
     }

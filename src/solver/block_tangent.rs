@@ -15,7 +15,7 @@
 
 use super::multigrid::{Block, BlockCsr};
 use super::{State, System};
-use nalgebra::{DMatrix, Matrix6};
+use nalgebra::{DMatrix, Matrix6, Vector6};
 use rayon::prelude::*;
 
 /// The block pattern of a system's tangent: every particle with itself, the
@@ -174,14 +174,26 @@ pub fn max_free_diagonal(a: &BlockCsr, fixed: &[bool]) -> f64 {
         .reduce(|| 0.0, f64::max)
 }
 
+/// The local floppy modes a tangent pinned: (particle, unit vector over
+/// its six scaled unknowns (u, ℓ θ), zero on the prescribed ones), in
+/// particle order. The Newton corrections cannot move along them, so the
+/// load on them is a reaction, not a residual the solver can remove
+/// (`StaticSolver::solve` measures convergence without it).
+pub type PinnedModes = Vec<(usize, Vector6<f64>)>;
+
+/// A particle's pin: the spring over its six unknowns, and the modes it
+/// pins.
+pub type Pin = (Matrix6<f64>, Vec<Vector6<f64>>);
+
 /// The pin of a particle's local floppy modes: `block` is its diagonal
 /// block restricted to its `free` unknowns; every eigenvector whose
 /// eigenvalue is below 1e-8 · `max_diag` gets a spring `max_diag` v vᵀ
-/// (returned over the six unknowns). None when there is none.
-pub fn floppy_pin(block: DMatrix<f64>, free: &[usize], max_diag: f64) -> Option<Matrix6<f64>> {
+/// (returned over the six unknowns, with the modes). None when there is
+/// none.
+pub fn floppy_pin(block: DMatrix<f64>, free: &[usize], max_diag: f64) -> Option<Pin> {
     let eig = block.symmetric_eigen();
     let mut add = Matrix6::zeros();
-    let mut any = false;
+    let mut modes = Vec::new();
     for (k, &lam) in eig.eigenvalues.iter().enumerate() {
         if lam < 1e-8 * max_diag {
             let v = eig.eigenvectors.column(k);
@@ -190,17 +202,21 @@ pub fn floppy_pin(block: DMatrix<f64>, free: &[usize], max_diag: f64) -> Option<
                     add[(a, b)] += max_diag * v[x] * v[y];
                 }
             }
-            any = true;
+            let mut mode = Vector6::zeros();
+            for (x, &a) in free.iter().enumerate() {
+                mode[a] = v[x];
+            }
+            modes.push(mode);
         }
     }
-    any.then_some(add)
+    (!modes.is_empty()).then_some((add, modes))
 }
 
 /// Pins every particle's local floppy modes in the block tangent (as the
-/// direct path does in its triangle; see `StaticSolver`).
-pub fn pin_local_floppy_modes(a: &mut BlockCsr, fixed: &[bool]) {
+/// direct path does in its triangle; see `StaticSolver`), and returns them.
+pub fn pin_local_floppy_modes(a: &mut BlockCsr, fixed: &[bool]) -> PinnedModes {
     let max_diag = max_free_diagonal(a, fixed);
-    let pins: Vec<(usize, Matrix6<f64>)> = (0..a.rows)
+    let pins: Vec<(usize, Pin)> = (0..a.rows)
         .into_par_iter()
         .with_min_len(256)
         .filter_map(|p| {
@@ -210,12 +226,15 @@ pub fn pin_local_floppy_modes(a: &mut BlockCsr, fixed: &[bool]) {
             }
             let d = a.diagonal(p);
             let block = DMatrix::from_fn(free.len(), free.len(), |x, y| d[(free[x], free[y])]);
-            floppy_pin(block, &free, max_diag).map(|add| (p, add))
+            floppy_pin(block, &free, max_diag).map(|pin| (p, pin))
         })
         .collect();
-    for (p, add) in pins {
+    let mut pinned = PinnedModes::new();
+    for (p, (add, modes)) in pins {
         *a.diagonal_mut(p) += add;
+        pinned.extend(modes.into_iter().map(|m| (p, m)));
     }
+    pinned
 }
 
 /// The iteration matrix from the assembled tangent: σ on every free

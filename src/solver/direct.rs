@@ -127,8 +127,15 @@ impl Direct {
         })
     }
 
-    /// The tangent in `state`, assembled and pinned, ready to factorise.
-    pub(super) fn refresh(&mut self, system: &System, state: &State, ell: f64, free_index: &[u32]) {
+    /// The tangent in `state`, assembled and pinned, ready to factorise;
+    /// the modes pinned.
+    pub(super) fn refresh(
+        &mut self,
+        system: &System,
+        state: &State,
+        ell: f64,
+        free_index: &[u32],
+    ) -> block_tangent::PinnedModes {
         self.assemble(
             system,
             state,
@@ -136,7 +143,7 @@ impl Direct {
             ell,
             free_index,
         );
-        self.pin_local_floppy_modes();
+        self.pin_local_floppy_modes()
     }
 
     pub(super) fn max_diagonal(&self) -> f64 {
@@ -208,14 +215,18 @@ impl Direct {
     /// floppy mode: a null vector of a particle's own diagonal block (its
     /// motion with all neighbours held), e.g. the twist and two hinges of a
     /// particle with one bond, the hinge of an edge particle with two. These
-    /// modes are exact mechanisms whose direction turns as the specimen
-    /// deforms, so a reused tangent would see residual components along them;
-    /// the pin keeps the Newton update from amplifying those. The residual
-    /// is always the true energy gradient, so the converged state is an exact
-    /// equilibrium (a pinned mechanism carries no force).
-    pub(super) fn pin_local_floppy_modes(&mut self) {
+    /// modes are mechanisms whose direction turns as the specimen deforms,
+    /// so a reused tangent would see residual components along them; the
+    /// pin keeps the Newton update from amplifying those. The residual is
+    /// always the true energy gradient. A pinned mode has no stiffness to
+    /// first order, so no correction can remove a load on it; at large
+    /// strain one can carry a small load at second order (the hinges of a
+    /// slender strip's edge particles at 25 %, 3e-8 N each), which the
+    /// solver reports as a reaction of the pin (`SolveStats::pinned_ratio`).
+    /// Returns the pinned modes.
+    pub(super) fn pin_local_floppy_modes(&mut self) -> block_tangent::PinnedModes {
         let max_diag = self.max_diagonal();
-        let pins: Vec<(usize, nalgebra::Matrix6<f64>)> = (0..self.diag_slots.len())
+        let pins: Vec<(usize, block_tangent::Pin)> = (0..self.diag_slots.len())
             .into_par_iter()
             .filter_map(|p| {
                 let slots = &self.diag_slots[p];
@@ -227,10 +238,12 @@ impl Direct {
                     let (a, b) = (free[x].max(free[y]), free[x].min(free[y]));
                     self.values[slots[a * 6 + b] as usize]
                 });
-                block_tangent::floppy_pin(block, &free, max_diag).map(|add| (p, add))
+                block_tangent::floppy_pin(block, &free, max_diag).map(|pin| (p, pin))
             })
             .collect();
-        for (p, add) in pins {
+        let mut pinned = block_tangent::PinnedModes::new();
+        for (p, (add, modes)) in pins {
+            pinned.extend(modes.into_iter().map(|m| (p, m)));
             let slots = &self.diag_slots[p];
             for a in 0..6 {
                 for b in 0..=a {
@@ -241,5 +254,6 @@ impl Direct {
                 }
             }
         }
+        pinned
     }
 }

@@ -5,13 +5,13 @@
 //! iterative path), and reused while it still converges fast (modified
 //! Newton), refreshed when it does not.
 
-use super::block_tangent::{self, BlockTangent};
+use super::block_tangent::{self, BlockTangent, PinnedModes};
 use super::direct::Direct;
 use super::multigrid::{self, BlockCsr, CgOutcome};
 use super::{LinearSolver, SolverOptions, State, System};
 use crate::error::{Error, Result};
 use crate::law::BondLoad;
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{UnitQuaternion, Vector3, Vector6};
 use serde::Serialize;
 
 /// A prescribed unknown's place in the free numbering: none.
@@ -27,8 +27,15 @@ pub struct SolveStats {
     /// Tangent stiffness evaluations: one per factorisation, and on the
     /// iterative path also those refreshed under a kept hierarchy.
     pub tangents: usize,
-    /// Final unbalanced-force ratio (mean unbalanced / mean bond force).
+    /// Final unbalanced-force ratio (mean unbalanced / mean bond force),
+    /// without the loads on pinned modes.
     pub unbalanced_ratio: f64,
+    /// The loads on the pinned local floppy modes alone, as a ratio of the
+    /// same kind: the pins' reactions, which no Newton correction can
+    /// remove (a pinned mode has no stiffness to first order) and which
+    /// the convergence test leaves out as it leaves out the grips'. At
+    /// most [`MAX_PINNED_RATIO`].
+    pub pinned_ratio: f64,
 }
 
 /// A static solver for one system and one set of prescribed degrees of
@@ -47,6 +54,8 @@ pub struct StaticSolver {
     pub cg_iterations: usize,
     /// Levels of the last multigrid hierarchy (iterative path).
     pub multigrid_levels: usize,
+    /// The local floppy modes the current tangent pinned.
+    pinned: PinnedModes,
 }
 
 /// The linear path of the Newton corrections, with what only it needs.
@@ -128,6 +137,20 @@ const MAX_KRYLOV_ITERATIONS: usize = 500;
 /// is still not positive with it has a strongly negative mode.
 const MAX_PRECONDITIONER_SHIFT: f64 = 1e-2;
 
+/// The largest load the pinned local floppy modes may carry, as a ratio
+/// of the unbalanced-force ratio's kind (mean over the particles over the
+/// mean bond force). A pinned mode (the hinge of an edge particle with two
+/// bonds, the twist of one with a single bond) has no stiffness to first
+/// order: a load on it is second order in the deformation, and no Newton
+/// correction can remove it. Measured: up to 1.1e-10 on a slender strip
+/// (100 × 10 × 10 mm, BCC, R = 0.5 mm, sliding grips) at 25 % tension, on
+/// its edge particles' hinges, where the ratio stalled at 1.1e-10 on both
+/// paths before the convergence test left these loads out; 0 in an exactly
+/// symmetric state. A reaction beyond 1e-6 of the mean bond force would
+/// move E and ν at the 1e-6 level, and would mean the mechanism really is
+/// driven: then the state is no static equilibrium and the solve says so.
+pub const MAX_PINNED_RATIO: f64 = 1e-6;
+
 impl StaticSolver {
     /// Sets up the linear path: the sparsity pattern and its symbolic
     /// factorisation (direct), or the block pattern (iterative).
@@ -187,6 +210,7 @@ impl StaticSolver {
             linear_reason,
             cg_iterations: 0,
             multigrid_levels: 0,
+            pinned: PinnedModes::new(),
         })
     }
 
@@ -217,15 +241,15 @@ impl StaticSolver {
 
     /// The iterative path's tangent in `state`, assembled into blocks with
     /// its local floppy modes pinned (as the direct path pins them), and
-    /// its largest free diagonal.
-    fn block_tangent(&self, system: &System, state: &State) -> (BlockCsr, f64) {
+    /// its largest free diagonal and the modes pinned.
+    fn block_tangent(&self, system: &System, state: &State) -> (BlockCsr, f64, PinnedModes) {
         let Linear::Iterative(it) = &self.linear else {
             unreachable!("iterative path")
         };
         let mut a = it.tangent.assemble(system, state, self.ell, &self.fixed);
-        block_tangent::pin_local_floppy_modes(&mut a, &self.fixed);
+        let pinned = block_tangent::pin_local_floppy_modes(&mut a, &self.fixed);
         let max_diag = block_tangent::max_free_diagonal(&a, &self.fixed);
-        (a, max_diag)
+        (a, max_diag, pinned)
     }
 
     /// Whether the iterative path met an indefinite tangent in this solve.
@@ -242,18 +266,24 @@ impl StaticSolver {
         if let Linear::Iterative(it) = &mut self.linear {
             it.kept = None; // its memory back before the next is built
         }
-        let (a, max_diag) = self.finished_tangent(system, state, shift);
+        let (a, max_diag, pinned) = self.finished_tangent(system, state, shift);
+        self.pinned = pinned;
         self.keep_shifted(system, a, shift, max_diag);
     }
 
     /// The pinned tangent in `state` with `shift` · its largest free
     /// diagonal on the free diagonal and identity rows for the prescribed
     /// unknowns, the iteration matrix of the iterative path; and that
-    /// largest diagonal.
-    fn finished_tangent(&self, system: &System, state: &State, shift: f64) -> (BlockCsr, f64) {
-        let (mut a, max_diag) = self.block_tangent(system, state);
+    /// largest diagonal, and the modes pinned.
+    fn finished_tangent(
+        &self,
+        system: &System,
+        state: &State,
+        shift: f64,
+    ) -> (BlockCsr, f64, PinnedModes) {
+        let (mut a, max_diag, pinned) = self.block_tangent(system, state);
         block_tangent::finish(&mut a, &self.fixed, shift * max_diag, max_diag);
-        (a, max_diag)
+        (a, max_diag, pinned)
     }
 
     /// The gear modes `a` (with σ on its free diagonal) confirms.
@@ -296,11 +326,14 @@ impl StaticSolver {
         };
         let mut kept = path.kept.take().expect("kept");
         let mut max_diag = 0.0;
+        let mut pinned = PinnedModes::new();
         kept.hierarchy.refresh_finest(|| {
-            let (a, diag) = self.finished_tangent(system, state, shift);
+            let (a, diag, pins) = self.finished_tangent(system, state, shift);
             max_diag = diag;
+            pinned = pins;
             a
         });
+        self.pinned = pinned;
         kept.gears = self.gear_modes_of(kept.hierarchy.matrix(), shift * max_diag);
         kept.max_diag = max_diag;
         if let Linear::Iterative(path) = &mut self.linear {
@@ -470,7 +503,7 @@ impl StaticSolver {
         if let Linear::Iterative(it) = &mut self.linear {
             it.kept = None;
         }
-        let (mut a, max_diag) = self.block_tangent(system, state);
+        let (mut a, max_diag, _) = self.block_tangent(system, state);
         let sigma = self.options.floppy_shift * max_diag;
         block_tangent::finish(&mut a, &self.fixed, sigma, max_diag);
         let (m, gears) = self.hierarchy(system, a, sigma);
@@ -513,6 +546,44 @@ impl StaticSolver {
         }
     }
 
+    /// The unbalanced-force ratio without the loads on the pinned modes, and
+    /// the ratio of those loads alone (the pins' reactions; see
+    /// [`MAX_PINNED_RATIO`]). A pinned mode is a unit vector over the
+    /// particle's scaled unknowns (u, ℓ θ), whose load is (f, t / ℓ);
+    /// a particle's pinned modes are orthonormal (eigenvectors of its
+    /// block), so each is removed in turn.
+    fn ratios(
+        &self,
+        system: &System,
+        loads: &[(Vector3<f64>, Vector3<f64>)],
+        bond_loads: &[BondLoad],
+    ) -> (f64, f64) {
+        if self.pinned.is_empty() {
+            let ratio = system.unbalanced_ratio(loads, bond_loads, &self.fixed, self.ell);
+            return (ratio, 0.0);
+        }
+        let mut free = loads.to_vec();
+        let mut reaction = vec![(Vector3::zeros(), Vector3::zeros()); loads.len()];
+        let ell = self.ell;
+        for &(p, mode) in &self.pinned {
+            let (f, t) = free[p];
+            let g = Vector6::new(f.x, f.y, f.z, t.x / ell, t.y / ell, t.z / ell);
+            let r = mode.dot(&g) * mode;
+            let (rf, rt) = (
+                r.fixed_rows::<3>(0).into_owned(),
+                r.fixed_rows::<3>(3) * ell,
+            );
+            free[p].0 -= rf;
+            free[p].1 -= rt;
+            reaction[p].0 += rf;
+            reaction[p].1 += rt;
+        }
+        (
+            system.unbalanced_ratio(&free, bond_loads, &self.fixed, ell),
+            system.unbalanced_ratio(&reaction, bond_loads, &self.fixed, ell),
+        )
+    }
+
     /// The bonds' net load on the free unknowns (scaled): minus the energy
     /// gradient, the Newton right-hand side.
     fn free_load(&self, loads: &[(Vector3<f64>, Vector3<f64>)]) -> Vec<f64> {
@@ -552,8 +623,9 @@ impl StaticSolver {
             // refreshed.
             let bond_loads: Vec<BondLoad> = system.response_loads(state);
             let loads = system.particle_loads(&bond_loads);
-            let ratio = system.unbalanced_ratio(&loads, &bond_loads, &self.fixed, self.ell);
+            let (ratio, pinned_ratio) = self.ratios(system, &loads, &bond_loads);
             stats.unbalanced_ratio = ratio;
+            stats.pinned_ratio = pinned_ratio;
             if !ratio.is_finite() {
                 return Err(Error::Solver(format!(
                     "Newton iteration {}: the unbalanced force is not finite ({ratio}): the bond law returned a non-finite force, or the iteration diverged",
@@ -579,6 +651,11 @@ impl StaticSolver {
             }
             halvings = 0;
             if ratio <= tolerance {
+                if pinned_ratio > MAX_PINNED_RATIO {
+                    return Err(Error::UnstableLattice(format!(
+                        "no static equilibrium: the local mechanisms pinned by the solver (hinges and twists of particles with one or two bonds) carry loads of ratio {pinned_ratio:.3e}, above {MAX_PINNED_RATIO:.0e} of the mean bond force; they would have to move, which a static solve cannot do (run it with [solver] method = \"explicit\")"
+                    )));
+                }
                 let check = match &mut self.linear {
                     Linear::Iterative(it) => std::mem::take(&mut it.indefinite_met),
                     Linear::Direct(_) => false,
@@ -591,7 +668,7 @@ impl StaticSolver {
                         // The iteration met an indefinite tangent: the
                         // equilibrium itself must be stable up to the
                         // tolerance.
-                        d.refresh(system, state, self.ell, &self.free_index);
+                        self.pinned = d.refresh(system, state, self.ell, &self.free_index);
                         d.factor = Some(d.factorizer.factor(
                             &d.pattern,
                             &d.values,
@@ -645,7 +722,7 @@ impl StaticSolver {
                         d.factor = None;
                     }
                     if d.factor.is_none() {
-                        d.refresh(system, state, self.ell, &self.free_index);
+                        self.pinned = d.refresh(system, state, self.ell, &self.free_index);
                         // A prestress can make a near-zero mode slightly
                         // negative (then LLᵀ refuses): Newton goes on with
                         // the exact indefinite tangent (LDLᵀ), and the
