@@ -77,8 +77,9 @@ fn direct_seconds(particles: f64, bonds: f64, star: bool) -> f64 {
 /// cells: more blocks, and 6× the CG iterations). `ITERATIVE_S_PER_BOND`
 /// stays at the 4e-5 fitted before the single-precision coarse levels, at or
 /// above the rows now: refitting it would move `auto`'s crossover (~16,000
-/// spheres) toward the sizes where the iterative path's pinned-mode stall
-/// was seen, for a prediction whose only use is that choice.
+/// spheres) toward the sizes where the iterative path is the less robust
+/// one at large strain (below), for a prediction whose only use is that
+/// choice.
 fn iterative_seconds(bonds: f64, star: bool) -> f64 {
     ITERATIVE_S_PER_BOND * bonds * if star { 12.0 } else { 1.0 }
 }
@@ -92,11 +93,13 @@ const ITERATIVE_S_PER_BOND: f64 = 4e-5;
 /// faster, or the factor would not fit in half the available memory, or the
 /// free unknowns exceed `direct_limit_dofs`. The margin is deliberate: the
 /// factorisation is exact and handles an indefinite tangent by LDLᵀ with
-/// quadratic convergence, while the inexact multigrid corrections can stall
-/// just above the tolerance at large strain on a slender specimen (a BCC
-/// strip of 100 × 10 × 10 mm, R = 0.5 mm, at 5 % steps of sliding tension:
-/// ratio 2.4e-10 against 1e-10), so the iterative path is taken where it
-/// pays clearly (from ~40,000 spheres).
+/// quadratic convergence, while the iterative path's MINRES on an
+/// indefinite tangent can fail where LDLᵀ converges (a BCC strip of
+/// 100 × 10 × 10 mm, R = 0.5 mm, at 5 % steps of sliding tension: the
+/// direct path converges at 25 %, the iterative one stops there with MINRES
+/// short of its tolerance; before the pins' reactions left the convergence
+/// test both stalled there, at ratios of 1.1e-10 and 3.1e-10), so the iterative path is
+/// taken where it pays clearly (from ~40,000 spheres).
 pub fn choose_linear(
     particles: usize,
     bonds: usize,
