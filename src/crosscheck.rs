@@ -141,7 +141,12 @@ pub fn run_with_law(
             "clamped (the peers' inputs hold the end layers fixed)",
         ));
     }
-    crate::solver::memory::check(&exp.specimen, &exp.solver, law.star_term().is_some())?;
+    crate::solver::memory::check(
+        &exp.specimen,
+        &exp.solver,
+        law.star_term().is_some(),
+        exp.test.largest_strain(),
+    )?;
     let specimen = Specimen::build(&exp.specimen)?;
     let case = format!(
         "{}{} {:.1}x{:.1}x{:.1} mm, kn/ks {}, strain {:+.2} %, clamped",

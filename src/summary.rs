@@ -136,7 +136,12 @@ pub fn run_on(
     if lammps.is_some() {
         solver.method = crate::solver::SolverMethod::Explicit;
     }
-    crate::solver::memory::check(&exp.specimen, &solver, law.star_term().is_some())?;
+    crate::solver::memory::check(
+        &exp.specimen,
+        &solver,
+        law.star_term().is_some(),
+        exp.test.largest_strain(),
+    )?;
     with_threads(exp.solver.threads, || {
         let specimen = Specimen::build(&exp.specimen)?;
         let periodic = periodic::run(&exp.specimen, law.as_ref(), 2)?;

@@ -134,6 +134,14 @@ impl TestParams {
         path
     }
 
+    /// The largest |strain| of the load path \[-\] (the target, or a
+    /// breakpoint beyond it).
+    pub fn largest_strain(&self) -> f64 {
+        self.loading_strains()
+            .iter()
+            .fold(0.0, |m, s| m.max(s.abs()))
+    }
+
     /// The strains of the loading branch: the uniform steps and the
     /// breakpoints, in order of magnitude, without repeats.
     pub fn loading_strains(&self) -> Vec<f64> {

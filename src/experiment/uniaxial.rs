@@ -284,7 +284,12 @@ pub fn run_observed<'a>(
     let mut solver = if explicit {
         None
     } else {
-        Some(StaticSolver::new(&system, fixed, options)?)
+        Some(StaticSolver::new(
+            &system,
+            fixed,
+            options,
+            test.largest_strain(),
+        )?)
     };
     let mut state = State::reference(n);
     let peak_step = test.loading_strains().len();

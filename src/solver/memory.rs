@@ -63,47 +63,58 @@ pub struct LinearChoice {
 
 /// Predicted seconds of a direct static solve of one load step (symbolic
 /// and numeric factorisation, a few back-substitutions) of a BCC-like
-/// specimen: fitted to BENCHMARKS.md's direct rows on 2 cores (1.36 s at
-/// the paper's 5,488 spheres, 7.8 s at 16,000, 42 s at 39,366: ~N^1.7).
+/// specimen, fitted to `bench --cells 6,10,14,20 --linear direct` on 2
+/// cores (2026-12-18: 0.016, 0.131, 0.604 and 3.22 s for 432, 2,000, 5,488
+/// and 16,000 spheres: ~N^1.55 here), and 5× with a star term (3.0 s at 14
+/// cells, `bench --volumetric`: more fill from the two-hop couplings).
 fn direct_seconds(particles: f64, bonds: f64, star: bool) -> f64 {
     let per = bonds / particles.max(1.0) / 3.6;
-    DIRECT_S_AT_PAPER_CUBE * per * (particles / 5488.0).powf(1.7) * if star { 2.5 } else { 1.0 }
+    DIRECT_S_AT_PAPER_CUBE * per * (particles / 5488.0).powf(1.55) * if star { 5.0 } else { 1.0 }
 }
 
 /// Predicted seconds of an iterative static solve of one load step: about
-/// linear in the bonds (multigrid keeps the iterations flat; BENCHMARKS.md's
-/// cg rows: 2.2, 2.8, 2.4, 3.0 and 4.0e-5 s per bond at 14, 27, 40, 60 and
-/// 79 cells, ~N^1.04), and 12× with a star term (3.4e-4 s per bond at 14
-/// cells: more blocks, and 6× the CG iterations). `ITERATIVE_S_PER_BOND`
-/// stays at the 4e-5 fitted before the single-precision coarse levels, at or
-/// above the rows now: refitting it would move `auto`'s crossover (~16,000
-/// spheres) toward the sizes where the iterative path is the less robust
-/// one at large strain (below), for a prediction whose only use is that
-/// choice.
+/// linear in the bonds (multigrid keeps the iterations flat), fitted to
+/// `bench --cells 6,10,14,20 --linear cg` (2026-12-18: 2.6, 1.9, 1.8 and
+/// 2.1e-5 s per bond; 3.1e-5 at 79 cells, where only this path runs), and
+/// 15× with a star term (5.5 s at 14 cells: more blocks, and 6× the CG
+/// iterations).
 fn iterative_seconds(bonds: f64, star: bool) -> f64 {
-    ITERATIVE_S_PER_BOND * bonds * if star { 12.0 } else { 1.0 }
+    ITERATIVE_S_PER_BOND * bonds * if star { 15.0 } else { 1.0 }
 }
 
-const DIRECT_S_AT_PAPER_CUBE: f64 = 1.36;
-const ITERATIVE_ADVANTAGE: f64 = 3.0;
-const ITERATIVE_S_PER_BOND: f64 = 4e-5;
+const DIRECT_S_AT_PAPER_CUBE: f64 = 0.60;
+const ITERATIVE_ADVANTAGE: f64 = 1.25;
+const ITERATIVE_S_PER_BOND: f64 = 2.0e-5;
 
-/// The linear path `linear = "auto"` takes: the direct factorisation unless
-/// the iterative path is predicted at least `ITERATIVE_ADVANTAGE` times
-/// faster, or the factor would not fit in half the available memory, or the
-/// free unknowns exceed `direct_limit_dofs`. The margin is deliberate: the
-/// factorisation is exact and handles an indefinite tangent by LDLᵀ with
-/// quadratic convergence, while the iterative path's MINRES on an
-/// indefinite tangent can fail where LDLᵀ converges (a BCC strip of
-/// 100 × 10 × 10 mm, R = 0.5 mm, at 5 % steps of sliding tension: the
-/// direct path converges at 25 %, the iterative one stops there with MINRES
-/// short of its tolerance; before the pins' reactions left the convergence
-/// test both stalled there, at ratios of 1.1e-10 and 3.1e-10), so the iterative path is
-/// taken where it pays clearly (from ~40,000 spheres).
+/// The largest |strain| up to which `auto` takes the iterative path as soon
+/// as it is predicted `ITERATIVE_ADVANTAGE` times faster. Beyond it the
+/// tangent's modes softened by the prestress (as ε²: −1.3e-6 of the largest
+/// diagonal at 2 %, BENCHMARKS.md "Large strains") pass the stability shift,
+/// the iterative path meets indefinite tangents and solves them by MINRES,
+/// which can fail where the direct path's LDLᵀ converges (a BCC strip of
+/// 100 × 10 × 10 mm, R = 0.5 mm, 11,000 spheres, at 25 % sliding tension:
+/// the direct path converges, the iterative one stops with MINRES short of
+/// its tolerance, and redoing the step by factorisation from its start
+/// diverged too, so a fallback would not have saved it). There the margin
+/// is `LARGE_STRAIN_ADVANTAGE`.
+const LARGE_STRAIN: f64 = 0.02;
+const LARGE_STRAIN_ADVANTAGE: f64 = 3.0;
+
+/// The linear path `linear = "auto"` takes for a run to `largest_strain`:
+/// the direct factorisation unless the iterative path is predicted at
+/// least `ITERATIVE_ADVANTAGE` times faster (`LARGE_STRAIN_ADVANTAGE`
+/// beyond `LARGE_STRAIN`), or the factor would not fit in half the
+/// available memory, or the free unknowns exceed `direct_limit_dofs`. With
+/// these fits the iterative path is taken from ~4,800 BCC spheres at small
+/// strain (the paper's cube: 0.35 s against 0.60 s), and from smaller sizes
+/// for FCC and HCP, whose factors fill more (their 10 mm cubes: 0.32 s
+/// against 1.5–1.8 s); at large strain from ~20,000 BCC spheres. The small
+/// margin keeps the exact factorisation where the two are close.
 pub fn choose_linear(
     particles: usize,
     bonds: usize,
     star: bool,
+    largest_strain: f64,
     options: &SolverOptions,
 ) -> LinearChoice {
     let (n, b) = (particles as f64, bonds as f64);
@@ -112,13 +123,25 @@ pub fn choose_linear(
     let avail = available_memory_bytes();
     let fits = avail.is_none_or(|a| bytes <= 0.5 * a);
     let within = 6 * particles <= options.direct_limit_dofs;
-    let direct = td <= ITERATIVE_ADVANTAGE * ti && fits && within;
+    let large = largest_strain.abs() > LARGE_STRAIN;
+    let margin = if large {
+        LARGE_STRAIN_ADVANTAGE
+    } else {
+        ITERATIVE_ADVANTAGE
+    };
+    let direct = td <= margin * ti && fits && within;
     let reason = format!(
         "auto: predicted direct {td:.2} s and {} vs iterative {ti:.2} s and {}{}",
         gib(bytes),
         gib(iterative_bytes(n, b, star)),
         if !within {
             format!(", above direct_limit_dofs = {}", options.direct_limit_dofs)
+        } else if large && direct && td > ITERATIVE_ADVANTAGE * ti {
+            format!(
+                "; direct at a strain of {:.1} %: beyond {:.0} % the iterative path is the less robust one",
+                100.0 * largest_strain.abs(),
+                100.0 * LARGE_STRAIN
+            )
         } else if !fits {
             ", the factor would not fit in half the available memory".to_string()
         } else {
@@ -128,16 +151,21 @@ pub fn choose_linear(
     LinearChoice { direct, reason }
 }
 
-/// The estimate for a run of `params` with `options` (`star`: the law has
+/// The estimate for a run of `params` with `options` to `largest_strain` (`star`: the law has
 /// a star term).
-pub fn estimate(params: &SpecimenParams, options: &SolverOptions, star: bool) -> Estimate {
+pub fn estimate(
+    params: &SpecimenParams,
+    options: &SolverOptions,
+    star: bool,
+    largest_strain: f64,
+) -> Estimate {
     let (n, b) = params.estimated_counts();
     let (nf, bf) = (n as f64, b as f64);
     let explicit = nf * BYTES_PER_PARTICLE + bf * BYTES_PER_BOND;
     let direct = match options.linear {
         LinearSolver::Direct => true,
         LinearSolver::Cg => false,
-        LinearSolver::Auto => choose_linear(n, b, star, options).direct,
+        LinearSolver::Auto => choose_linear(n, b, star, largest_strain, options).direct,
     };
     let (bytes, iterative) = match options.method {
         SolverMethod::Explicit => (explicit, None),
@@ -161,8 +189,13 @@ use crate::machine::{available_memory_bytes, gib};
 /// naming the particle count, the estimate and the memory, and the way
 /// out: the iterative solver where it would fit, else LAMMPS under MPI
 /// from the generated input.
-pub fn check(params: &SpecimenParams, options: &SolverOptions, star: bool) -> Result<Estimate> {
-    let e = estimate(params, options, star);
+pub fn check(
+    params: &SpecimenParams,
+    options: &SolverOptions,
+    star: bool,
+    largest_strain: f64,
+) -> Result<Estimate> {
+    let e = estimate(params, options, star, largest_strain);
     if e.bytes <= crate::machine::CHECK_ABOVE_BYTES {
         return Ok(e);
     }

@@ -153,8 +153,15 @@ pub const MAX_PINNED_RATIO: f64 = 1e-6;
 
 impl StaticSolver {
     /// Sets up the linear path: the sparsity pattern and its symbolic
-    /// factorisation (direct), or the block pattern (iterative).
-    pub fn new(system: &System, fixed: Vec<bool>, options: &SolverOptions) -> Result<Self> {
+    /// factorisation (direct), or the block pattern (iterative);
+    /// `largest_strain` is the largest |strain| the solver will be asked
+    /// to reach (`auto`'s choice depends on it).
+    pub fn new(
+        system: &System,
+        fixed: Vec<bool>,
+        options: &SolverOptions,
+        largest_strain: f64,
+    ) -> Result<Self> {
         options.validate()?;
         let n = system.specimen.len();
         assert_eq!(fixed.len(), 6 * n);
@@ -174,6 +181,7 @@ impl StaticSolver {
                     system.specimen.len(),
                     system.specimen.bonds.len(),
                     system.law.star_term().is_some(),
+                    largest_strain,
                     options,
                 );
                 (choice.direct, choice.reason)
