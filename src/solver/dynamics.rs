@@ -425,8 +425,8 @@ impl Explicit {
         };
         let dashpots = (self.options.damping == DampingKind::Bond)
             .then_some((self.options.bond_damping, 0.5 * self.mass));
-        let box_gradient =
-            (state.box_gradient != nalgebra::Matrix3::zeros()).then_some(state.box_gradient);
+        // A copy: the team's passes hold `state`'s vectors, not `state`.
+        let box_gradient = super::box_gradient_of(state).copied();
         let h = box_gradient.as_ref();
         let Explicit {
             v,
