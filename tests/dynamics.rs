@@ -21,6 +21,16 @@ fn pair() -> Specimen {
     }
 }
 
+/// A BCC cube of side `side_m` (the paper's spheres and packing).
+fn cube(side_m: f64) -> Specimen {
+    Specimen::build(&SpecimenParams {
+        length_m: side_m,
+        width_m: side_m,
+        ..SpecimenParams::default()
+    })
+    .unwrap()
+}
+
 fn law() -> Box<dyn BondLaw> {
     law::build(&LawParams::default()).unwrap()
 }
@@ -192,12 +202,7 @@ fn time_step_above_critical_is_refused_and_diverges_when_forced() {
     );
     assert!(below < 2e-9, "below critical must stay bounded: {below:e}");
     // A free lattice vibrates stably at the default step.
-    let lattice = Specimen::build(&SpecimenParams {
-        length_m: 3e-3,
-        width_m: 3e-3,
-        ..SpecimenParams::default()
-    })
-    .unwrap();
+    let lattice = cube(3e-3);
     let mut sys = System::new(&lattice, law.as_ref());
     let mut ex = Explicit::new(&sys, vec![false; 6 * lattice.len()], &undamped()).unwrap();
     let mut state = State::reference(lattice.len());
@@ -292,12 +297,7 @@ fn explicit_and_static_agree() {
 
 #[test]
 fn rate_and_damping_do_not_change_the_quasi_static_answer() {
-    let s = Specimen::build(&SpecimenParams {
-        length_m: 3e-3,
-        width_m: 3e-3,
-        ..SpecimenParams::default()
-    })
-    .unwrap();
+    let s = cube(3e-3);
     let law = law();
     let t = small_test(0.005, GripMode::Clamped);
     let base = uniaxial::run(&s, law.as_ref(), &t, &explicit(fast()))
@@ -341,12 +341,7 @@ fn rate_and_damping_do_not_change_the_quasi_static_answer() {
 
 #[test]
 fn explicit_runs_are_bit_identical_on_one_and_two_threads() {
-    let s = Specimen::build(&SpecimenParams {
-        length_m: 3e-3,
-        width_m: 3e-3,
-        ..SpecimenParams::default()
-    })
-    .unwrap();
+    let s = cube(3e-3);
     let law = law();
     let t = small_test(0.005, GripMode::Sliding);
     let run = |threads| {
@@ -493,12 +488,7 @@ fn the_default_explicit_protocol_reaches_the_static_equilibrium_of_the_papers_cu
 /// default then uses the paper's local damping (its load path matters).
 #[test]
 fn fire_is_refused_for_a_law_with_history_and_auto_falls_back_to_local_damping() {
-    let s = Specimen::build(&SpecimenParams {
-        length_m: 3e-3,
-        width_m: 3e-3,
-        ..SpecimenParams::default()
-    })
-    .unwrap();
+    let s = cube(3e-3);
     let mut lp = LawParams {
         name: "mullins_bond".into(),
         ..LawParams::default()
@@ -539,12 +529,7 @@ fn fire_is_refused_for_a_law_with_history_and_auto_falls_back_to_local_damping()
 /// the critical step the largest relative change must stay below 1e-6.
 #[test]
 fn a_free_specimen_conserves_its_energy_over_a_hundred_thousand_steps() {
-    let s = Specimen::build(&SpecimenParams {
-        length_m: 2.0e-3,
-        width_m: 2.0e-3,
-        ..SpecimenParams::default()
-    })
-    .unwrap();
+    let s = cube(2.0e-3);
     let n = s.len();
     assert!(n >= 16 && s.bonds.len() >= 40, "{n} particles");
     let law = law();
@@ -585,12 +570,7 @@ fn a_free_specimen_conserves_its_energy_over_a_hundred_thousand_steps() {
 /// rotated cube.
 #[test]
 fn the_bond_loop_in_lanes_equals_the_bond_by_bond_loads() {
-    let s = Specimen::build(&SpecimenParams {
-        length_m: 3e-3,
-        width_m: 3e-3,
-        ..SpecimenParams::default()
-    })
-    .unwrap();
+    let s = cube(3e-3);
     assert!(s.bonds.len() > 200, "several runs and a partial one");
     let law = law();
     let sys = System::new(&s, law.as_ref());
@@ -634,12 +614,7 @@ fn the_bond_loop_in_lanes_equals_the_bond_by_bond_loads() {
 /// and passes there.)
 #[test]
 fn explicit_steps_are_bit_identical_on_one_two_and_three_threads() {
-    let s = Specimen::build(&SpecimenParams {
-        length_m: 6e-3,
-        width_m: 6e-3,
-        ..SpecimenParams::default()
-    })
-    .unwrap();
+    let s = cube(6e-3);
     assert!(
         s.len() > 3 * 256 && s.bonds.len() > 12 * 256,
         "{} spheres, {} bonds: too few pieces for the test",

@@ -50,7 +50,8 @@ impl Mix {
 pub struct PhaseTimes {
     /// First half kick, drift and rotation update (per particle).
     pub integrate_s: f64,
-    /// The bond loop: kinematics and law of every bond (and dashpots).
+    /// The bond loop: kinematics and law of every bond (with the dashpots),
+    /// and the star term where the law has one.
     pub bonds_s: f64,
     /// Gather of each particle's bonds, the ratio's sums, second half kick
     /// and FIRE's sums.
