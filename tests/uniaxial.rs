@@ -496,7 +496,7 @@ fn the_iterative_path_refuses_the_unstable_central_bond_bcc_specimen_too() {
 #[test]
 fn the_iterative_path_reaches_the_direct_equilibrium_at_large_strains_too() {
     // A 6-cell BCC cube (two multigrid levels) at strains of 5–10 % in one
-    // or two steps, both grips: the iterative path must reach the
+    // to five steps: the iterative path must reach the
     // factorisation's E and ν (1e-8), as on the small-strain cubes above.
     // These cases stalled (+5 %: ratio 1.016e-10 against 1e-10, a hinge of
     // an edge particle loaded by the first correction's error) or, with
@@ -515,7 +515,7 @@ fn the_iterative_path_reaches_the_direct_equilibrium_at_large_strains_too() {
     let mut lagged = 0;
     for (strain, steps, grips) in [
         (0.05, 1, GripMode::Clamped),
-        (0.10, 2, GripMode::Clamped),
+        (0.05, 2, GripMode::Clamped),
         (0.10, 2, GripMode::Sliding),
         (-0.05, 2, GripMode::Sliding),
         (-0.10, 2, GripMode::Clamped),
@@ -548,5 +548,85 @@ fn the_iterative_path_reaches_the_direct_equilibrium_at_large_strains_too() {
     assert!(
         lagged > 0,
         "no tangent was refreshed under a kept hierarchy"
+    );
+    // Clamped +10 % is not a stable equilibrium (the lowest eigenvalue of
+    // the converged tangent is −3.0e-5 of the largest diagonal): both paths
+    // must refuse it, in one load step and in two. Before every converged
+    // state was checked, the direct path returned numbers in one step.
+    for steps in [1, 2] {
+        for linear in [
+            rubberdem::solver::LinearSolver::Direct,
+            rubberdem::solver::LinearSolver::Cg,
+        ] {
+            let mut o = SolverOptions::default();
+            o.linear = linear;
+            let t = test(0.10, steps, GripMode::Clamped, 0.6 * sp.width_m);
+            let err = uniaxial::run(&s, law.as_ref(), &t, &o)
+                .err()
+                .unwrap_or_else(|| panic!("+10 % clamped in {steps} steps, {linear:?}: numbers"));
+            assert!(
+                err.to_string().starts_with("unstable lattice"),
+                "+10 % clamped in {steps} steps, {linear:?}: {err}"
+            );
+        }
+    }
+}
+
+#[test]
+fn the_stability_verdict_depends_on_the_state_not_on_the_path_to_it() {
+    // A slender strip (40 × 3 × 3 mm, BCC, R = 0.3 mm, clamped) in
+    // compression. Every converged state is checked, on both linear paths,
+    // with the same criterion (the tangent plus the stability shift
+    // positive): so the same strain gets the same verdict in one load step
+    // or in four, on either path. Before, a state was checked only when
+    // the iteration had met an indefinite tangent on its way: at −1.5 %
+    // the direct path refused it in one step and returned numbers in four.
+    // At −1 % the strip is stable: every run must give the same E and ν
+    // (1e-8). At −1.5 % it is not (the lowest eigenvalue of its tangent is
+    // −1.7e-6 of the largest diagonal, below the shift of 1e-6): every run
+    // must refuse it as unstable, none return numbers.
+    let s = Specimen::build(&SpecimenParams {
+        length_m: 0.04,
+        width_m: 0.003,
+        ..SpecimenParams::default()
+    })
+    .unwrap();
+    let law = law();
+    let run = |strain: f64, steps: usize, linear| {
+        let mut o = SolverOptions::default();
+        o.linear = linear;
+        uniaxial::run(
+            &s,
+            law.as_ref(),
+            &test(strain, steps, GripMode::Clamped, 2e-3),
+            &o,
+        )
+    };
+    use rubberdem::solver::LinearSolver::{Cg, Direct};
+    let reference = run(-0.01, 1, Direct).expect("stable at -1 %").result;
+    for (steps, linear) in [(4, Direct), (1, Cg), (4, Cg)] {
+        let r = run(-0.01, steps, linear)
+            .unwrap_or_else(|e| panic!("-1 % in {steps} steps, {linear:?}: {e}"))
+            .result;
+        assert_same_equilibrium(
+            &format!("-1 % in {steps} steps, {linear:?}"),
+            &reference.summary,
+            &r.summary,
+        );
+    }
+    for (steps, linear) in [(1, Direct), (4, Direct), (1, Cg)] {
+        let err = run(-0.015, steps, linear)
+            .err()
+            .unwrap_or_else(|| panic!("-1.5 % in {steps} steps, {linear:?}: numbers"));
+        assert!(
+            err.to_string().starts_with("unstable lattice"),
+            "-1.5 % in {steps} steps, {linear:?}: {err}"
+        );
+    }
+    // In four steps the iterative path stops before: its MINRES does not
+    // converge at the third (-1.125 %). An error too, not numbers.
+    assert!(
+        run(-0.015, 4, Cg).is_err(),
+        "-1.5 % in 4 steps, Cg: numbers"
     );
 }

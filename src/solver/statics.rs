@@ -101,6 +101,9 @@ struct Iterative {
 /// first correction; past that the hierarchy is rebuilt with the tangent.
 const LAG_ITERATION_GROWTH: f64 = 1.5;
 
+/// LOBPCG iterations at most of a converged state's stability check.
+const STABILITY_ITERATIONS: usize = 60;
+
 /// Relative residual of each inexact Newton correction on the iterative
 /// path.
 const CG_TOLERANCE: f64 = 1e-3;
@@ -328,7 +331,17 @@ impl StaticSolver {
             self.prepare_iterative(system, state, self.options.floppy_shift);
             return true;
         }
-        let shift = it.shift;
+        self.refresh_lagged(system, state);
+        false
+    }
+
+    /// The kept tangent replaced by the tangent in `state` under the kept
+    /// hierarchy's coarse levels, which must be able to lag.
+    fn refresh_lagged(&mut self, system: &System, state: &State) {
+        let Linear::Iterative(path) = &self.linear else {
+            unreachable!("iterative path")
+        };
+        let shift = path.kept.as_ref().expect("kept").shift;
         let Linear::Iterative(path) = &mut self.linear else {
             unreachable!("iterative path")
         };
@@ -347,7 +360,6 @@ impl StaticSolver {
         if let Linear::Iterative(path) = &mut self.linear {
             path.kept = Some(kept);
         }
-        false
     }
 
     /// One Newton correction with the kept tangent by conjugate gradients
@@ -503,26 +515,65 @@ impl StaticSolver {
         }));
     }
 
-    /// The iterative path's stability check of a converged state reached
-    /// through a softened mode: the lowest eigenvalue of the tangent outside
-    /// the gear modes (LOBPCG, multigrid-preconditioned) must not lie below
-    /// −`stability_shift` · max diag, the direct path's criterion.
-    fn check_stability_iteratively(&mut self, system: &System, state: &State) -> Result<()> {
-        if let Linear::Iterative(it) = &mut self.linear {
-            it.kept = None;
+    /// The iterative path's stability check of a converged state, the
+    /// direct path's criterion: the lowest eigenvalue of its tangent outside
+    /// the gear modes (LOBPCG, multigrid-preconditioned, stopped once its
+    /// verdict is clear) must not lie below −`stability_shift` · max diag.
+    /// The converged tangent becomes the kept one, under the kept
+    /// hierarchy's coarse levels when they can lag (the check then costs a
+    /// tangent and the LOBPCG iterations, and the next load step starts
+    /// from the tangent of its start), in a hierarchy of its own when the
+    /// kept one cannot (one level, or the indefinite path's shifted copy).
+    /// Returns whether a hierarchy was built.
+    fn check_stability_iteratively(&mut self, system: &System, state: &State) -> Result<bool> {
+        let lag = matches!(&self.linear, Linear::Iterative(it) if it
+            .kept
+            .as_ref()
+            .is_some_and(|k| k.indefinite.is_none() && k.hierarchy.can_lag()));
+        if lag {
+            self.refresh_lagged(system, state);
+        } else {
+            self.prepare_iterative(system, state, self.options.floppy_shift);
         }
-        let (mut a, max_diag, _) = self.block_tangent(system, state);
-        let sigma = self.options.floppy_shift * max_diag;
-        block_tangent::finish(&mut a, &self.fixed, sigma, max_diag);
-        let (m, gears) = self.hierarchy(system, a, sigma);
-        let lambda = multigrid::lowest_eigenvalue(&m, &gears, 60);
-        let quotient = (lambda - sigma) / max_diag;
+        let Linear::Iterative(it) = &self.linear else {
+            unreachable!("iterative path")
+        };
+        let kept = it.kept.as_ref().expect("kept");
+        let sigma = kept.shift * kept.max_diag;
+        let threshold = sigma - self.options.stability_shift * kept.max_diag;
+        let lambda = multigrid::lowest_eigenvalue(
+            &kept.hierarchy,
+            &kept.gears,
+            STABILITY_ITERATIONS,
+            Some(threshold),
+        );
+        let quotient = (lambda - sigma) / kept.max_diag;
         if quotient < -self.options.stability_shift {
             return Err(Error::UnstableLattice(format!(
                 "the equilibrium is unstable: the lowest eigenvalue of its tangent stiffness outside the gear modes is {quotient:.3e} of the largest diagonal, below -{:.0e} (buckling or a mechanism)",
                 self.options.stability_shift
             )));
         }
+        Ok(!lag)
+    }
+
+    /// The direct path's stability check of a converged state: its pinned
+    /// tangent plus `stability_shift` · max diag factorised (LLᵀ), which
+    /// succeeds only if it is positive. The factor becomes the kept one, so
+    /// the next load step starts from the tangent of its start. (LOBPCG
+    /// preconditioned by the kept factor was tried instead: on the paper's
+    /// cube it took 23 iterations, 0.56 s, against 0.45 s for the
+    /// factorisation; the lowest modes are a cluster of long waves.)
+    fn check_stability_directly(&mut self, system: &System, state: &State) -> Result<()> {
+        let shift = self.options.stability_shift;
+        let Linear::Direct(d) = &mut self.linear else {
+            unreachable!("direct path")
+        };
+        // The kept factor's memory back before the check's is built: the
+        // two are never held together.
+        d.factor = None;
+        self.pinned = d.refresh(system, state, self.ell, &self.free_index);
+        d.factor = Some(d.factorizer.factor(&d.pattern, &d.values, shift)?);
         Ok(())
     }
 
@@ -617,7 +668,6 @@ impl StaticSolver {
         let mut prev_ratio = f64::INFINITY;
         let mut best = f64::INFINITY;
         let mut fresh = false;
-        let mut indefinite = false;
         // Path-dependent laws switch branches (yield, damage) between
         // iterations, where a full Newton step can overshoot: a step that
         // raises the unbalanced force is halved, up to 8 times. Elastic laws
@@ -664,29 +714,26 @@ impl StaticSolver {
                         "no static equilibrium: the local mechanisms pinned by the solver (hinges and twists of particles with one or two bonds) carry loads of ratio {pinned_ratio:.3e}, above {MAX_PINNED_RATIO:.0e} of the mean bond force; they would have to move, which a static solve cannot do (run it with [solver] method = \"explicit\")"
                     )));
                 }
-                let check = match &mut self.linear {
-                    Linear::Iterative(it) => std::mem::take(&mut it.indefinite_met),
-                    Linear::Direct(_) => false,
-                };
-                if check {
-                    self.check_stability_iteratively(system, state)?;
-                }
+                // Every converged state must be stable up to the stability
+                // shift, whatever the iteration met on its way: checked
+                // only where an iteration had met an indefinite tangent,
+                // the verdict depended on the path (a slender strip at
+                // −1.5 %, refused in one load step, returned numbers in
+                // four, the same state). Its tangent is the next load
+                // step's start.
                 match &mut self.linear {
-                    Linear::Direct(d) if indefinite => {
-                        // The iteration met an indefinite tangent: the
-                        // equilibrium itself must be stable up to the
-                        // tolerance.
-                        self.pinned = d.refresh(system, state, self.ell, &self.free_index);
-                        d.factor = Some(d.factorizer.factor(
-                            &d.pattern,
-                            &d.values,
-                            self.options.stability_shift,
-                        )?);
-                        stats.factorizations += 1;
-                        stats.tangents += 1;
+                    Linear::Iterative(it) => {
+                        it.indefinite_met = false;
+                        if self.check_stability_iteratively(system, state)? {
+                            stats.factorizations += 1;
+                        }
                     }
-                    _ => {}
+                    Linear::Direct(_) => {
+                        self.check_stability_directly(system, state)?;
+                        stats.factorizations += 1;
+                    }
                 }
+                stats.tangents += 1;
                 return Ok(stats);
             }
             best = best.min(ratio);
@@ -741,14 +788,11 @@ impl StaticSolver {
                             self.options.floppy_shift,
                         ) {
                             Ok(f) => f,
-                            Err(Error::UnstableLattice(_)) => {
-                                indefinite = true;
-                                d.factorizer.factor_indefinite(
-                                    &d.pattern,
-                                    &d.values,
-                                    self.options.floppy_shift,
-                                )?
-                            }
+                            Err(Error::UnstableLattice(_)) => d.factorizer.factor_indefinite(
+                                &d.pattern,
+                                &d.values,
+                                self.options.floppy_shift,
+                            )?,
                             Err(e) => return Err(e),
                         };
                         d.factor = Some(factor);

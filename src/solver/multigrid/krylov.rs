@@ -191,7 +191,19 @@ pub fn minres(
 /// until the residual is 1e-10 of the largest diagonal. A Rayleigh
 /// quotient is an upper bound of the lowest eigenvalue, so a negative
 /// estimate is evidence of a negative mode, whatever the Krylov method did.
-pub fn lowest_eigenvalue(m: &Hierarchy, deflate: &[Vec<f64>], iterations: usize) -> f64 {
+///
+/// With a `threshold` the iteration stops as soon as the estimate is clear
+/// of it: below it (the upper bound already decides), or above it by ten
+/// times the residual (the eigenvalue the estimate has converged to lies
+/// within the residual of it). A stability check needs that verdict, not
+/// the digits: on the paper's cube the estimate is 1.41e-3 of the largest
+/// diagonal after 8 iterations, and the same to 3 digits after 60.
+pub fn lowest_eigenvalue(
+    m: &Hierarchy,
+    deflate: &[Vec<f64>],
+    iterations: usize,
+    threshold: Option<f64>,
+) -> f64 {
     let a = m.matrix();
     let n = 6 * a.rows;
     let project = |v: &mut [f64]| project_out(deflate, v);
@@ -214,8 +226,14 @@ pub fn lowest_eigenvalue(m: &Hierarchy, deflate: &[Vec<f64>], iterations: usize)
     let mut previous: Option<Vec<f64>> = None;
     for _ in 0..iterations {
         let r: Vec<f64> = ax.iter().zip(&x).map(|(a, b)| a - lambda * b).collect();
-        if dot(&r, &r).sqrt() < 1e-10 * scale {
+        let residual = dot(&r, &r).sqrt();
+        if residual < 1e-10 * scale {
             break;
+        }
+        if let Some(t) = threshold {
+            if lambda < t || residual < 0.1 * (lambda - t) {
+                break;
+            }
         }
         let mut w = vec![0.0; n];
         m.precondition(&r, &mut w);

@@ -655,7 +655,7 @@ mod tests {
         let n = 300;
         let (a, x0) = chain(n);
         let m = Hierarchy::new(a, &x0, &vec![false; 6 * n], 1.0, None);
-        let lambda = lowest_eigenvalue(&m, &[], 200);
+        let lambda = lowest_eigenvalue(&m, &[], 200, None);
         let exact = 2.0 - 2.0 * (std::f64::consts::PI / (n + 1) as f64).cos();
         assert!(
             (lambda - exact).abs() < 1e-6 * exact.max(1.0) + 1e-9,
