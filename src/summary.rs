@@ -299,7 +299,7 @@ impl std::fmt::Display for RunSummary {
                 };
                 writeln!(
                     f,
-                    "solver: {} Newton iterations, {} factorisations{refreshed}, final unbalanced-force ratio {:.2e}{pinned}; {:.3} s",
+                    "solver: {} Newton iterations, {} factorisations{refreshed}, final unbalanced-force ratio {:.2e}{pinned}, every converged step checked stable; {:.3} s",
                     s.specimen.newton_iterations, s.specimen.factorizations, last.unbalanced_ratio, s.metadata.wall_time_s
                 )?;
                 match (s.specimen.linear, &s.specimen.linear_reason) {

@@ -62,11 +62,14 @@ pub struct LinearChoice {
 }
 
 /// Predicted seconds of a direct static solve of one load step (symbolic
-/// and numeric factorisation, a few back-substitutions) of a BCC-like
+/// and numeric factorisation, a few back-substitutions, and the converged
+/// state's stability check, a second factorisation) of a BCC-like
 /// specimen, fitted to `bench --cells 6,10,14,20 --linear direct` on 2
-/// cores (2026-12-18: 0.016, 0.131, 0.604 and 3.22 s for 432, 2,000, 5,488
-/// and 16,000 spheres: ~N^1.55 here), and 5× with a star term (3.0 s at 14
-/// cells, `bench --volumetric`: more fill from the two-hop couplings).
+/// cores (2026-12-18, before the check: 0.016, 0.131, 0.604 and 3.22 s for
+/// 432, 2,000, 5,488 and 16,000 spheres, ~N^1.55; the check, measured in
+/// alternation with the version before it, 1.5–1.8× that at 14 and 20
+/// cells), and 5× with a star term (3.0 s at 14 cells before the check,
+/// `bench --volumetric`: more fill from the two-hop couplings).
 fn direct_seconds(particles: f64, bonds: f64, star: bool) -> f64 {
     let per = bonds / particles.max(1.0) / 3.6;
     DIRECT_S_AT_PAPER_CUBE * per * (particles / 5488.0).powf(1.55) * if star { 5.0 } else { 1.0 }
@@ -74,17 +77,19 @@ fn direct_seconds(particles: f64, bonds: f64, star: bool) -> f64 {
 
 /// Predicted seconds of an iterative static solve of one load step: about
 /// linear in the bonds (multigrid keeps the iterations flat), fitted to
-/// `bench --cells 6,10,14,20 --linear cg` (2026-12-18: 2.6, 1.9, 1.8 and
-/// 2.1e-5 s per bond; 3.1e-5 at 79 cells, where only this path runs), and
-/// 15× with a star term (5.5 s at 14 cells: more blocks, and 6× the CG
-/// iterations).
+/// `bench --cells 6,10,14,20 --linear cg` (2026-12-18, before the
+/// stability check: 2.6, 1.9, 1.8 and 2.1e-5 s per bond; 3.1e-5 at 79
+/// cells, where only this path runs; the check, a tangent and a few LOBPCG
+/// iterations under the kept hierarchy, 1.2–1.3× that at 14 and 20 cells,
+/// measured in alternation), and 15× with a star term (5.5 s at 14 cells:
+/// more blocks, and 6× the CG iterations).
 fn iterative_seconds(bonds: f64, star: bool) -> f64 {
     ITERATIVE_S_PER_BOND * bonds * if star { 15.0 } else { 1.0 }
 }
 
-const DIRECT_S_AT_PAPER_CUBE: f64 = 0.60;
+const DIRECT_S_AT_PAPER_CUBE: f64 = 1.0;
 const ITERATIVE_ADVANTAGE: f64 = 1.25;
-const ITERATIVE_S_PER_BOND: f64 = 2.0e-5;
+const ITERATIVE_S_PER_BOND: f64 = 2.5e-5;
 
 /// The largest |strain| up to which `auto` takes the iterative path as soon
 /// as it is predicted `ITERATIVE_ADVANTAGE` times faster. Beyond it the
@@ -105,11 +110,13 @@ const LARGE_STRAIN_ADVANTAGE: f64 = 3.0;
 /// least `ITERATIVE_ADVANTAGE` times faster (`LARGE_STRAIN_ADVANTAGE`
 /// beyond `LARGE_STRAIN`), or the factor would not fit in half the
 /// available memory, or the free unknowns exceed `direct_limit_dofs`. With
-/// these fits the iterative path is taken from ~4,800 BCC spheres at small
-/// strain (the paper's cube: 0.35 s against 0.60 s), and from smaller sizes
-/// for FCC and HCP, whose factors fill more (their 10 mm cubes: 0.32 s
-/// against 1.5–1.8 s); at large strain from ~20,000 BCC spheres. The small
-/// margin keeps the exact factorisation where the two are close.
+/// these fits the iterative path is taken from ~2,200 BCC spheres at small
+/// strain (measured with the checks: 10 cells, 2,000 spheres, 0.15 s
+/// against 0.29–0.42 s; the paper's cube 0.50 s against 1.4–1.7 s), and
+/// from smaller sizes for FCC and HCP, whose factors fill more; at large
+/// strain from ~11,000 BCC spheres. The small margin keeps the exact
+/// factorisation where the two are close (6 cells: 0.03–0.05 s against
+/// 0.05–0.06 s).
 pub fn choose_linear(
     particles: usize,
     bonds: usize,
