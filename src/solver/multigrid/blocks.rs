@@ -333,44 +333,31 @@ pub(crate) fn product_row<T: Stored>(
     left: impl Iterator<Item = (usize, Block)>,
     other: &BlockCsr<T>,
 ) -> Vec<(u32, Block)> {
-    // Per thread, reused from row to row: where column j's sum sits
-    // (u32::MAX: not yet; reset after each row), the columns in the order
-    // met, and the sums. The sums stay in place until the row is written
-    // out in column order, so no block is moved while the row grows.
+    // Where column j sits in the row being built (u32::MAX: not yet), one
+    // array per thread, reset after each row.
     thread_local! {
-        static SCRATCH: std::cell::RefCell<(Vec<u32>, Vec<u32>, Vec<Block>)> =
-            const { std::cell::RefCell::new((Vec::new(), Vec::new(), Vec::new())) };
+        static SLOT: std::cell::RefCell<Vec<u32>> = const { std::cell::RefCell::new(Vec::new()) };
     }
-    SCRATCH.with(|scratch| {
-        let (slot, met, sums) = &mut *scratch.borrow_mut();
+    SLOT.with(|slot| {
+        let mut slot = slot.borrow_mut();
         if slot.len() < other.cols {
             slot.resize(other.cols, u32::MAX);
         }
-        met.clear();
+        let mut row: Vec<(u32, Block)> = Vec::new();
         for (k, a) in left {
             for (j, b) in other.row(k) {
                 let s = &mut slot[j];
                 if *s == u32::MAX {
-                    *s = met.len() as u32;
-                    if sums.len() == met.len() {
-                        sums.push(Block::zeros());
-                    } else {
-                        sums[met.len()] = Block::zeros();
-                    }
-                    met.push(j as u32);
+                    *s = row.len() as u32;
+                    row.push((j as u32, Block::zeros()));
                 }
-                mat_mul_add(&a, b, &mut sums[*s as usize]);
+                mat_mul_add(&a, b, &mut row[*s as usize].1);
             }
         }
-        let mut order = met.clone();
-        order.sort_unstable();
-        let row = order
-            .iter()
-            .map(|&j| (j, sums[slot[j as usize] as usize]))
-            .collect();
-        for &j in met.iter() {
+        for &(j, _) in &row {
             slot[j as usize] = u32::MAX;
         }
+        row.sort_unstable_by_key(|e| e.0);
         row
     })
 }
