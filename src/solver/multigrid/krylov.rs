@@ -198,6 +198,13 @@ pub fn minres(
 /// within the residual of it). A stability check needs that verdict, not
 /// the digits: on the paper's cube the estimate is 1.41e-3 of the largest
 /// diagonal after 8 iterations, and the same to 3 digits after 60.
+///
+/// Measured and not kept: a start prolongated from the coarsest level's
+/// lowest mode (a long wave) took a 40-cell cube's check from 14 to 9
+/// iterations, but on a slender strip at −1.25 % LOBPCG then settled on a
+/// long wave and missed the mode at −1.006e-6 of the largest diagonal that
+/// this start finds (and the direct path's factorisation confirms); so did
+/// the sum of the two starts.
 pub fn lowest_eigenvalue(
     m: &Hierarchy,
     deflate: &[Vec<f64>],
