@@ -560,7 +560,11 @@ impl StaticSolver {
     /// The direct path's stability check of a converged state: its pinned
     /// tangent plus `stability_shift` · max diag factorised (LLᵀ), which
     /// succeeds only if it is positive. The factor becomes the kept one, so
-    /// the next load step starts from the tangent of its start. (LOBPCG
+    /// the next load step starts from the tangent of its start (shifted by
+    /// the stability shift instead of the floppy one: a constant change of
+    /// the iteration matrix, whose effect Newton removes as it removes the
+    /// floppy shift's; the paper's cube takes the same 5 iterations in its
+    /// second step). (LOBPCG
     /// preconditioned by the kept factor was tried instead: on the paper's
     /// cube it took 23 iterations, 0.56 s, against 0.45 s for the
     /// factorisation; the lowest modes are a cluster of long waves.)
