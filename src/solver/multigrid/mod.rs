@@ -661,6 +661,17 @@ mod tests {
             (lambda - exact).abs() < 1e-6 * exact.max(1.0) + 1e-9,
             "{lambda} vs {exact}"
         );
+        // Stopped at a threshold: above the lowest eigenvalue, the estimate
+        // must fall below it (an upper bound that decides); below it, the
+        // estimate must be the lowest eigenvalue (within 10 %: the next one
+        // is 4× it), not a higher one the iteration happened to near.
+        let above = lowest_eigenvalue(&m, &[], 200, Some(2.0 * exact));
+        assert!(above < 2.0 * exact, "{above} vs threshold {}", 2.0 * exact);
+        let below = lowest_eigenvalue(&m, &[], 200, Some(0.5 * exact));
+        assert!(
+            below >= exact * (1.0 - 1e-9) && below < 1.1 * exact,
+            "{below} vs {exact}"
+        );
     }
     #[test]
     fn minres_solves_an_indefinite_chain_to_the_dense_solution() {
