@@ -96,11 +96,18 @@ fn mat_mul_add<S: Stored>(a: &Block, b: &Matrix6<S>, out: &mut Block) {
 
 /// Block rows per parallel task of a product.
 const ROWS_PER_TASK: usize = 256;
-/// Rows of P per part of a restriction Pᵀ x: fixed (not per thread), so
-/// that the parts, and the order their sums are added in, do not depend
-/// on the thread count; big enough that the coarse rows two neighbouring
-/// parts share (those of the aggregates across their boundary) are few.
+/// Rows of P per part of a restriction Pᵀ x, at most: set by P's size
+/// alone (not per thread), so that the parts, and the order their sums are
+/// added in, do not depend on the thread count; big enough that the coarse
+/// rows two neighbouring parts share (those of the aggregates across their
+/// boundary) are few.
 const RESTRICTION_PART_ROWS: usize = 8192;
+/// A smaller P is cut into this many parts, of `MIN_RESTRICTION_PART_ROWS`
+/// rows at least: in one part, a small level's restriction ran on one
+/// thread (the paper's cube, 5,488 rows: 0.66 ms a restriction, 0.29 ms in
+/// eight parts, two threads; the same bits for one or two).
+const RESTRICTION_PARTS: usize = 8;
+const MIN_RESTRICTION_PART_ROWS: usize = 256;
 /// Coarse rows per parallel task when a restriction's parts are added.
 const COARSE_ROWS_PER_TASK: usize = 1024;
 
@@ -322,6 +329,15 @@ where
 
 /// One row of L · other from L's row (column and block of each entry), its
 /// blocks accumulated in the order the terms appear, sorted by column.
+pub(crate) fn product_row<T: Stored>(
+    left: impl Iterator<Item = (usize, Block)>,
+    other: &BlockCsr<T>,
+) -> Vec<(u32, Block)> {
+    product_row_from(left, other, 0)
+}
+
+/// The blocks of one row of L · other in columns `from_col` on (the
+/// upper triangle of a symmetric product's row `from_col`).
 ///
 /// Compiled also for AVX2 and chosen at run time (`multiversion`): the
 /// Galerkin products are bound by these 6 × 6 products, which the baseline
@@ -329,9 +345,10 @@ where
 /// are the same in every version (Rust does not fuse a multiply and an add),
 /// so the bits do not depend on the machine.
 #[multiversion::multiversion(targets("x86_64+avx2"))]
-pub(crate) fn product_row<T: Stored>(
+fn product_row_from<T: Stored>(
     left: impl Iterator<Item = (usize, Block)>,
     other: &BlockCsr<T>,
+    from_col: usize,
 ) -> Vec<(u32, Block)> {
     // Where column j sits in the row being built (u32::MAX: not yet), one
     // array per thread, reset after each row.
@@ -345,11 +362,14 @@ pub(crate) fn product_row<T: Stored>(
         }
         let mut row: Vec<(u32, Block)> = Vec::new();
         for (k, a) in left {
-            for (j, b) in other.row(k) {
-                let s = &mut slot[j];
+            let r = other.row_ptr[k]..other.row_ptr[k + 1];
+            let skip = other.col[r.clone()].partition_point(|&j| (j as usize) < from_col);
+            let r = r.start + skip..r.end;
+            for (&j, b) in other.col[r.clone()].iter().zip(&other.blocks[r]) {
+                let s = &mut slot[j as usize];
                 if *s == u32::MAX {
                     *s = row.len() as u32;
-                    row.push((j as u32, Block::zeros()));
+                    row.push((j, Block::zeros()));
                 }
                 mat_mul_add(&a, b, &mut row[*s as usize].1);
             }
@@ -430,8 +450,9 @@ impl Transpose {
             .map(move |&(i, k)| (i as usize, S::widen(&m.blocks[k as usize]).transpose()))
     }
 
-    /// The Galerkin product Pᵀ A P of `a` with `p` (self its transpose),
-    /// a slab of coarse rows at a time: the rows of A·P a slab needs are
+    /// The Galerkin product Pᵀ A P of a symmetric `a` with `p` (self its
+    /// transpose), its upper triangle formed and mirrored, a slab of coarse
+    /// rows at a time: the rows of A·P a slab needs are
     /// formed for it and dropped after it, so A·P is never whole. It was
     /// the largest item of the peak memory (204 MiB of 654 on a 27-cell
     /// cube). The rows two slabs share are formed twice, which the
@@ -466,6 +487,10 @@ impl Transpose {
             row_ptr: vec![0],
             ..BlockCsr::default()
         };
+        // For each coarse row, the blocks above the diagonal in its column
+        // (their row and where they are stored): its part below the
+        // diagonal, emitted as their transposes when the row is reached.
+        let mut below: Vec<Vec<(u32, u32)>> = vec![Vec::new(); nc];
         for start in (0..nc).step_by(slab) {
             let end = (start + slab).min(nc);
             let mut need: Vec<u32> = self.entries[self.row_ptr[start]..self.row_ptr[end]]
@@ -475,21 +500,43 @@ impl Transpose {
             need.sort_unstable();
             need.dedup();
             let ap: BlockCsr = multiply(need.len(), |k| a.wide_row(need[k] as usize), p);
-            let part: BlockCsr<O> = multiply(
-                end - start,
-                |k| {
-                    self.row(p, start + k).map(|(i, bt)| {
-                        let at = need.binary_search(&(i as u32)).expect("row formed");
-                        (at, bt)
-                    })
-                },
-                &ap,
-            );
-            let base = out.col.len();
-            out.row_ptr
-                .extend(part.row_ptr[1..].iter().map(|&r| base + r));
-            out.col.extend_from_slice(&part.col);
-            out.blocks.extend_from_slice(&part.blocks);
+            // Only the upper triangle (columns from the row's own on): the
+            // product is symmetric, so each block below the diagonal is the
+            // transpose of one already formed, which halves the products
+            // (and, with each diagonal block's symmetric part, makes the
+            // level exactly symmetric).
+            let part: BlockCsr<O> = BlockCsr::from_row_fn(end - start, nc, |k| {
+                let left = self.row(p, start + k).map(|(i, bt)| {
+                    let at = need.binary_search(&(i as u32)).expect("row formed");
+                    (at, bt)
+                });
+                product_row_from(left, &ap, start + k)
+            });
+            drop(ap);
+            // Each upper block but the diagonal ones once more, below.
+            out.col.reserve(2 * part.blocks.len());
+            out.blocks.reserve(2 * part.blocks.len());
+            for k in 0..end - start {
+                let c = start + k;
+                for (r, at) in std::mem::take(&mut below[c]) {
+                    out.col.push(r);
+                    out.blocks.push(out.blocks[at as usize].transpose());
+                }
+                for (j, b) in part.row(k) {
+                    if j > c {
+                        let at = u32::try_from(out.blocks.len()).expect("fewer than 2³² blocks");
+                        below[j].push((c as u32, at));
+                    }
+                    out.col.push(j as u32);
+                    out.blocks.push(if j == c {
+                        let d = O::widen(b);
+                        O::narrow(&((d + d.transpose()) * 0.5))
+                    } else {
+                        *b
+                    });
+                }
+                out.row_ptr.push(out.col.len());
+            }
         }
         out.col.shrink_to_fit();
         out.blocks.shrink_to_fit();
@@ -514,7 +561,11 @@ pub struct Restriction {
 
 impl Restriction {
     pub(crate) fn of<S: Stored>(p: &BlockCsr<S>) -> Self {
-        Self::in_parts(p, RESTRICTION_PART_ROWS)
+        let part_rows = p
+            .rows
+            .div_ceil(RESTRICTION_PARTS)
+            .clamp(MIN_RESTRICTION_PART_ROWS, RESTRICTION_PART_ROWS);
+        Self::in_parts(p, part_rows)
     }
 
     fn in_parts<S: Stored>(p: &BlockCsr<S>, part_rows: usize) -> Self {
@@ -620,13 +671,28 @@ mod tests {
             .collect()
     }
 
+    /// `rows` plus its transpose: a symmetric block matrix, as every level
+    /// is (the Galerkin product forms only its upper triangle).
+    fn symmetric(rows: Vec<Vec<(u32, Block)>>) -> Vec<Vec<(u32, Block)>> {
+        let mut sum: Vec<std::collections::BTreeMap<u32, Block>> =
+            vec![Default::default(); rows.len()];
+        for (i, row) in rows.iter().enumerate() {
+            for &(j, b) in row {
+                *sum[i].entry(j).or_insert_with(Block::zeros) += b;
+                *sum[j as usize].entry(i as u32).or_insert_with(Block::zeros) += b.transpose();
+            }
+        }
+        sum.into_iter().map(|m| m.into_iter().collect()).collect()
+    }
+
     #[test]
     fn products_equal_the_dense_products_of_the_stored_values() {
         // The written-out kernels (and whichever version the machine runs)
         // against nalgebra's dense products of the same stored values: A x,
-        // Pᵀ x and Pᵀ A P, with A in double and P in single precision.
+        // Pᵀ x and Pᵀ A P, with a symmetric A in double and P in single
+        // precision.
         let (n, nc) = (700, 90);
-        let a = BlockCsr::<f64>::from_rows(n, sample(n, n, 1));
+        let a = BlockCsr::<f64>::from_rows(n, symmetric(sample(n, n, 1)));
         let p = BlockCsr::<f32>::from_rows(nc, sample(n, nc, 2));
         let (da, dp) = (dense(&a), dense(&p));
         let x: Vec<f64> = (0..6 * n).map(|k| ((k * 37) % 11) as f64 - 5.0).collect();
@@ -639,7 +705,8 @@ mod tests {
         let mut y = vec![0.0; 6 * n];
         a.apply(&x, &mut y);
         assert!(close(&y, &(&da * DVector::from_column_slice(&x))), "A x");
-        // In one part, and in parts of 64 rows whose coarse rows overlap.
+        // In the parts P's size sets (three), and in parts of 64 rows whose
+        // coarse rows overlap.
         for restriction in [Restriction::of(&p), Restriction::in_parts(&p, 64)] {
             let mut yc = vec![0.0; 6 * nc];
             restriction.apply(&p, &x, &mut yc);
@@ -658,6 +725,15 @@ mod tests {
             (got - want).amax() <= 1e-12 * scale,
             "Pᵀ A P off by more than 1e-12"
         );
+        for i in 0..nc {
+            for (j, b) in whole.row(i) {
+                let mirror = whole
+                    .row(j)
+                    .find(|&(c, _)| c == i)
+                    .expect("symmetric pattern");
+                assert!(*b == mirror.1.transpose(), "Pᵀ A P exactly symmetric");
+            }
+        }
         let slabs: BlockCsr = pt.galerkin_in_slabs(&a, &p, 7);
         assert_eq!(whole.col, slabs.col, "pattern in slabs");
         assert!(
