@@ -191,6 +191,16 @@ pub type Pin = (Matrix6<f64>, Vec<Vector6<f64>>);
 /// (returned over the six unknowns, with the modes). None when there is
 /// none.
 pub fn floppy_pin(block: DMatrix<f64>, free: &[usize], max_diag: f64) -> Option<Pin> {
+    // Most particles have none: a Cholesky factor of the block less twice
+    // the threshold proves it (every eigenvalue above 2e-8 · max diag, far
+    // beyond the rounding of a 6 × 6 block) at a fraction of the
+    // eigen-decomposition's cost; only the others are decomposed. (The
+    // paper's cube: 5,488 decompositions a tangent before.)
+    let n = block.nrows();
+    let margin = DMatrix::<f64>::identity(n, n) * (2e-8 * max_diag);
+    if (&block - margin).cholesky().is_some() {
+        return None;
+    }
     let eig = block.symmetric_eigen();
     let mut add = Matrix6::zeros();
     let mut modes = Vec::new();

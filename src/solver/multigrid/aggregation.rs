@@ -159,31 +159,46 @@ pub(super) fn tentative(
     near_null: &[NearNull],
     groups: usize,
 ) -> (BlockCsr, Vec<NearNull>) {
-    let mut grams = vec![[Block::zeros(); 3]; count];
+    // Each aggregate's particles in particle order (a counting sort), so
+    // that its Gram sums run in parallel over the aggregates and still add
+    // in the order of a loop over the particles.
+    let mut start = vec![0usize; count + 1];
+    for &g in aggregates.iter().filter(|&&g| g != ISOLATED) {
+        start[g as usize + 1] += 1;
+    }
+    for g in 0..count {
+        start[g + 1] += start[g];
+    }
+    let mut members = vec![0u32; start[count]];
+    let mut next = start.clone();
     for (p, &g) in aggregates.iter().enumerate() {
         if g != ISOLATED {
-            let [br, bg] = &near_null[p];
-            let gram = &mut grams[g as usize];
-            gram[0] += br.transpose() * br;
-            gram[1] += br.transpose() * bg;
-            gram[2] += bg.transpose() * bg;
+            members[next[g as usize]] = p as u32;
+            next[g as usize] += 1;
         }
     }
     // Per aggregate: (to Q_r, R_r, C, to Q_g, R_g).
-    let factors: Vec<[Block; 5]> = grams
-        .par_iter()
-        .map(|[grr, grg, ggg]| {
-            let (to_qr, rr) = orthonormaliser(grr, top_eigenvalue(grr));
+    let factors: Vec<[Block; 5]> = (0..count)
+        .into_par_iter()
+        .map(|g| {
+            let (mut grr, mut grg, mut ggg) = (Block::zeros(), Block::zeros(), Block::zeros());
+            for &p in &members[start[g]..start[g + 1]] {
+                let [br, bg] = &near_null[p as usize];
+                grr += br.transpose() * br;
+                grg += br.transpose() * bg;
+                ggg += bg.transpose() * bg;
+            }
+            let (to_qr, rr) = orthonormaliser(&grr, top_eigenvalue(&grr));
             if groups == 1 {
                 return [to_qr, rr, Block::zeros(), Block::zeros(), Block::zeros()];
             }
             let c = to_qr.transpose() * grg;
-            let (to_qg, rg) = orthonormaliser(&(ggg - c.transpose() * c), top_eigenvalue(ggg));
+            let (to_qg, rg) = orthonormaliser(&(ggg - c.transpose() * c), top_eigenvalue(&ggg));
             [to_qr, rr, c, to_qg, rg]
         })
         .collect();
     let rows = aggregates
-        .iter()
+        .par_iter()
         .enumerate()
         .map(|(p, &g)| {
             if g == ISOLATED {
@@ -194,7 +209,7 @@ pub(super) fn tentative(
             let qr = br * to_qr;
             let mut row = vec![((groups as u32) * g, qr)];
             if groups == 2 {
-                row.push((2 * g + 1, (bg - br * to_qr * c) * to_qg));
+                row.push((2 * g + 1, (bg - qr * c) * to_qg));
             }
             row
         })
