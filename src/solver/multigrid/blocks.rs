@@ -314,19 +314,6 @@ impl BlockCsr {
     }
 }
 
-/// The product L · other, L given by its rows (`left_row(i)`: column and
-/// block of each entry), every row in parallel and its blocks accumulated in
-/// the order the terms appear (deterministic).
-fn multiply<F, I, T, O>(rows: usize, left_row: F, other: &BlockCsr<T>) -> BlockCsr<O>
-where
-    F: Fn(usize) -> I + Sync,
-    I: Iterator<Item = (usize, Block)>,
-    T: Stored,
-    O: Stored,
-{
-    BlockCsr::from_row_fn(rows, other.cols, |i| product_row(left_row(i), other))
-}
-
 /// One row of L · other from L's row (column and block of each entry), its
 /// blocks accumulated in the order the terms appear, sorted by column.
 pub(crate) fn product_row<T: Stored>(
@@ -499,7 +486,10 @@ impl Transpose {
                 .collect();
             need.sort_unstable();
             need.dedup();
-            let ap: BlockCsr = multiply(need.len(), |k| a.wide_row(need[k] as usize), p);
+            // The slab's rows use A·P's columns from the slab's first on.
+            let ap: BlockCsr = BlockCsr::from_row_fn(need.len(), p.cols, |k| {
+                product_row_from(a.wide_row(need[k] as usize), p, start)
+            });
             // Only the upper triangle (columns from the row's own on): the
             // product is symmetric, so each block below the diagonal is the
             // transpose of one already formed, which halves the products
