@@ -114,8 +114,20 @@ impl Iterative {
 const LAG_ITERATION_GROWTH: f64 = 1.5;
 
 /// Relative residual of each inexact Newton correction on the iterative
-/// path.
+/// path with a tangent just evaluated, and the tightest of the others.
 const CG_TOLERANCE: f64 = 1e-3;
+
+/// Under a kept tangent the outer iteration contracts linearly, at the
+/// rate the tangent's age sets (about 0.02 a step on the paper's cube at
+/// 1 %: the tangent of the predictor, whose bonds are 1 % off the
+/// equilibrium's), and a correction solved much tighter than that rate is
+/// work the next residual throws away (Eisenstat & Walker's forcing term).
+/// So a correction under a kept tangent is solved to this fraction of the
+/// last contraction, within [`CG_TOLERANCE`, `LOOSEST_CG_TOLERANCE`].
+/// Measured on the paper's cube: the same six Newton steps and the same
+/// contraction per step (0.017–0.021), CG iterations 46 → 36.
+const FORCING_FRACTION: f64 = 0.5;
+const LOOSEST_CG_TOLERANCE: f64 = 1e-2;
 
 /// Relative residual of the first correction of each solve (a load step),
 /// the largest one. Its error is not only a slower outer iteration: it
@@ -708,8 +720,11 @@ impl StaticSolver {
                     }
                     let rel_tol = if stats.iterations == 0 {
                         FIRST_CG_TOLERANCE
-                    } else {
+                    } else if fresh {
                         CG_TOLERANCE
+                    } else {
+                        (FORCING_FRACTION * ratio / prev_ratio)
+                            .clamp(CG_TOLERANCE, LOOSEST_CG_TOLERANCE)
                     };
                     self.iterative_step(system, &rhs, rel_tol)?
                 }
