@@ -23,7 +23,7 @@ mod krylov;
 
 pub(crate) use blocks::Stored;
 pub use blocks::{dot, Block, BlockCsr};
-use blocks::{product_row, Restriction, Transpose};
+use blocks::{product, Restriction, Transpose};
 pub use gears::{gear_modes, sublattices};
 pub use krylov::{lowest_eigenvalue, minres, pcg, CgOutcome};
 
@@ -382,20 +382,25 @@ fn coarsen<S: Stored>(
     // smoothed once so that the coarse basis has low energy; each row of
     // A·P_tent formed for its own row of P only.
     let omega = 4.0 / (3.0 * lambda_max);
-    let p = BlockCsr::<f32>::from_row_fn(a.rows, groups * count, |i| {
-        let d_inv = &diag_inv[i];
-        let mut row = product_row(a.wide_row(i), &tentative);
-        for e in &mut row {
-            e.1 = -omega * d_inv * e.1;
-        }
-        for (g, t) in tentative.row(i) {
-            match row.binary_search_by_key(&(g as u32), |e| e.0) {
-                Ok(k) => row[k].1 += t,
-                Err(k) => row.insert(k, (g as u32, *t)),
+    let p: BlockCsr<f32> = product(
+        a.rows,
+        &tentative,
+        |_| 0,
+        |i| a.row_cols(i),
+        |i| a.wide_row(i),
+        |i, cols, row| {
+            let d_inv = &diag_inv[i];
+            for b in row.iter_mut() {
+                *b = -omega * d_inv * *b;
             }
-        }
-        row
-    });
+            // Row i's own aggregate is among its columns: A's diagonal
+            // block is in the pattern.
+            for (g, t) in tentative.row(i) {
+                let k = cols.binary_search(&(g as u32)).expect("own aggregate");
+                row[k] += t;
+            }
+        },
+    );
     drop(tentative);
     let mut coarse: BlockCsr<f32> = Transpose::of(&p).galerkin(a, &p);
     let pt = Restriction::of(&p);
