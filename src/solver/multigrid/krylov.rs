@@ -2,6 +2,7 @@
 
 use super::{dot, BlockCsr, Hierarchy};
 use crate::error::{Error, Result};
+use crate::solver::ordered_sums;
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 
@@ -227,6 +228,7 @@ pub fn lowest_eigenvalue(
     // The search direction and its image, once there is one.
     let mut previous: Option<(Vec<f64>, Vec<f64>)> = None;
     let mut r = vec![0.0; n];
+    let mut scratch = Vec::new();
     for _ in 0..iterations {
         r.par_iter_mut()
             .zip(&ax)
@@ -253,16 +255,40 @@ pub fn lowest_eigenvalue(
         // to 1.29–1.54 s with the same 14 iterations and estimate.
         let mut aw = vec![0.0; n];
         a.apply(&w, &mut aw);
-        // Rayleigh-Ritz on span{x, w, previous}.
-        let mut basis: Vec<&[f64]> = vec![&x, &w];
-        let mut images: Vec<&[f64]> = vec![&ax, &aw];
-        if let Some((p, ap)) = &previous {
-            basis.push(p);
-            images.push(ap);
-        }
-        let k = basis.len();
-        let gram = DMatrix::from_fn(k, k, |i, j| dot(basis[i], basis[j]));
-        let stiff = DMatrix::from_fn(k, k, |i, j| dot(basis[i], images[j]));
+        // Rayleigh-Ritz on span{x, w, previous}: its Gram and stiffness
+        // matrices in one pass over the basis and its images (each entry
+        // summed in the order `dot` sums it: the same bits as one `dot`
+        // each, where 18 passes over the vectors took a fifth of an
+        // iteration on the paper's cube).
+        let zero = vec![0.0; if previous.is_some() { 0 } else { n }];
+        let (p_prev, ap_prev) = previous
+            .as_ref()
+            .map_or((&zero[..], &zero[..]), |(p, ap)| (&p[..], &ap[..]));
+        let k = if previous.is_some() { 3 } else { 2 };
+        let sums = ordered_sums(n, &mut scratch, |i| {
+            let (b, im) = ([x[i], w[i], p_prev[i]], [ax[i], aw[i], ap_prev[i]]);
+            [
+                b[0] * b[0],
+                b[0] * b[1],
+                b[0] * b[2],
+                b[1] * b[1],
+                b[1] * b[2],
+                b[2] * b[2],
+                b[0] * im[0],
+                b[0] * im[1],
+                b[0] * im[2],
+                b[1] * im[0],
+                b[1] * im[1],
+                b[1] * im[2],
+                b[2] * im[0],
+                b[2] * im[1],
+                b[2] * im[2],
+            ]
+        });
+        // Where the Gram matrix's entry (i, j) is among the six sums.
+        const GRAM: [[usize; 3]; 3] = [[0, 1, 2], [1, 3, 4], [2, 4, 5]];
+        let gram = DMatrix::from_fn(k, k, |i, j| sums[GRAM[i][j]]);
+        let stiff = DMatrix::from_fn(k, k, |i, j| sums[6 + 3 * i + j]);
         let Some(chol) = gram.cholesky() else {
             previous = None;
             continue;
@@ -283,17 +309,33 @@ pub fn lowest_eigenvalue(
                 |b, (i, &v)| if v < b.1 { (i, v) } else { b },
             );
         let coeffs = l_inv.transpose() * e.eigenvectors.column(imin);
-        let combine = |vs: &[&[f64]], skip_first: bool| -> Vec<f64> {
-            let mut out = vec![0.0; n];
-            for (c, v) in coeffs.iter().zip(vs).skip(usize::from(skip_first)) {
-                out.par_iter_mut().zip(*v).for_each(|(o, vi)| *o += c * vi);
-            }
-            out
-        };
-        let mut p = combine(&basis, true);
-        let mut ap = combine(&images, true);
-        let mut xn = combine(&basis, false);
-        let mut axn = combine(&images, false);
+        // The new iterate, the new direction and their images in one pass,
+        // each sum in the basis order (0 + c₀v₀ + c₁v₁ + c₂v₂; the
+        // direction without x's term).
+        let c = [coeffs[0], coeffs[1], if k == 3 { coeffs[2] } else { 0.0 }];
+        let (mut xn, mut axn, mut p, mut ap) =
+            (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        xn.par_chunks_mut(6)
+            .zip(axn.par_chunks_mut(6))
+            .zip(p.par_chunks_mut(6).zip(ap.par_chunks_mut(6)))
+            .enumerate()
+            .with_min_len(256)
+            .for_each(|(row, ((xn, axn), (p, ap)))| {
+                for d in 0..6 {
+                    let i = 6 * row + d;
+                    let (b, im) = ([x[i], w[i], p_prev[i]], [ax[i], aw[i], ap_prev[i]]);
+                    let mut s = [0.0, 0.0, 0.0, 0.0];
+                    for t in 0..k {
+                        if t > 0 {
+                            s[2] += c[t] * b[t];
+                            s[3] += c[t] * im[t];
+                        }
+                        s[0] += c[t] * b[t];
+                        s[1] += c[t] * im[t];
+                    }
+                    (xn[d], axn[d], p[d], ap[d]) = (s[0], s[1], s[2], s[3]);
+                }
+            });
         let s = 1.0 / norm(&xn);
         scale_by(&mut xn, s);
         scale_by(&mut axn, s);
