@@ -163,8 +163,14 @@ const CHEBYSHEV_DEGREE: usize = 1;
 /// Chebyshev targets [λmax / 30, λmax]: the upper part of the spectrum that
 /// the coarse levels do not represent (the usual choice in ML and MueLu).
 const CHEBYSHEV_RATIO: f64 = 30.0;
-/// Levels stop coarsening at this many block rows: solved densely.
-const COARSEST_BLOCKS: usize = 240;
+/// Levels stop coarsening at this many block rows: solved densely, by a
+/// factorisation whose cost grows as the cube of its rows, on one thread.
+/// At 240 an 8-cell cube's second level (~200 rows, 1,200 unknowns) was
+/// the coarsest, and its factorisation most of the solve: 0.172 s (median
+/// of five), 0.093 s at 60 with one level more and the same 30 CG
+/// iterations; the paper's cube 0.477 → 0.454 s (seven, within noise; the
+/// same 36 iterations).
+const COARSEST_BLOCKS: usize = 60;
 const MAX_LEVELS: usize = 10;
 
 /// The six rigid-body motions of particle at `x` about `centre`, in the
