@@ -76,20 +76,23 @@ fn direct_seconds(particles: f64, bonds: f64, star: bool) -> f64 {
 }
 
 /// Predicted seconds of an iterative static solve of one load step: about
-/// linear in the bonds (multigrid keeps the iterations flat), fitted to
-/// `bench --cells 6,10,14,20 --linear cg` (2026-12-18, before the
-/// stability check: 2.6, 1.9, 1.8 and 2.1e-5 s per bond; 3.1e-5 at 79
-/// cells, where only this path runs; the check, a tangent and a few LOBPCG
-/// iterations under the kept hierarchy, 1.2–1.3× that at 14 and 20 cells,
-/// measured in alternation), and 15× with a star term (5.5 s at 14 cells:
-/// more blocks, and 6× the CG iterations).
+/// linear in the bonds (multigrid keeps the iterations flat), and 15× with
+/// a star term (5.5 s at 14 cells: more blocks, and 6× the CG iterations).
+/// Fitted to the direct path's time, which [`direct_seconds`] predicts:
+/// on 2026-12-21, alternated in one window, the iterative path took 0.33
+/// of the direct path's time on the paper's cube (0.51–0.55 against
+/// 1.52–1.73 s, check included) and 0.56 at 10 cells (0.15–0.22 against
+/// 0.27–0.37 s), 1.6–1.7e-5 s per bond at the direct prediction's scale;
+/// that day's iterative table, in a faster window, 1.2–2.4e-5 from 6 to
+/// 79 cells. (It was 2.5e-5 before the forcing term and the two-pass
+/// products of the multigrid setup.)
 fn iterative_seconds(bonds: f64, star: bool) -> f64 {
     ITERATIVE_S_PER_BOND * bonds * if star { 15.0 } else { 1.0 }
 }
 
 const DIRECT_S_AT_PAPER_CUBE: f64 = 1.0;
 const ITERATIVE_ADVANTAGE: f64 = 1.25;
-const ITERATIVE_S_PER_BOND: f64 = 2.5e-5;
+const ITERATIVE_S_PER_BOND: f64 = 1.6e-5;
 
 /// The largest |strain| up to which `auto` takes the iterative path as soon
 /// as it is predicted `ITERATIVE_ADVANTAGE` times faster. Beyond it the
@@ -101,22 +104,25 @@ const ITERATIVE_S_PER_BOND: f64 = 2.5e-5;
 /// the direct path converges, the iterative one stops with MINRES short of
 /// its tolerance, and redoing the step by factorisation from its start
 /// diverged too, so a fallback would not have saved it). There the margin
-/// is `LARGE_STRAIN_ADVANTAGE`.
+/// is `LARGE_STRAIN_ADVANTAGE`: a robustness margin, not a speed one, set
+/// so that the crossover stays at ~11,000 BCC spheres as the iterative
+/// path gets faster (3.0 with 2.5e-5 s per bond, 4.7 with 1.6e-5).
 const LARGE_STRAIN: f64 = 0.02;
-const LARGE_STRAIN_ADVANTAGE: f64 = 3.0;
+const LARGE_STRAIN_ADVANTAGE: f64 = 4.7;
 
 /// The linear path `linear = "auto"` takes for a run to `largest_strain`:
 /// the direct factorisation unless the iterative path is predicted at
 /// least `ITERATIVE_ADVANTAGE` times faster (`LARGE_STRAIN_ADVANTAGE`
 /// beyond `LARGE_STRAIN`), or the factor would not fit in half the
 /// available memory, or the free unknowns exceed `direct_limit_dofs`. With
-/// these fits the iterative path is taken from ~2,200 BCC spheres at small
-/// strain (measured with the checks: 10 cells, 2,000 spheres, 0.15 s
-/// against 0.29–0.42 s; the paper's cube 0.50 s against 1.4–1.7 s), and
-/// from smaller sizes for FCC and HCP, whose factors fill more; at large
-/// strain from ~11,000 BCC spheres. The small margin keeps the exact
-/// factorisation where the two are close (6 cells: 0.03–0.05 s against
-/// 0.05–0.06 s).
+/// these fits the iterative path is taken from ~1,000 BCC spheres at small
+/// strain (measured with the checks, 2026-12-21, one window: 8 cells, 1,024
+/// spheres, 0.068–0.084 s against 0.10–0.14 s; 10 cells 0.15–0.22 against
+/// 0.27–0.37 s; the paper's cube 0.51–0.55 against 1.52–1.73 s), and from
+/// smaller sizes for FCC and HCP, whose factors fill more; at large strain
+/// from ~11,000 BCC spheres. The small margin keeps the exact
+/// factorisation where the two are close (6 cells, the same window:
+/// 0.036–0.040 s iterative, 0.034–0.039 s direct).
 pub fn choose_linear(
     particles: usize,
     bonds: usize,
