@@ -20,12 +20,14 @@ mod aggregation;
 mod blocks;
 mod gears;
 mod krylov;
+mod products;
 
+use blocks::Restriction;
 pub(crate) use blocks::Stored;
 pub use blocks::{dot, Block, BlockCsr};
-use blocks::{product, Restriction, Transpose};
 pub use gears::{gear_modes, sublattices};
 pub use krylov::{lowest_eigenvalue, minres, pcg, CgOutcome};
+use products::{product, Transpose};
 
 use aggregation::{aggregate, tentative, NearNull, ISOLATED, STRENGTH};
 use blocks::invert_spd;
