@@ -3,6 +3,7 @@
 //! method on the energy, with the sparse factorisation of [`sparse`].
 
 pub mod block_tangent;
+pub mod buckets;
 mod direct;
 pub mod dynamics;
 pub mod dynamics_options;
@@ -236,22 +237,15 @@ impl<'a> System<'a> {
     pub fn new(specimen: &'a Specimen, law: &'a dyn BondLaw) -> Self {
         let physics = crate::physics::BondTable::of(specimen, law).per_bond;
         let n = specimen.len();
-        let mut incident_start = vec![0usize; n + 1];
-        for b in &specimen.bonds {
-            incident_start[b.i.index() + 1] += 1;
-            incident_start[b.j.index() + 1] += 1;
-        }
-        for p in 0..n {
-            incident_start[p + 1] += incident_start[p];
-        }
-        let mut fill = incident_start.clone();
-        let mut incident = vec![(0u32, false); incident_start[n]];
-        for (k, b) in specimen.bonds.iter().enumerate() {
-            for (p, is_i) in [(b.i.index(), true), (b.j.index(), false)] {
-                incident[fill[p]] = (k as u32, is_i);
-                fill[p] += 1;
-            }
-        }
+        let (incident_start, incident) = buckets::buckets(
+            n,
+            specimen.bonds.iter().enumerate().flat_map(|(k, b)| {
+                [
+                    (b.i.index(), (k as u32, true)),
+                    (b.j.index(), (k as u32, false)),
+                ]
+            }),
+        );
         let mut system = System {
             specimen,
             law,

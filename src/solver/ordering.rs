@@ -17,26 +17,13 @@ const LEAF: usize = 48;
 /// separator, which is eliminated after both halves.
 pub fn nested_dissection(positions: &[Vector3<f64>], edges: &[(usize, usize)]) -> Vec<usize> {
     let n = positions.len();
-    let mut start = vec![0usize; n + 1];
-    for &(i, j) in edges {
-        if i != j {
-            start[i + 1] += 1;
-            start[j + 1] += 1;
-        }
-    }
-    for k in 0..n {
-        start[k + 1] += start[k];
-    }
-    let mut fill = start.clone();
-    let mut adj = vec![0usize; start[n]];
-    for &(i, j) in edges {
-        if i != j {
-            adj[fill[i]] = j;
-            fill[i] += 1;
-            adj[fill[j]] = i;
-            fill[j] += 1;
-        }
-    }
+    let (start, adj) = super::buckets::buckets(
+        n,
+        edges
+            .iter()
+            .filter(|&&(i, j)| i != j)
+            .flat_map(|&(i, j)| [(i, j), (j, i)]),
+    );
     let mut side = vec![0u8; n];
     let mut order = Vec::with_capacity(n);
     let mut ids: Vec<usize> = (0..n).collect();

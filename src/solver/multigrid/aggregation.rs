@@ -2,6 +2,7 @@
 //! aggregates are grouped into the next level's unknowns.
 
 use super::{Block, BlockCsr, Stored};
+use crate::solver::buckets::buckets;
 use rayon::prelude::*;
 
 /// A block row's near-null space: the six rigid-body motions, and the gear
@@ -162,21 +163,14 @@ pub(super) fn tentative(
     // Each aggregate's particles in particle order (a counting sort), so
     // that its Gram sums run in parallel over the aggregates and still add
     // in the order of a loop over the particles.
-    let mut start = vec![0usize; count + 1];
-    for &g in aggregates.iter().filter(|&&g| g != ISOLATED) {
-        start[g as usize + 1] += 1;
-    }
-    for g in 0..count {
-        start[g + 1] += start[g];
-    }
-    let mut members = vec![0u32; start[count]];
-    let mut next = start.clone();
-    for (p, &g) in aggregates.iter().enumerate() {
-        if g != ISOLATED {
-            members[next[g as usize]] = p as u32;
-            next[g as usize] += 1;
-        }
-    }
+    let (start, members) = buckets(
+        count,
+        aggregates
+            .iter()
+            .enumerate()
+            .filter(|&(_, &g)| g != ISOLATED)
+            .map(|(p, &g)| (g as usize, p as u32)),
+    );
     // Per aggregate: (to Q_r, R_r, C, to Q_g, R_g).
     let factors: Vec<[Block; 5]> = (0..count)
         .into_par_iter()

@@ -6,6 +6,7 @@
 //! [`super::blocks`]'.
 
 use super::blocks::{Block, BlockCsr, Stored, ROWS_PER_TASK};
+use crate::solver::buckets::buckets;
 use nalgebra::Matrix6;
 use rayon::prelude::*;
 
@@ -231,22 +232,13 @@ pub struct Transpose {
 
 impl Transpose {
     pub(crate) fn of<S: Stored>(m: &BlockCsr<S>) -> Self {
-        let mut row_ptr = vec![0usize; m.cols + 1];
-        for &c in &m.col {
-            row_ptr[c as usize + 1] += 1;
-        }
-        for c in 0..m.cols {
-            row_ptr[c + 1] += row_ptr[c];
-        }
-        let mut fill = row_ptr.clone();
-        let mut entries = vec![(0u32, 0u32); m.col.len()];
-        for i in 0..m.rows {
-            for k in m.row_ptr[i]..m.row_ptr[i + 1] {
-                let c = m.col[k] as usize;
-                entries[fill[c]] = (i as u32, k as u32);
-                fill[c] += 1;
-            }
-        }
+        let (row_ptr, entries) = buckets(
+            m.cols,
+            (0..m.rows).flat_map(|i| {
+                (m.row_ptr[i]..m.row_ptr[i + 1])
+                    .map(move |k| (m.col[k] as usize, (i as u32, k as u32)))
+            }),
+        );
         Transpose { row_ptr, entries }
     }
 
