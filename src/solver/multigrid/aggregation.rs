@@ -191,23 +191,41 @@ pub(super) fn tentative(
             [to_qr, rr, c, to_qg, rg]
         })
         .collect();
-    let rows = aggregates
+    // P_tent straight into its arrays: a row per particle, with one block
+    // per group (none for a row left out), its columns known from the
+    // aggregates alone, instead of a vector per row copied into the matrix
+    // (the same time on the paper's cube, ~6 ms, most of it first writes of
+    // fresh pages; one copy of the blocks less).
+    let width = |g: u32| if g == ISOLATED { 0 } else { groups };
+    let mut row_ptr = Vec::with_capacity(aggregates.len() + 1);
+    row_ptr.push(0);
+    let mut col = Vec::with_capacity(groups * aggregates.len());
+    for &g in aggregates {
+        col.extend((0..width(g) as u32).map(|k| groups as u32 * g + k));
+        row_ptr.push(col.len());
+    }
+    let blocks: Vec<Block> = aggregates
         .par_iter()
         .enumerate()
-        .map(|(p, &g)| {
-            if g == ISOLATED {
-                return Vec::new();
-            }
-            let [to_qr, _, c, to_qg, _] = &factors[g as usize];
-            let [br, bg] = &near_null[p];
-            let qr = br * to_qr;
-            let mut row = vec![((groups as u32) * g, qr)];
-            if groups == 2 {
-                row.push((2 * g + 1, (bg - qr * c) * to_qg));
-            }
-            row
+        .with_min_len(256)
+        .flat_map_iter(|(p, &g)| {
+            let row = (g != ISOLATED).then(|| {
+                let [to_qr, _, c, to_qg, _] = &factors[g as usize];
+                let [br, bg] = &near_null[p];
+                let qr = br * to_qr;
+                let gear = (groups == 2).then(|| (bg - qr * c) * to_qg);
+                std::iter::once(qr).chain(gear)
+            });
+            row.into_iter().flatten()
         })
         .collect();
+    let tentative = BlockCsr {
+        rows: aggregates.len(),
+        cols: groups * count,
+        row_ptr,
+        col,
+        blocks,
+    };
     let coarse = factors
         .into_iter()
         .flat_map(|[_, rr, c, _, rg]| {
@@ -216,5 +234,5 @@ pub(super) fn tentative(
             std::iter::once(rigid).chain((groups == 2).then_some(gear))
         })
         .collect();
-    (BlockCsr::from_rows(groups * count, rows), coarse)
+    (tentative, coarse)
 }

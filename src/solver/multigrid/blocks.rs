@@ -152,7 +152,9 @@ pub struct BlockCsr<S: Stored = f64> {
 }
 
 impl<S: Stored> BlockCsr<S> {
-    /// From each row's (column, block) entries, already sorted by column.
+    /// From each row's (column, block) entries, already sorted by column
+    /// (the tests' matrices).
+    #[cfg(test)]
     pub(crate) fn from_rows(cols: usize, rows: Vec<Vec<(u32, Block)>>) -> Self {
         let mut row_ptr = Vec::with_capacity(rows.len() + 1);
         row_ptr.push(0);
