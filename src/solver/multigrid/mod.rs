@@ -15,6 +15,19 @@
 //! specimen. All products are row-parallel with each row summed in a fixed
 //! order, and every dot product is an ordered sum, so the bits do not depend
 //! on the thread count.
+//!
+//! The finest level is assembled, not applied matrix-free from the bond
+//! loop: a matrix-free product evaluates every bond's Hessian through the
+//! law (the one representation every law provides), and one such pass costs
+//! half a tangent assembly, which evaluates each bond from both ends. On
+//! the paper's cube that is 11–14 ms against 0.2 ms for a product from the
+//! assembled blocks in a loop (0.4–0.8 ms inside a V-cycle), and a solve
+//! takes ~150 finest-level products (three per CG iteration, the power
+//! iterations, LOBPCG). Nor would it lower the peak memory: the setup needs
+//! the assembled matrix (block-Jacobi inverses, the smoothed prolongation,
+//! the Galerkin product), and the peak is at the first Galerkin product.
+//! A law-specific compact form (a bond's direction and stiffnesses) would
+//! leave generic laws behind.
 
 mod aggregation;
 mod blocks;
