@@ -98,6 +98,102 @@ fn keep_freed_memory() {
     }
 }
 
+/// Blocks of 4–16 MiB (vectors and block matrices of specimens up to tens
+/// of thousands of spheres, the coarse levels' of bigger ones) are aligned
+/// to 2 MiB and advised for transparent huge pages (`MADV_HUGEPAGE`; this
+/// machine's kernel backs only advised memory with them). A static solve
+/// writes most of its memory for the first time once, and at 4 KiB a page
+/// the kernel's faults were a tenth of the paper's cube's run: with the
+/// advice its page faults went 15,200 → 11,300–12,100 (5,500 with the
+/// range below up to 64 MiB) and its solve 0.312 → 0.287
+/// s (medians of 15 alternated runs). glibc's own `glibc.malloc.hugetlb=1`
+/// did as much, but glibc reads it only from the environment. The range
+/// stops at 16 MiB because advising blocks up to 64 MiB too (0.624 → 0.551
+/// s on the paper's cube, 21 runs) made 1 M spheres slower in the one pair
+/// measured (127.4 against 103.8 s) and a 40-cell cube no faster with a 3 %
+/// higher peak; with this range, four alternated pairs at 1 M spheres took
+/// 84.9–101.9 s against 86.3–105.2 s, peaking at 7,349–7,452 against
+/// 7,532–7,584 MiB, and three at 40 cells 9.0–9.8 against 9.0–11.2 s.
+/// The bits of every result are the same: only the pages change.
+#[cfg(target_os = "linux")]
+struct HugePageAdvice;
+
+#[cfg(target_os = "linux")]
+impl HugePageAdvice {
+    const PAGE: usize = 2 << 20;
+    const SIZES: std::ops::RangeInclusive<usize> = (4 << 20)..=(16 << 20);
+
+    /// The layout a block of `layout` is allocated with: 2 MiB-aligned in
+    /// the advised range, as asked otherwise (a function of the size only,
+    /// so that dealloc and realloc see the same one).
+    fn aligned(layout: std::alloc::Layout) -> std::alloc::Layout {
+        if Self::SIZES.contains(&layout.size()) {
+            layout
+                .align_to(Self::PAGE)
+                .expect("a power of two below the size")
+        } else {
+            layout
+        }
+    }
+}
+
+// SAFETY: every block comes from the system allocator with the layout
+// `aligned` gives and is returned to it with the same one; madvise only
+// changes how the kernel backs the block's whole 2 MiB pages, never its
+// contents or extent.
+#[cfg(target_os = "linux")]
+unsafe impl std::alloc::GlobalAlloc for HugePageAdvice {
+    unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
+        let aligned = Self::aligned(layout);
+        // SAFETY: a non-zero size (the range's, or the caller's).
+        let block = unsafe { std::alloc::System.alloc(aligned) };
+        if aligned != layout && !block.is_null() {
+            // SAFETY: the block's own whole pages; a refusal is harmless.
+            unsafe {
+                libc::madvise(
+                    block.cast(),
+                    layout.size() & !(Self::PAGE - 1),
+                    libc::MADV_HUGEPAGE,
+                );
+            }
+        }
+        block
+    }
+
+    unsafe fn dealloc(&self, block: *mut u8, layout: std::alloc::Layout) {
+        // SAFETY: allocated by `alloc` with this very layout.
+        unsafe { std::alloc::System.dealloc(block, Self::aligned(layout)) }
+    }
+
+    unsafe fn realloc(
+        &self,
+        block: *mut u8,
+        layout: std::alloc::Layout,
+        new_size: usize,
+    ) -> *mut u8 {
+        // SAFETY: the caller's guarantees (a valid layout for the new size).
+        let new_layout =
+            unsafe { std::alloc::Layout::from_size_align_unchecked(new_size, layout.align()) };
+        if Self::aligned(layout) == layout && Self::aligned(new_layout) == new_layout {
+            // SAFETY: as `dealloc`; neither size is advised.
+            return unsafe { std::alloc::System.realloc(block, layout, new_size) };
+        }
+        // SAFETY: a fresh block, the old one's bytes copied, then freed.
+        unsafe {
+            let moved = self.alloc(new_layout);
+            if !moved.is_null() {
+                std::ptr::copy_nonoverlapping(block, moved, layout.size().min(new_size));
+                self.dealloc(block, layout);
+            }
+            moved
+        }
+    }
+}
+
+#[cfg(target_os = "linux")]
+#[global_allocator]
+static ALLOCATOR: HugePageAdvice = HugePageAdvice;
+
 fn main() {
     keep_freed_memory();
     // An interrupt removes every staged output before the process ends:
