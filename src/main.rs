@@ -160,6 +160,24 @@ unsafe impl std::alloc::GlobalAlloc for HugePageAdvice {
         block
     }
 
+    unsafe fn alloc_zeroed(&self, layout: std::alloc::Layout) -> *mut u8 {
+        if Self::aligned(layout) == layout {
+            // SAFETY: as `alloc`. The system's own (calloc), which does not
+            // clear memory the kernel has just mapped, already zero: a
+            // large `vec![0.0; n]` is then touched only where it is written.
+            return unsafe { std::alloc::System.alloc_zeroed(layout) };
+        }
+        // SAFETY: a block from `alloc` (advised before it is touched),
+        // cleared in full.
+        unsafe {
+            let block = self.alloc(layout);
+            if !block.is_null() {
+                std::ptr::write_bytes(block, 0, layout.size());
+            }
+            block
+        }
+    }
+
     unsafe fn dealloc(&self, block: *mut u8, layout: std::alloc::Layout) {
         // SAFETY: allocated by `alloc` with this very layout.
         unsafe { std::alloc::System.dealloc(block, Self::aligned(layout)) }
