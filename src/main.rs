@@ -104,17 +104,15 @@ fn keep_freed_memory() {
 /// machine's kernel backs only advised memory with them). A static solve
 /// writes most of its memory for the first time once, and at 4 KiB a page
 /// the kernel's faults were a tenth of the paper's cube's run: with the
-/// advice its page faults went 15,200 → 11,300–12,100 (5,500 with the
-/// range below up to 64 MiB) and its solve 0.312 → 0.287
-/// s (medians of 15 alternated runs). glibc's own `glibc.malloc.hugetlb=1`
-/// did as much, but glibc reads it only from the environment. The range
-/// stops at 16 MiB because advising blocks up to 64 MiB too (0.624 → 0.551
-/// s on the paper's cube, 21 runs) made 1 M spheres slower in the one pair
-/// measured (127.4 against 103.8 s) and a 40-cell cube no faster with a 3 %
-/// higher peak; with this range, four alternated pairs at 1 M spheres took
-/// 84.9–101.9 s against 86.3–105.2 s, peaking at 7,349–7,452 against
-/// 7,532–7,584 MiB, and three at 40 cells 9.0–9.8 against 9.0–11.2 s.
-/// The bits of every result are the same: only the pages change.
+/// advice its page faults went 15,200 → 11,250 and its solve 0.686 → 0.648
+/// and 0.577 → 0.554 s (medians of 15 runs alternated with the binary
+/// without it, slow windows); 40 cells and 1 M spheres within this VM's
+/// noise, at the same peak memory. glibc's own `glibc.malloc.hugetlb=1`
+/// does as much, but glibc reads it only from the environment. The range
+/// stops at 16 MiB because advising blocks up to 64 MiB too made 1 M
+/// spheres slower in the one pair measured (127.4 against 103.8 s) and a
+/// 40-cell cube no faster with a 3 % higher peak. The bits of every result
+/// are the same: only the pages change.
 #[cfg(target_os = "linux")]
 struct HugePageAdvice;
 
