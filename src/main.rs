@@ -237,3 +237,40 @@ fn main() {
         std::process::exit(e.exit_code());
     }
 }
+
+#[cfg(all(test, target_os = "linux"))]
+mod tests {
+    use super::HugePageAdvice;
+
+    /// A vector grown from below the advised range through it and past it
+    /// (every reallocation case: system to advised, advised to advised,
+    /// advised to system) keeps every byte written, and each advised block
+    /// is 2 MiB-aligned.
+    #[test]
+    fn growth_through_the_advised_range_keeps_every_byte() {
+        let mut v: Vec<u32> = Vec::with_capacity(1 << 18);
+        for k in 0..(24u32 << 18) {
+            v.push(k.wrapping_mul(2_654_435_761));
+            let bytes = v.capacity() * 4;
+            if HugePageAdvice::SIZES.contains(&bytes) {
+                assert_eq!(v.as_ptr() as usize % HugePageAdvice::PAGE, 0);
+            }
+        }
+        assert!(v.capacity() * 4 > *HugePageAdvice::SIZES.end());
+        for (k, x) in v.iter().enumerate() {
+            assert_eq!(*x, (k as u32).wrapping_mul(2_654_435_761));
+        }
+    }
+
+    /// Zeroed blocks read zero in the range and out of it, also where a
+    /// block of the same size was freed dirty just before.
+    #[test]
+    fn zeroed_blocks_are_zero_in_and_out_of_the_range() {
+        for mib in [1usize, 4, 8, 16, 40] {
+            let n = (mib << 20) / 8;
+            drop(vec![f64::MAX; n]);
+            let v = vec![0.0f64; n];
+            assert!(v.iter().all(|&x| x.to_bits() == 0), "{mib} MiB");
+        }
+    }
+}
