@@ -19,6 +19,9 @@ pub struct BenchRow {
     pub free_dofs: usize,
     pub factor_nonzeros: usize,
     pub build_s: f64,
+    /// Of `solve_s`, the linear path's setup: the tangents and their
+    /// factorisations or multigrid hierarchies (`StaticSolver::setup_s`).
+    pub setup_s: f64,
     pub solve_s: f64,
     pub total_s: f64,
     pub newton_iterations: usize,
@@ -109,6 +112,7 @@ pub fn run_one(cells: usize, volumetric: bool, linear: LinearSolver) -> Result<B
         free_dofs: r.free_dofs,
         factor_nonzeros: r.factor_nonzeros,
         build_s,
+        setup_s: r.setup_s,
         solve_s,
         total_s: start.elapsed().as_secs_f64(),
         newton_iterations: r.newton_iterations,
@@ -123,14 +127,15 @@ pub fn run_one(cells: usize, volumetric: bool, linear: LinearSolver) -> Result<B
     })
 }
 
-/// Markdown table of rows, with the fitted growth of time and memory.
+/// Markdown table of rows (`setup s` is the part of `solve s` spent on the
+/// linear path's setup), with the fitted growth of time and memory.
 pub fn table(rows: &[BenchRow]) -> String {
     let mut s = String::from(
-        "| cells | particles | bonds | free DOF | linear | levels | nnz(L) | build s | solve s | total s | Newton it. | factorisations | tangents | CG it. | peak RSS MiB | E MPa | nu |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| cells | particles | bonds | free DOF | linear | levels | nnz(L) | build s | setup s | solve s | total s | Newton it. | factorisations | tangents | CG it. | peak RSS MiB | E MPa | nu |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         s += &format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {} | {} | {} | {} | {:.0} | {:.4} | {:.4} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {} | {} | {} | {:.0} | {:.4} | {:.4} |\n",
             r.cells,
             r.particles,
             r.bonds,
@@ -139,6 +144,7 @@ pub fn table(rows: &[BenchRow]) -> String {
             r.multigrid_levels,
             r.factor_nonzeros,
             r.build_s,
+            r.setup_s,
             r.solve_s,
             r.total_s,
             r.newton_iterations,
@@ -150,6 +156,7 @@ pub fn table(rows: &[BenchRow]) -> String {
             r.poisson_ratio
         );
     }
+    s += "\n`setup s` is part of `solve s`: the tangents and their factorisations (direct) or multigrid hierarchies (cg), the stability check's included.\n";
     let points = |f: fn(&BenchRow) -> f64| -> Vec<(f64, f64)> {
         rows.iter().map(|r| (r.particles as f64, f(r))).collect()
     };
@@ -645,5 +652,40 @@ mod tests {
         assert!((a - 1.5).abs() < 1e-12, "{a}");
         assert_eq!(super::growth_exponent(&points[..1]), None);
         assert_eq!(super::growth_exponent(&[(1.0, 0.0), (2.0, 1.0)]), None);
+    }
+
+    /// The setup is timed inside the solve on both paths, so it is a
+    /// positive part of it; and a time never reaches a run's outputs,
+    /// which must be the same bits on every run.
+    #[test]
+    fn the_setup_is_a_part_of_the_solve_and_no_output() {
+        use crate::solver::LinearSolver;
+        for linear in [LinearSolver::Direct, LinearSolver::Cg] {
+            let row = super::run_one(4, false, linear).unwrap();
+            assert!(
+                row.setup_s > 0.0 && row.setup_s <= row.solve_s,
+                "{linear:?}: setup {} s of a {} s solve",
+                row.setup_s,
+                row.solve_s
+            );
+        }
+        let sp = super::bcc_cube(4);
+        let specimen = crate::specimen::Specimen::build(&sp).unwrap();
+        let law = crate::law::build(&crate::law::LawParams::default()).unwrap();
+        let test = crate::experiment::TestParams {
+            strain: 0.01,
+            steps: 1,
+            ..crate::experiment::TestParams::default()
+        };
+        let run = crate::experiment::uniaxial::run(
+            &specimen,
+            law.as_ref(),
+            &test,
+            &crate::solver::SolverOptions::default(),
+        )
+        .unwrap();
+        assert!(run.result.setup_s > 0.0);
+        let json = serde_json::to_string(&run.result).unwrap();
+        assert!(!json.contains("setup"), "{json}");
     }
 }

@@ -77,6 +77,11 @@ pub struct UniaxialResult {
     pub linear_reason: Option<String>,
     /// Levels of the multigrid hierarchy ("cg" path; 0 otherwise).
     pub multigrid_levels: usize,
+    /// Wall time of the static solver's setup \[s\]
+    /// (`StaticSolver::setup_s`; 0 for an explicit run). Not serialised:
+    /// a run's outputs are the same bits on every run, a time is not.
+    #[serde(skip)]
+    pub setup_s: f64,
     /// "static" or "explicit" (another engine's damped dynamics too).
     pub method: SolverMethod,
     /// The code that ran the test when it was not rubberdem (e.g. "LAMMPS
@@ -393,6 +398,7 @@ pub fn run_observed<'a>(
         linear: solver.as_ref().map(|s| s.linear_path()),
         linear_reason: solver.as_ref().map(|s| s.linear_reason().to_string()),
         multigrid_levels: solver.as_ref().map_or(0, |s| s.multigrid_levels),
+        setup_s: solver.as_ref().map_or(0.0, |s| s.setup_s),
         method: options.method,
         engine: None,
         time_step_s: dynamic.as_ref().map(|d| d.dt),

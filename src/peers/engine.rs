@@ -224,6 +224,7 @@ pub fn run(
         linear: None,
         linear_reason: None,
         multigrid_levels: 0,
+        setup_s: 0.0,
         method: SolverMethod::Explicit,
         engine: Some(format!(
             "{version}, {}, {} MPI rank{}",

@@ -13,6 +13,7 @@ use crate::error::{Error, Result};
 use crate::law::BondLoad;
 use nalgebra::{UnitQuaternion, Vector3, Vector6};
 use serde::Serialize;
+use std::time::Instant;
 
 mod iterative;
 mod verdict;
@@ -61,6 +62,13 @@ pub struct StaticSolver {
     pub multigrid_levels: usize,
     /// The local floppy modes the current tangent pinned.
     pinned: PinnedModes,
+    /// Wall time of the linear path's setup so far \[s\]: the pattern and
+    /// its symbolic analysis, each tangent's assembly and its factorisation
+    /// (direct) or multigrid hierarchy (iterative), the stability check's
+    /// included. The rest of a solve is residuals, triangular solves or
+    /// Krylov iterations, and the check's LOBPCG. Reported by `bench`,
+    /// never written to a run's outputs (they are deterministic).
+    pub setup_s: f64,
 }
 
 /// The linear path of the Newton corrections, with what only it needs.
@@ -119,6 +127,7 @@ impl StaticSolver {
                 (choice.direct, choice.reason)
             }
         };
+        let setup = Instant::now();
         let linear = if direct {
             Linear::Direct(Box::new(Direct::new(system, &free_index, nfree)?))
         } else {
@@ -151,6 +160,7 @@ impl StaticSolver {
             cg_iterations: 0,
             multigrid_levels: 0,
             pinned: PinnedModes::new(),
+            setup_s: setup.elapsed().as_secs_f64(),
         })
     }
 
@@ -307,7 +317,9 @@ impl StaticSolver {
                         }
                     }
                     Linear::Direct(_) => {
+                        let setup = Instant::now();
                         self.check_stability_directly(system, state)?;
+                        self.setup_s += setup.elapsed().as_secs_f64();
                         stats.factorizations += 1;
                     }
                 }
@@ -352,6 +364,7 @@ impl StaticSolver {
                         d.factor = None;
                     }
                     if d.factor.is_none() {
+                        let setup = Instant::now();
                         self.pinned = d.refresh(system, state, self.ell, &self.free_index);
                         // A prestress can make a near-zero mode slightly
                         // negative (then LLᵀ refuses): Newton goes on with
@@ -371,6 +384,7 @@ impl StaticSolver {
                             Err(e) => return Err(e),
                         };
                         d.factor = Some(factor);
+                        self.setup_s += setup.elapsed().as_secs_f64();
                         stats.factorizations += 1;
                         stats.tangents += 1;
                         fresh = true;

@@ -9,6 +9,7 @@ use crate::error::{Error, Result};
 use crate::solver::block_tangent::{self, BlockTangent, PinnedModes};
 use crate::solver::multigrid::{self, BlockCsr, CgOutcome};
 use crate::solver::{State, System};
+use std::time::Instant;
 
 /// The iterative path: the block pattern of the tangent, the bond graph's
 /// two-colouring (bipartite lattices: computed once, it does not change with
@@ -150,12 +151,14 @@ impl StaticSolver {
     /// contract fast (modified Newton, as the direct path reuses its
     /// factor).
     pub(super) fn prepare_iterative(&mut self, system: &System, state: &State, shift: f64) {
+        let setup = Instant::now();
         if let Linear::Iterative(it) = &mut self.linear {
             it.kept = None; // its memory back before the next is built
         }
         let (a, max_diag, pinned) = self.finished_tangent(system, state, shift);
         self.pinned = pinned;
         self.keep_shifted(system, a, shift, max_diag);
+        self.setup_s += setup.elapsed().as_secs_f64();
     }
 
     /// The pinned tangent in `state` with `shift` · its largest free
@@ -214,6 +217,7 @@ impl StaticSolver {
     /// The kept tangent replaced by the tangent in `state` under the kept
     /// hierarchy's coarse levels, which must be able to lag.
     pub(super) fn refresh_lagged(&mut self, system: &System, state: &State) {
+        let setup = Instant::now();
         let Linear::Iterative(path) = &self.linear else {
             unreachable!("iterative path")
         };
@@ -236,6 +240,7 @@ impl StaticSolver {
         if let Linear::Iterative(path) = &mut self.linear {
             path.kept = Some(kept);
         }
+        self.setup_s += setup.elapsed().as_secs_f64();
     }
 
     /// One Newton correction with the kept tangent by conjugate gradients
@@ -333,6 +338,7 @@ impl StaticSolver {
             path.indefinite_met = true;
             // The hierarchy rebuilt on a shifted copy; the tangent itself
             // (pinned, floppy shift) kept as MINRES's operator.
+            let setup = Instant::now();
             let it = path.kept.take().expect("prepared");
             let max_diag = it.max_diag;
             let tangent = match it.indefinite {
@@ -351,6 +357,7 @@ impl StaticSolver {
             if let Linear::Iterative(path) = &mut self.linear {
                 path.kept.as_mut().expect("kept").indefinite = Some(tangent);
             }
+            self.setup_s += setup.elapsed().as_secs_f64();
         }
     }
 
