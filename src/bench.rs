@@ -675,6 +675,7 @@ mod tests {
         let test = crate::experiment::TestParams {
             strain: 0.01,
             steps: 1,
+            measurement_sphere_diameter_m: 0.6 * sp.width_m,
             ..crate::experiment::TestParams::default()
         };
         let run = crate::experiment::uniaxial::run(
@@ -686,6 +687,6 @@ mod tests {
         .unwrap();
         assert!(run.result.setup_s > 0.0);
         let json = serde_json::to_string(&run.result).unwrap();
-        assert!(!json.contains("setup"), "{json}");
+        assert!(!json.contains("\"setup_s\""), "{json}");
     }
 }
