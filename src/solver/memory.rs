@@ -42,16 +42,18 @@ fn direct_bytes(particles: f64, bonds: f64, star: bool) -> f64 {
 /// Memory of the iterative path at its peak, the first Galerkin product:
 /// the tangent in 6 × 6 blocks (double precision), the smoothed
 /// prolongation and the coarse level being built (single precision), a
-/// slab of A·P (no bond's Hessian is held): measured 2.6, 2.3, 2.1 and 2.1
-/// kB per bond in peak resident memory on BCC cubes of 27, 40, 60 and 79
-/// cells (BENCHMARKS.md). With a star term's two-hop couplings 4.2× that:
-/// 9.8 kB per bond measured at 14 cells (`bench --volumetric --linear cg`,
-/// 184 MiB; 11.7 kB before the coarse levels went to single precision).
+/// slab of A·P (no bond's Hessian is held): measured 1.9, 1.7 and 1.6 kB
+/// per bond in peak resident memory on BCC cubes of 27, 40 and 79 cells
+/// (BENCHMARKS.md; 2.6, 2.3 and 2.1 before the finest level's distance-two
+/// aggregates). With a star term's two-hop couplings up to 4.2× that: 6.1
+/// kB per bond measured at 14 cells (`bench --volumetric --linear cg`, 120
+/// MiB; 9.8 kB with neighbourhood aggregates, 11.7 kB before the coarse
+/// levels went to single precision).
 fn iterative_bytes(particles: f64, bonds: f64, star: bool) -> f64 {
     ITERATIVE_BYTES_PER_BOND * bonds * if star { 4.2 } else { 1.0 } + particles * BYTES_PER_PARTICLE
 }
 
-const ITERATIVE_BYTES_PER_BOND: f64 = 2_400.0;
+const ITERATIVE_BYTES_PER_BOND: f64 = 2_000.0;
 
 /// The static solver's choice of linear path under `linear = "auto"`.
 #[derive(Debug, Clone, PartialEq)]

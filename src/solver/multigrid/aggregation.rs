@@ -67,15 +67,45 @@ fn strong_graph<S: Stored>(a: &BlockCsr<S>, theta: f64, per_node: usize) -> Vec<
         .collect()
 }
 
-/// Greedy aggregation of the strong graph of nodes (Vaněk et al.): a node
-/// whose strong neighbours are all free seeds an aggregate with them; nodes
-/// left over join the aggregate of a strong neighbour, or seed one with their
-/// free neighbours. A node without strong neighbours (a prescribed
-/// particle's identity row) is left out of the coarse levels: the smoother
-/// solves it exactly. Sequential, in node order: the aggregates do not
-/// depend on the thread count. Returned per block row.
-pub(super) fn aggregate<S: Stored>(a: &BlockCsr<S>, theta: f64, per_node: usize) -> Vec<u32> {
-    let graph = strong_graph(a, theta, per_node);
+/// Each node's neighbours within two strong couplings (itself excluded),
+/// sorted: the strong graph's square.
+fn squared(graph: &[Vec<u32>]) -> Vec<Vec<u32>> {
+    graph
+        .par_iter()
+        .enumerate()
+        .with_min_len(256)
+        .map(|(u, near)| {
+            let mut reach = near.clone();
+            for &v in near {
+                reach.extend_from_slice(&graph[v as usize]);
+            }
+            reach.sort_unstable();
+            reach.dedup();
+            reach.retain(|&v| v as usize != u);
+            reach
+        })
+        .collect()
+}
+
+/// Greedy aggregation of the strong graph of nodes (Vaněk et al.), or of
+/// its square (`two_hops`: a node's neighbours within two strong
+/// couplings, distance-two aggregation): a node whose neighbours are all
+/// free seeds an aggregate with them; nodes left over join the aggregate
+/// of a neighbour, or seed one with their free neighbours. A node without
+/// strong neighbours (a prescribed particle's identity row) is left out of
+/// the coarse levels: the smoother solves it exactly. Sequential, in node
+/// order: the aggregates do not depend on the thread count. Returned per
+/// block row.
+pub(super) fn aggregate<S: Stored>(
+    a: &BlockCsr<S>,
+    theta: f64,
+    per_node: usize,
+    two_hops: bool,
+) -> Vec<u32> {
+    let mut graph = strong_graph(a, theta, per_node);
+    if two_hops {
+        graph = squared(&graph);
+    }
     let nodes = graph.len();
     let mut agg = vec![FREE; nodes];
     let mut count = 0u32;

@@ -5,8 +5,8 @@
 //! preconditioner's, and are stored in single precision (computed in double,
 //! rounded once when stored). Rounding them changes the preconditioner, not
 //! the equation CG solves, and halves what every V-cycle reads from memory
-//! on them, and what they hold: the first coarse level has as many blocks as
-//! the finest, the first prolongation about 0.8 of it.
+//! on them, and what they hold: the first prolongation has about 0.6 of the
+//! finest level's blocks, the first coarse level about a quarter.
 
 use crate::solver::ordered_sums;
 use nalgebra::Matrix6;

@@ -22,7 +22,7 @@
 //! half a tangent assembly, which evaluates each bond from both ends. On
 //! the paper's cube that is 11–14 ms against 0.2 ms for a product from the
 //! assembled blocks in a loop (0.4–0.8 ms inside a V-cycle), and a solve
-//! takes ~150 finest-level products (three per CG iteration, the power
+//! takes ~200 finest-level products (three per CG iteration, the power
 //! iterations, LOBPCG). Nor would it lower the peak memory: the setup needs
 //! the assembled matrix (block-Jacobi inverses, the smoothed prolongation,
 //! the Galerkin product), and the peak is at the first Galerkin product.
@@ -377,7 +377,24 @@ fn coarsen<S: Stored>(
     // The finest level's nodes are particles; a coarse level's are
     // aggregates, each `groups` block rows.
     let per_node = if depth == 0 { 1 } else { groups };
-    let aggregates = aggregate(a, theta, per_node);
+    // The particles are aggregated two couplings deep (distance-two
+    // aggregates of ~37 BCC particles, against ~11 for neighbourhoods): the
+    // first coarse level, which had as many blocks as the finest, shrinks
+    // to a quarter of them (the first prolongation from 0.8 of them to
+    // 0.6), and with it the first Galerkin products, the second level's
+    // and every V-cycle's work below the finest. CG takes more iterations,
+    // flat in the size (6, 20, 40 and 79 cells: 33, 36, 38, 44 → 48, 56,
+    // 57, 63; the paper's cube's block rows 5,488 / 1,036 / 90 / 8 →
+    // 5,488 / 300 / 46), each cheaper. Measured alternated with the
+    // version before: the paper's cube 0.480 → 0.418 s (means of five,
+    // setup 0.272 → 0.213 s), 40 cells 11.6 and 12.0 → 10.3 and 10.6 s,
+    // 79 cells 95.5 → 99.4 s (one each: the same within this VM's noise);
+    // peak memory 1,020 → 823 MiB at 40 cells, 7,402 → 5,904 MiB at 79.
+    // (Aggregating the first level's
+    // aggregates instead, tried before, made the iterations grow with the
+    // size: 42 → 64 → 75 from 6 to 20 to 40 cells.) The coarse levels keep
+    // neighbourhood aggregates: theirs are already 3-D blocks of aggregates.
+    let aggregates = aggregate(a, theta, per_node, depth == 0);
     let count = aggregates
         .iter()
         .filter(|&&g| g != ISOLATED)

@@ -87,14 +87,22 @@ const LOOSEST_CG_TOLERANCE: f64 = 1e-2;
 /// refused as unstable; to 1e-5, all 18 (±2 … 10 %, 1–5 steps, both grips)
 /// reach the direct path's E within 6e-11. It is not enough everywhere: a
 /// wider sweep (72 pairs, BENCHMARKS.md "Large strains") still stalls at
-/// −10 % with clamped grips, the same mechanism.
-const FIRST_CG_TOLERANCE: f64 = 1e-5;
+/// −10 % with clamped grips, the same mechanism. Under the distance-two
+/// aggregates of the finest level (`multigrid::coarsen`) 1e-5 left the
+/// slender strip of `the_stability_verdict_depends_on_the_state_not_on_the_path_to_it`
+/// at −1 % (a soft mode, near buckling) 4e-8 from the direct path's ν,
+/// over the 1e-8 the tests allow; 1e-6 reaches it, for four more CG
+/// iterations on the paper's cube (15 → 19 in its first correction).
+const FIRST_CG_TOLERANCE: f64 = 1e-6;
 
 /// The Krylov iterations one Newton correction may take before the
 /// iterative path gives up with an error naming the remedy. Multigrid
 /// keeps a correction at 4–71 iterations on every specimen measured (at
 /// most 30 in the large-strain sweep of BENCHMARKS.md; 71 on the slender
-/// 100 × 10 × 10 mm strip at 15 %), so hundreds mean a preconditioner
+/// 100 × 10 × 10 mm strip at 15 %; measured with neighbourhood
+/// aggregates: the distance-two ones take 1.2–1.5× as many, the strip at
+/// 15 % in five sliding steps 1,010 → 1,215, 37 → 43 a correction), so
+/// hundreds mean a preconditioner
 /// that does not work on this tangent (e.g. a smoother whose spectral
 /// bound came out low); the cap before this one, 20 × the unknowns, let
 /// such a solve run for hours at a million spheres (1.3 s an iteration)
