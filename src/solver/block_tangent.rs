@@ -75,7 +75,15 @@ impl BlockTangent {
         let star = system.star_context(state);
         let n = self.row_ptr.len() - 1;
         let s: [f64; 12] = std::array::from_fn(|k| if k % 6 < 3 { 1.0 } else { 1.0 / ell });
-        let mut blocks = vec![Block::zeros(); self.col.len()];
+        // Zeroed in parallel: a fresh array's first touch (its page faults)
+        // in one thread was 0.21–0.29 s of a 40-cell cube's 0.46–0.68 s
+        // assembly; on both threads 0.12–0.18 s (the assembly 0.33–0.59 s,
+        // alternated runs; the same bits).
+        let mut blocks: Vec<Block> = (0..self.col.len())
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|_| Block::zeros())
+            .collect();
         let mut rows: Vec<&mut [Block]> = Vec::with_capacity(n);
         let mut rest = blocks.as_mut_slice();
         for p in 0..n {
