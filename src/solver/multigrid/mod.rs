@@ -390,10 +390,10 @@ fn coarsen<S: Stored>(
     // setup 0.272 → 0.213 s), 40 cells 11.6 and 12.0 → 10.3 and 10.6 s,
     // 79 cells 95.5 → 99.4 s (one each: the same within this VM's noise);
     // peak memory 1,020 → 823 MiB at 40 cells, 7,402 → 5,904 MiB at 79.
-    // (Aggregating the first level's
-    // aggregates instead, tried before, made the iterations grow with the
-    // size: 42 → 64 → 75 from 6 to 20 to 40 cells.) The coarse levels keep
-    // neighbourhood aggregates: theirs are already 3-D blocks of aggregates.
+    // (Aggregating the first level's aggregates instead, tried before, made
+    // the iterations grow with the size: 42 → 64 → 75 from 6 to 20 to 40
+    // cells.) The coarse levels keep neighbourhood aggregates: theirs are
+    // already 3-D blocks of aggregates.
     let aggregates = aggregate(a, theta, per_node, depth == 0);
     let count = aggregates
         .iter()
