@@ -13,7 +13,7 @@
 //! (4.8 GB beside the 2.5 GB tangent), and writing them cost more time than
 //! evaluating them twice.
 
-use super::multigrid::{Block, BlockCsr};
+use super::multigrid::{filled_in_parallel, Block, BlockCsr};
 use super::{State, System};
 use nalgebra::{DMatrix, Matrix6, Vector6};
 use rayon::prelude::*;
@@ -79,11 +79,7 @@ impl BlockTangent {
         // in one thread was 0.21–0.29 s of a 40-cell cube's 0.46–0.68 s
         // assembly; on both threads 0.12–0.18 s (the assembly 0.33–0.59 s,
         // alternated runs; the same bits).
-        let mut blocks: Vec<Block> = (0..self.col.len())
-            .into_par_iter()
-            .with_min_len(4096)
-            .map(|_| Block::zeros())
-            .collect();
+        let mut blocks = filled_in_parallel(self.col.len(), Block::zeros());
         let mut rows: Vec<&mut [Block]> = Vec::with_capacity(n);
         let mut rest = blocks.as_mut_slice();
         for p in 0..n {

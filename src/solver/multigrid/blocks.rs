@@ -140,6 +140,17 @@ fn scatter_rows<S: Stored>(
     }
 }
 
+/// `n` copies of `value`, written in parallel: a fresh array's first touch
+/// (its page faults) is itself a cost, shared between the threads this way
+/// (the tangent's blocks, a product's blocks before they are accumulated).
+pub(crate) fn filled_in_parallel<T: Copy + Send + Sync>(n: usize, value: T) -> Vec<T> {
+    (0..n)
+        .into_par_iter()
+        .with_min_len(4096)
+        .map(|_| value)
+        .collect()
+}
+
 /// A block-sparse matrix of 6 × 6 blocks in compressed rows (columns
 /// sorted), stored in `S` (double precision unless said).
 #[derive(Debug, Clone, Default)]

@@ -36,8 +36,8 @@ mod krylov;
 mod products;
 
 use blocks::Restriction;
-pub(crate) use blocks::Stored;
 pub use blocks::{dot, Block, BlockCsr};
+pub(crate) use blocks::{filled_in_parallel, Stored};
 pub use gears::{gear_modes, sublattices};
 pub use krylov::{lowest_eigenvalue, minres, pcg, CgOutcome};
 use products::{product, Transpose};

@@ -5,7 +5,7 @@
 //! depend on the thread count; the V-cycle's products (A x, Pᵀ x) are
 //! [`super::blocks`]'.
 
-use super::blocks::{Block, BlockCsr, Stored, ROWS_PER_TASK};
+use super::blocks::{filled_in_parallel, Block, BlockCsr, Stored, ROWS_PER_TASK};
 use crate::solver::buckets::buckets;
 use nalgebra::Matrix6;
 use rayon::prelude::*;
@@ -118,14 +118,8 @@ where
         col.extend_from_slice(&cols);
     }
     // Pass 2: the blocks, each task into its own part of the array, zeroed
-    // in parallel (a fresh array's first touch, its page faults, is itself
-    // a cost, and is shared between the threads this way).
-    let zero = O::narrow(&Block::zeros());
-    let mut blocks: Vec<Matrix6<O>> = (0..nnz)
-        .into_par_iter()
-        .with_min_len(4096)
-        .map(|_| zero)
-        .collect();
+    // in parallel.
+    let mut blocks: Vec<Matrix6<O>> = filled_in_parallel(nnz, O::narrow(&Block::zeros()));
     let mut parts: Vec<&mut [Matrix6<O>]> = Vec::with_capacity(tasks);
     let mut rest = blocks.as_mut_slice();
     for t in 0..tasks {
