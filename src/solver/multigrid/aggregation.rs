@@ -1,7 +1,8 @@
 //! Aggregation and the tentative prolongation: how one level's particles or
 //! aggregates are grouped into the next level's unknowns.
 
-use super::{Block, BlockCsr, Stored};
+use super::blocks::ROWS_PER_TASK;
+use super::{filled_in_parallel, Block, BlockCsr, Stored};
 use crate::solver::buckets::buckets;
 use rayon::prelude::*;
 
@@ -223,9 +224,11 @@ pub(super) fn tentative(
         .collect();
     // P_tent straight into its arrays: a row per particle, with one block
     // per group (none for a row left out), its columns known from the
-    // aggregates alone, instead of a vector per row copied into the matrix
-    // (the same time on the paper's cube, ~6 ms, most of it first writes of
-    // fresh pages; one copy of the blocks less).
+    // aggregates alone, and its blocks written in parallel into an array
+    // of their final size, a part per task of `ROWS_PER_TASK` rows. (As
+    // one parallel `flat_map` collected, the blocks were gathered through
+    // growing vectors and copied: 6.0–6.2 ms on the paper's cube, most of
+    // it first writes of fresh pages, for 11,000 blocks.)
     let width = |g: u32| if g == ISOLATED { 0 } else { groups };
     let mut row_ptr = Vec::with_capacity(aggregates.len() + 1);
     row_ptr.push(0);
@@ -234,21 +237,32 @@ pub(super) fn tentative(
         col.extend((0..width(g) as u32).map(|k| groups as u32 * g + k));
         row_ptr.push(col.len());
     }
-    let blocks: Vec<Block> = aggregates
-        .par_iter()
-        .enumerate()
-        .with_min_len(256)
-        .flat_map_iter(|(p, &g)| {
-            let row = (g != ISOLATED).then(|| {
-                let [to_qr, _, c, to_qg, _] = &factors[g as usize];
-                let [br, bg] = &near_null[p];
-                let qr = br * to_qr;
-                let gear = (groups == 2).then(|| (bg - qr * c) * to_qg);
-                std::iter::once(qr).chain(gear)
-            });
-            row.into_iter().flatten()
-        })
-        .collect();
+    let mut blocks: Vec<Block> = filled_in_parallel(col.len(), Block::zeros());
+    let task_rows = |t: usize| t * ROWS_PER_TASK..((t + 1) * ROWS_PER_TASK).min(aggregates.len());
+    let mut parts = Vec::new();
+    let mut rest = blocks.as_mut_slice();
+    for t in 0..aggregates.len().div_ceil(ROWS_PER_TASK) {
+        let r = task_rows(t);
+        let (part, tail) = rest.split_at_mut(row_ptr[r.end] - row_ptr[r.start]);
+        parts.push(part);
+        rest = tail;
+    }
+    parts.into_par_iter().enumerate().for_each(|(t, part)| {
+        let mut out = part.iter_mut();
+        for p in task_rows(t) {
+            let g = aggregates[p];
+            if g == ISOLATED {
+                continue;
+            }
+            let [to_qr, _, c, to_qg, _] = &factors[g as usize];
+            let [br, bg] = &near_null[p];
+            let qr = br * to_qr;
+            *out.next().expect("a block per group") = qr;
+            if groups == 2 {
+                *out.next().expect("a block per group") = (bg - qr * c) * to_qg;
+            }
+        }
+    });
     let tentative = BlockCsr {
         rows: aggregates.len(),
         cols: groups * count,

@@ -482,7 +482,11 @@ fn particle_modes(
             centre[g as usize].1 += 1.0;
         }
     }
+    // Each particle's blocks on its own (in parallel, as the blocks of
+    // P_tent made from them: 2.2–3.6 ms on one thread on the paper's cube).
     (0..aggregates.len())
+        .into_par_iter()
+        .with_min_len(256)
         .map(|p| {
             let Some(&(s, n)) = centre.get(aggregates[p] as usize) else {
                 return [Block::zeros(); 2];
