@@ -82,6 +82,16 @@ fn tr_mul_add<S: Stored>(b: &Matrix6<S>, x: &[f64], acc: &mut [f64]) {
 
 /// Block rows per parallel task of a product.
 pub(super) const ROWS_PER_TASK: usize = 256;
+
+/// Block rows per task of a V-cycle's product of a matrix of `rows`:
+/// `ROWS_PER_TASK`, or an eighth of a small level's rows (at least 16), so
+/// that a small level still splits evenly between the threads (the paper's
+/// cube's second level, 300 rows, ran as tasks of 256 and 44 rows: on one
+/// thread, in effect). Each row is summed on its own, so the bits do not
+/// depend on the split.
+fn product_task_rows(rows: usize) -> usize {
+    rows.div_ceil(8).clamp(16, ROWS_PER_TASK)
+}
 /// Rows of P per part of a restriction Pᵀ x, at most: set by P's size
 /// alone (not per thread), so that the parts, and the order their sums are
 /// added in, do not depend on the thread count; big enough that the coarse
@@ -91,9 +101,14 @@ const RESTRICTION_PART_ROWS: usize = 8192;
 /// A smaller P is cut into this many parts, of `MIN_RESTRICTION_PART_ROWS`
 /// rows at least: in one part, a small level's restriction ran on one
 /// thread (the paper's cube, 5,488 rows: 0.66 ms a restriction, 0.29 ms in
-/// eight parts, two threads; the same bits for one or two).
+/// eight parts, two threads; the same bits for one or two). At least 32
+/// rows a part (256 before), so that the second level's P (300 rows on the
+/// paper's cube) is eight parts too, not two of 256 and 44 rows: with the
+/// products' even split of small levels (`product_task_rows`), the paper's
+/// cube 3.4 % and 1.8 % faster (medians of the ratios of 20 alternated
+/// pairs each).
 const RESTRICTION_PARTS: usize = 8;
-const MIN_RESTRICTION_PART_ROWS: usize = 256;
+const MIN_RESTRICTION_PART_ROWS: usize = 32;
 /// Coarse rows per parallel task when a restriction's parts are added.
 const COARSE_ROWS_PER_TASK: usize = 1024;
 
@@ -257,9 +272,10 @@ impl<S: Stored> BlockCsr<S> {
     where
         F: Fn(usize, &[f64; 6], &mut [f64]) + Sync,
     {
-        out.par_chunks_mut(6 * ROWS_PER_TASK)
+        let rows = product_task_rows(self.rows);
+        out.par_chunks_mut(6 * rows)
             .enumerate()
-            .for_each(|(t, out)| product_rows(self, t * ROWS_PER_TASK, x, out, &store));
+            .for_each(|(t, out)| product_rows(self, t * rows, x, out, &store));
     }
 
     /// The largest |entry| on the diagonal.

@@ -415,12 +415,7 @@ fn coarsen<S: Stored>(
     };
     let (tentative, coarse_near_null) = tentative(&aggregates, count, &near_null, groups);
     drop(near_null);
-    let iterations = if depth == 0 {
-        FINEST_POWER_ITERATIONS
-    } else {
-        POWER_ITERATIONS
-    };
-    let (diag_inv, lambda_max) = smoother(a, iterations);
+    let (diag_inv, lambda_max) = smoother(a, POWER_ITERATIONS);
     // P = (I − ω D⁻¹ A) P_tent, ω = 4 / (3 λmax): the prolongation
     // smoothed once so that the coarse basis has low energy; each row of
     // A·P_tent formed for its own row of P only.
@@ -525,14 +520,13 @@ fn dense<S: Stored>(a: &BlockCsr<S>) -> DMatrix<f64> {
     m
 }
 
-/// Power iterations of a coarse level's spectral bound, from a fixed start.
+/// Power iterations of a level's spectral bound, from a fixed start. (Five
+/// on the finest level were tried: on the paper's cube 1.98418 against
+/// 1.99107 after 15, the same CG iterations and 2 ms less; but on the
+/// chain of `multigrid_cg_solves_a_chain_to_the_closed_form`, whose top
+/// eigenvalues are few, the bound came out below λmax and degree-1
+/// Chebyshev diverged.)
 const POWER_ITERATIONS: usize = 15;
-/// Power iterations of the finest level's bound: its spectrum's top is
-/// reached early (the paper's cube 1.98418 after 5, 1.99107 after 15, and
-/// Lanczos's 1.99496 after 30; a 30-cell cube 1.99265, 1.99649, 1.99890),
-/// so 5 put the bound 0.35 % lower, well inside the 1.1 margin, for ten
-/// products fewer.
-const FINEST_POWER_ITERATIONS: usize = 5;
 /// Power iterations of a refreshed finest level's bound, which also keeps
 /// the bound it had: a lagged refresh moves the tangent by the strain of a
 /// load step, and its estimate with the full count moved in the fifth digit
