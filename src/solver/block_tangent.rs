@@ -13,7 +13,7 @@
 //! (4.8 GB beside the 2.5 GB tangent), and writing them cost more time than
 //! evaluating them twice.
 
-use super::multigrid::{filled_in_parallel, Block, BlockCsr};
+use super::multigrid::{filled_in_parallel, row_parts, Block, BlockCsr};
 use super::{State, System};
 use nalgebra::{DMatrix, Matrix6, Vector6};
 use rayon::prelude::*;
@@ -80,13 +80,7 @@ impl BlockTangent {
         // assembly; on both threads 0.12–0.18 s (the assembly 0.33–0.59 s,
         // alternated runs; the same bits).
         let mut blocks = filled_in_parallel(self.col.len(), Block::zeros());
-        let mut rows: Vec<&mut [Block]> = Vec::with_capacity(n);
-        let mut rest = blocks.as_mut_slice();
-        for p in 0..n {
-            let (row, tail) = rest.split_at_mut(self.row_ptr[p + 1] - self.row_ptr[p]);
-            rows.push(row);
-            rest = tail;
-        }
+        let mut rows = row_parts(&mut blocks, &self.row_ptr, 1);
         rows.par_iter_mut()
             .enumerate()
             .with_min_len(256)

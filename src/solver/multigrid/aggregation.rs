@@ -2,7 +2,7 @@
 //! aggregates are grouped into the next level's unknowns.
 
 use super::blocks::ROWS_PER_TASK;
-use super::{filled_in_parallel, Block, BlockCsr, Stored};
+use super::{filled_in_parallel, row_parts, Block, BlockCsr, Stored};
 use crate::solver::buckets::buckets;
 use rayon::prelude::*;
 
@@ -239,14 +239,7 @@ pub(super) fn tentative(
     }
     let mut blocks: Vec<Block> = filled_in_parallel(col.len(), Block::zeros());
     let task_rows = |t: usize| t * ROWS_PER_TASK..((t + 1) * ROWS_PER_TASK).min(aggregates.len());
-    let mut parts = Vec::new();
-    let mut rest = blocks.as_mut_slice();
-    for t in 0..aggregates.len().div_ceil(ROWS_PER_TASK) {
-        let r = task_rows(t);
-        let (part, tail) = rest.split_at_mut(row_ptr[r.end] - row_ptr[r.start]);
-        parts.push(part);
-        rest = tail;
-    }
+    let parts = row_parts(&mut blocks, &row_ptr, ROWS_PER_TASK);
     parts.into_par_iter().enumerate().for_each(|(t, part)| {
         let mut out = part.iter_mut();
         for p in task_rows(t) {

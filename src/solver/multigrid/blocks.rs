@@ -166,6 +166,27 @@ pub(crate) fn filled_in_parallel<T: Copy + Send + Sync>(n: usize, value: T) -> V
         .collect()
 }
 
+/// `data`, the entries of a matrix whose rows start at `row_ptr`, cut into
+/// one part per `rows_per_task` consecutive rows: disjoint slices that
+/// parallel tasks fill each with their own rows (a product's blocks, the
+/// tentative prolongation's, a tangent's rows).
+pub(crate) fn row_parts<'a, T>(
+    data: &'a mut [T],
+    row_ptr: &[usize],
+    rows_per_task: usize,
+) -> Vec<&'a mut [T]> {
+    let rows = row_ptr.len() - 1;
+    let mut parts = Vec::with_capacity(rows.div_ceil(rows_per_task));
+    let mut rest = data;
+    for first in (0..rows).step_by(rows_per_task) {
+        let end = (first + rows_per_task).min(rows);
+        let (part, tail) = rest.split_at_mut(row_ptr[end] - row_ptr[first]);
+        parts.push(part);
+        rest = tail;
+    }
+    parts
+}
+
 /// A block-sparse matrix of 6 × 6 blocks in compressed rows (columns
 /// sorted), stored in `S` (double precision unless said).
 #[derive(Debug, Clone, Default)]

@@ -37,7 +37,7 @@ mod products;
 
 use blocks::Restriction;
 pub use blocks::{dot, Block, BlockCsr};
-pub(crate) use blocks::{filled_in_parallel, Stored};
+pub(crate) use blocks::{filled_in_parallel, row_parts, Stored};
 pub use gears::{gear_modes, sublattices};
 pub use krylov::{lowest_eigenvalue, minres, pcg, CgOutcome};
 use products::{product, Transpose};

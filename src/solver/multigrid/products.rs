@@ -5,7 +5,7 @@
 //! depend on the thread count; the V-cycle's products (A x, Pᵀ x) are
 //! [`super::blocks`]'.
 
-use super::blocks::{filled_in_parallel, Block, BlockCsr, Stored, ROWS_PER_TASK};
+use super::blocks::{filled_in_parallel, row_parts, Block, BlockCsr, Stored, ROWS_PER_TASK};
 use crate::solver::buckets::buckets;
 use nalgebra::Matrix6;
 use rayon::prelude::*;
@@ -120,38 +120,33 @@ where
     // Pass 2: the blocks, each task into its own part of the array, zeroed
     // in parallel.
     let mut blocks: Vec<Matrix6<O>> = filled_in_parallel(nnz, O::narrow(&Block::zeros()));
-    let mut parts: Vec<&mut [Matrix6<O>]> = Vec::with_capacity(tasks);
-    let mut rest = blocks.as_mut_slice();
-    for t in 0..tasks {
-        let r = task_rows(t);
-        let (part, tail) = rest.split_at_mut(row_ptr[r.end] - row_ptr[r.start]);
-        parts.push(part);
-        rest = tail;
-    }
-    parts.into_par_iter().enumerate().for_each(|(t, part)| {
-        let r = task_rows(t);
-        let base = row_ptr[r.start];
-        let mut acc = Vec::new();
-        with_slot(&mut |slot| {
-            for i in r.clone() {
-                let cols = &col[row_ptr[i]..row_ptr[i + 1]];
-                for (s, &j) in cols.iter().enumerate() {
-                    slot[j as usize] = s as u32;
+    row_parts(&mut blocks, &row_ptr, ROWS_PER_TASK)
+        .into_par_iter()
+        .enumerate()
+        .for_each(|(t, part)| {
+            let r = task_rows(t);
+            let base = row_ptr[r.start];
+            let mut acc = Vec::new();
+            with_slot(&mut |slot| {
+                for i in r.clone() {
+                    let cols = &col[row_ptr[i]..row_ptr[i + 1]];
+                    for (s, &j) in cols.iter().enumerate() {
+                        slot[j as usize] = s as u32;
+                    }
+                    acc.clear();
+                    acc.resize(cols.len(), Block::zeros());
+                    accumulate_row(left(i), other, from(i), slot, &mut acc);
+                    finish(i, cols, &mut acc);
+                    for (out, b) in part[row_ptr[i] - base..row_ptr[i + 1] - base]
+                        .iter_mut()
+                        .zip(&acc)
+                    {
+                        *out = O::narrow(b);
+                    }
+                    cols.iter().for_each(|&j| slot[j as usize] = u32::MAX);
                 }
-                acc.clear();
-                acc.resize(cols.len(), Block::zeros());
-                accumulate_row(left(i), other, from(i), slot, &mut acc);
-                finish(i, cols, &mut acc);
-                for (out, b) in part[row_ptr[i] - base..row_ptr[i + 1] - base]
-                    .iter_mut()
-                    .zip(&acc)
-                {
-                    *out = O::narrow(b);
-                }
-                cols.iter().for_each(|&j| slot[j as usize] = u32::MAX);
-            }
+            });
         });
-    });
     BlockCsr {
         rows,
         cols: other.cols,
