@@ -92,6 +92,7 @@ pub(super) const ROWS_PER_TASK: usize = 256;
 fn product_task_rows(rows: usize) -> usize {
     rows.div_ceil(8).clamp(16, ROWS_PER_TASK)
 }
+
 /// Rows of P per part of a restriction Pᵀ x, at most: set by P's size
 /// alone (not per thread), so that the parts, and the order their sums are
 /// added in, do not depend on the thread count; big enough that the coarse
