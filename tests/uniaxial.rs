@@ -573,6 +573,51 @@ fn the_iterative_path_reaches_the_direct_equilibrium_at_large_strains_too() {
 }
 
 #[test]
+fn the_iterative_path_keeps_a_symmetric_cube_symmetric_at_large_strains() {
+    // A BCC cube 6 lattice constants wide (341 spheres; `bench`'s cubes
+    // are a quarter cell wider) at +10 % in one step with sliding grips:
+    // symmetric under y <-> z, so nu_y = nu_z (the direct path: to 5e-14),
+    // and the iterative path must give the direct path's E and nu. With
+    // corrections as loose as at 1 % (10^-2) the iterative path's tangent
+    // was refreshed late, pinned edge hinges with their loads and ended
+    // with nu_y and nu_z 1.6e-8 apart and nu 1.2e-8 from the direct path.
+    let r = 3e-4;
+    let side = 6.0 * Packing::Bcc.lattice_constant(r);
+    let s = Specimen::build(&SpecimenParams {
+        packing: Packing::Bcc,
+        radius_m: r,
+        length_m: side,
+        width_m: side,
+        ..SpecimenParams::default()
+    })
+    .unwrap();
+    assert_eq!(s.len(), 341);
+    let law = law();
+    let t = test(0.10, 1, GripMode::Sliding, 0.6 * side);
+    let mut results = Vec::new();
+    for linear in [
+        rubberdem::solver::LinearSolver::Direct,
+        rubberdem::solver::LinearSolver::Cg,
+    ] {
+        let mut o = SolverOptions::default();
+        o.linear = linear;
+        let summary = uniaxial::run(&s, law.as_ref(), &t, &o)
+            .unwrap_or_else(|e| panic!("{linear:?}: {e}"))
+            .result
+            .summary;
+        let asymmetry = (summary.poisson_ratio_y - summary.poisson_ratio_z).abs();
+        assert!(
+            asymmetry < 1e-9 * summary.poisson_ratio,
+            "{linear:?}: nu_y {} nu_z {}",
+            summary.poisson_ratio_y,
+            summary.poisson_ratio_z
+        );
+        results.push(summary);
+    }
+    assert_same_equilibrium("+10 % sliding, 341 spheres", &results[0], &results[1]);
+}
+
+#[test]
 fn the_stability_verdict_depends_on_the_state_not_on_the_path_to_it() {
     // A slender strip (40 × 3 × 3 mm, BCC, R = 0.3 mm, clamped) in
     // compression. Every converged state is checked, on both linear paths,

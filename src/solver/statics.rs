@@ -50,6 +50,9 @@ pub struct StaticSolver {
     options: SolverOptions,
     /// Rotation scale ℓ: the unknowns are (u, ℓ θ).
     ell: f64,
+    /// The loosest Newton correction on the iterative path, set by the
+    /// largest strain of the test (`iterative::loosest_tolerance`).
+    loosest_correction: f64,
     fixed: Vec<bool>,
     free_index: Vec<u32>,
     nfree: usize,
@@ -95,7 +98,8 @@ impl StaticSolver {
     /// Sets up the linear path: the sparsity pattern and its symbolic
     /// factorisation (direct), or the block pattern (iterative);
     /// `largest_strain` is the largest |strain| the solver will be asked
-    /// to reach (`auto`'s choice depends on it).
+    /// to reach (`auto`'s choice and the iterative path's loosest
+    /// correction depend on it).
     pub fn new(
         system: &System,
         fixed: Vec<bool>,
@@ -152,6 +156,7 @@ impl StaticSolver {
         Ok(StaticSolver {
             options: options.clone(),
             ell,
+            loosest_correction: iterative::loosest_tolerance(largest_strain),
             fixed,
             free_index,
             nfree,
@@ -353,8 +358,13 @@ impl StaticSolver {
                     } else {
                         fresh = false;
                     }
-                    let rel_tol =
-                        iterative::correction_tolerance(stats.iterations, fresh, ratio, prev_ratio);
+                    let rel_tol = iterative::correction_tolerance(
+                        stats.iterations,
+                        fresh,
+                        ratio,
+                        prev_ratio,
+                        self.loosest_correction,
+                    );
                     self.iterative_step(system, &rhs, rel_tol)?
                 }
                 Linear::Direct(d) => {

@@ -68,11 +68,39 @@ const CG_TOLERANCE: f64 = 1e-3;
 /// equilibrium's), and a correction solved much tighter than that rate is
 /// work the next residual throws away (Eisenstat & Walker's forcing term).
 /// So a correction under a kept tangent is solved to this fraction of the
-/// last contraction, within [`CG_TOLERANCE`, `LOOSEST_CG_TOLERANCE`].
+/// last contraction, within [`CG_TOLERANCE`, [`loosest_tolerance`]].
 /// Measured on the paper's cube: the same six Newton steps and the same
 /// contraction per step (0.017–0.021), CG iterations 46 → 36.
 const FORCING_FRACTION: f64 = 0.5;
+
+/// The loosest correction under a kept tangent, for tests to at most
+/// [`LOOSEST_AT_STRAIN`]; beyond it [`loosest_tolerance`] tightens it.
 const LOOSEST_CG_TOLERANCE: f64 = 1e-2;
+const LOOSEST_AT_STRAIN: f64 = 0.01;
+
+/// The loosest relative residual of a correction under a kept tangent in
+/// a test to `largest_strain`: [`LOOSEST_CG_TOLERANCE`] up to
+/// [`LOOSEST_AT_STRAIN`], scaled down in proportion beyond it, to
+/// [`CG_TOLERANCE`] at most. A correction's error sits in the soft modes,
+/// the hinges of edge particles among them, which the prestress stiffens
+/// at the predictor and which are floppy at the equilibrium; their loads
+/// grow with the deformation, and under loose corrections they decay
+/// slowly, so the contraction decays (0.019, 0.029, 0.033, 0.085, 0.177,
+/// 0.222 on a BCC cube of 341 spheres at +10 % in one sliding step; the
+/// direct path's stays at 0.02 with the same tangent) until a refresh pins
+/// them with their loads, which then stay (ratio 1.8e-10, ν 1.2e-8 from
+/// the direct path's, ν_y and ν_z 1.6e-8 apart). Measured on the
+/// large-strain sweep of cubes of 341 and 855 spheres (66 pairs, ±2 … 10 %,
+/// BENCHMARKS.md): a cap of 10⁻² leaves that pair at 1.2e-8; 3·10⁻³ at
+/// every strain, all within 6.9e-9 (the paper's cube 54 → 59 CG
+/// iterations); 10⁻³, within 2.0e-9 (68). Scaled with the strain, all
+/// within 5.0e-9 for 9 % more CG iterations over the sweep (9,375 →
+/// 10,226; on `bench`'s cubes 3.9e-9 → 3.5e-9, 9,909 → 10,879), and the
+/// paper's tests (1 %) and `bench` keep their iterations and bits.
+pub(super) fn loosest_tolerance(largest_strain: f64) -> f64 {
+    let scale = (LOOSEST_AT_STRAIN / largest_strain.abs()).min(1.0);
+    (LOOSEST_CG_TOLERANCE * scale).max(CG_TOLERANCE)
+}
 
 /// Relative residual of the first correction of each solve (a load step),
 /// the largest one. Its error is not only a slower outer iteration: it
@@ -118,19 +146,21 @@ const MAX_PRECONDITIONER_SHIFT: f64 = 1e-2;
 /// the first of a load step (`iteration` 0) to [`FIRST_CG_TOLERANCE`], one
 /// with a tangent just evaluated (`fresh`) to [`CG_TOLERANCE`], and one
 /// under a kept tangent to [`FORCING_FRACTION`] of the last contraction
-/// (`ratio` / `prev_ratio`) within [`CG_TOLERANCE`, `LOOSEST_CG_TOLERANCE`].
+/// (`ratio` / `prev_ratio`) within [`CG_TOLERANCE`, `loosest`] (see
+/// [`loosest_tolerance`]).
 pub(super) fn correction_tolerance(
     iteration: usize,
     fresh: bool,
     ratio: f64,
     prev_ratio: f64,
+    loosest: f64,
 ) -> f64 {
     if iteration == 0 {
         FIRST_CG_TOLERANCE
     } else if fresh {
         CG_TOLERANCE
     } else {
-        (FORCING_FRACTION * ratio / prev_ratio).clamp(CG_TOLERANCE, LOOSEST_CG_TOLERANCE)
+        (FORCING_FRACTION * ratio / prev_ratio).clamp(CG_TOLERANCE, loosest)
     }
 }
 
