@@ -149,7 +149,7 @@ pub fn run_with_law(
     )?;
     let specimen = Specimen::build(&exp.specimen)?;
     let case = format!(
-        "{}{} {:.1}x{:.1}x{:.1} mm, kn/ks {}, strain {:+.2} %, clamped",
+        "{}{} {:.1}x{:.1}x{:.1} mm, {}, strain {:+.2} %, clamped",
         exp.specimen.packing,
         if law.name() == crate::law::linear_contact::NAME {
             String::new()
@@ -159,7 +159,7 @@ pub fn run_with_law(
         1e3 * exp.specimen.length_m,
         1e3 * exp.specimen.width_m,
         1e3 * exp.specimen.width_m,
-        exp.law.kn_over_ks,
+        crate::law::params::kn_over_ks_label(exp.law.kn_over_ks),
         100.0 * exp.test.strain
     );
     // The experiment's load steps, loading only: E and ν are compared at
@@ -540,8 +540,9 @@ fn periodic_rows(
     // periodic cell in compression.
     let strain = PERIODIC_STRAIN.copysign(exp.test.strain);
     let case = format!(
-        "{} periodic, {cells} cells, kn/ks {}, box strain {strain:.0e}",
-        exp.specimen.packing, exp.law.kn_over_ks
+        "{} periodic, {cells} cells, {}, box strain {strain:.0e}",
+        exp.specimen.packing,
+        crate::law::params::kn_over_ks_label(exp.law.kn_over_ks)
     );
     let ratio = |p: &PeriodicPeer| Some(unbalanced(&exp.specimen, law, strain, p.fmax_n));
     let mut rows = Vec::new();

@@ -215,10 +215,10 @@ impl std::fmt::Display for RunSummary {
         )?;
         writeln!(
             f,
-            "law: {}, E* = {}, kn/ks = {} -> kn = {:.4e} N/m, ks = {:.4e} N/m",
+            "law: {}, E* = {}, {} -> kn = {:.4e} N/m, ks = {:.4e} N/m",
             exp.law.name,
             mpa(exp.law.estar_pa),
-            exp.law.kn_over_ks,
+            crate::law::params::kn_over_ks_label(exp.law.kn_over_ks),
             s.kn_n_per_m,
             s.ks_n_per_m
         )?;

@@ -376,6 +376,26 @@ fn report_builds_without_peers_and_its_html_parses() {
     );
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(md.contains("## Discrepancies") && md.contains("![fig4_nu](fig4_nu.svg)"));
+    // No text prints a non-finite number, not even an input's: the central
+    // limit kn/ks = inf is written as ks = 0.
+    for (name, text) in [("index.html", &html), ("report.md", &md)] {
+        let bytes = text.as_bytes();
+        let word = |at: usize, len: usize| {
+            let letter = |i: Option<&u8>| i.is_some_and(|c| c.is_ascii_alphabetic());
+            !letter(at.checked_sub(1).and_then(|i| bytes.get(i))) && !letter(bytes.get(at + len))
+        };
+        for token in ["inf", "NaN"] {
+            let found = text
+                .match_indices(token)
+                .find(|(at, _)| word(*at, token.len()));
+            assert!(
+                found.is_none(),
+                "{name} prints {token}: {:?}",
+                found
+                    .and_then(|(at, _)| text.get(at.saturating_sub(60)..(at + 20).min(text.len())))
+            );
+        }
+    }
     assert!(out.join("fig4_nu.svg").is_file());
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();

@@ -43,9 +43,9 @@ pub fn check_lattice_stable(params: &SpecimenParams, law: &dyn BondLaw) -> Resul
     let (c, _) = lc.lattice(params);
     c.check_stable().map_err(|e| match e {
         Error::UnstableLattice(m) => Error::UnstableLattice(format!(
-            "{} packing with kn = {kn:.4e} N/m, ks = {ks:.4e} N/m (kn/ks = {}): {m}",
+            "{} packing with kn = {kn:.4e} N/m, ks = {ks:.4e} N/m ({}): {m}",
             params.packing,
-            kn / ks
+            crate::law::params::kn_over_ks_label(kn / ks)
         )),
         other => other,
     })?;

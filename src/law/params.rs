@@ -7,6 +7,16 @@ use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
+/// kn/ks as a label, `kn/ks 4.5`, or `ks = 0` for central bonds (the
+/// input `inf`): a label echoes the input, and no text prints `inf`.
+pub fn kn_over_ks_label(kn_over_ks: f64) -> String {
+    if kn_over_ks.is_finite() {
+        format!("kn/ks {kn_over_ks}")
+    } else {
+        "ks = 0".into()
+    }
+}
+
 /// The bond-law section of an experiment file. Defaults are Table 1.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

@@ -146,8 +146,9 @@ pub(super) fn closed_form_checks() -> Vec<Check> {
             ) {
                 if let Ok(u) = theory::cubic_matrix(c11, c12, c44).uniaxial_x() {
                     let name = format!(
-                        "{} kn/ks {ratio}: periodic cell",
-                        packing.name().to_uppercase()
+                        "{} {}: periodic cell",
+                        packing.name().to_uppercase(),
+                        crate::law::params::kn_over_ks_label(ratio)
                     );
                     out.push(Check::against(
                         format!("{name} E = closed form"),

@@ -306,7 +306,7 @@ pub(super) fn discrepancies(r: &Report) -> Vec<Block> {
     let mut rows = Vec::new();
     for a in &r.anisotropy {
         let ratio = if a.kn_over_ks.is_infinite() {
-            "inf".into()
+            "∞ (ks = 0)".into()
         } else {
             short(a.kn_over_ks)
         };

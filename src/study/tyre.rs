@@ -263,10 +263,10 @@ pub fn fig10_tyre(opts: &StudyOptions, progress: &dyn Progress) -> Result<TyreSt
         "axial strain [%]",
         100.0,
         format!(
-            "BCC, 10 x 10 x 100 mm, R = {} mm ({} spheres), kn/ks {}, sliding grips, to 15 % in {} stations incl. Table 2's switch strains; one run at E* = {} MPa, rescaled per range (exact: the configuration does not depend on E*)",
+            "BCC, 10 x 10 x 100 mm, R = {} mm ({} spheres), {}, sliding grips, to 15 % in {} stations incl. Table 2's switch strains; one run at E* = {} MPa, rescaled per range (exact: the configuration does not depend on E*)",
             1e3 * spec.radius_m,
             s.len(),
-            table[0].kn_over_ks,
+            crate::law::params::kn_over_ks_label(table[0].kn_over_ks),
             run.result.path.len(),
             1e-6 * estar0
         ),

@@ -42,16 +42,18 @@ pub fn fig4_kn_over_ks(opts: &StudyOptions, progress: &dyn Progress) -> Result<S
         ));
         push_lattice(&mut sweep, &name, &xs, |x| (spec.clone(), law(x)));
         let central = theory_point(f64::INFINITY, &spec, &law(f64::INFINITY));
-        sweep.findings.push(match (central.young_modulus_pa, central.poisson_ratio) {
-            (Some(e), Some(nu)) => format!(
-                "{name}, central limit kn/ks = inf (ks = 0): E = {:.3} MPa, nu = {nu:.4} (exact theory).",
-                1e-6 * e
-            ),
-            _ => format!(
-                "{name}, central limit kn/ks = inf (ks = 0): no E or nu: {}",
-                central.note.unwrap_or_default()
-            ),
-        });
+        sweep
+            .findings
+            .push(match (central.young_modulus_pa, central.poisson_ratio) {
+                (Some(e), Some(nu)) => format!(
+                    "{name}, central limit ks = 0: E = {:.3} MPa, nu = {nu:.4} (exact theory).",
+                    1e-6 * e
+                ),
+                _ => format!(
+                    "{name}, central limit ks = 0: no E or nu: {}",
+                    central.note.unwrap_or_default()
+                ),
+            });
     }
     let bcc = reference::value("bcc_nu_estar")?;
     let fcc = reference::value("fcc_nu")?;
