@@ -9,7 +9,7 @@ pub(crate) fn upper(p: Packing) -> String {
 }
 
 /// Fig. 4: E and ν vs kn/ks for BCC, FCC and HCP (E* = 20 MPa), with the
-/// central limit kn/ks = ∞ in the findings.
+/// central limit kn/ks = ∞ (written "ks = 0") in the findings.
 pub fn fig4_kn_over_ks(opts: &StudyOptions, progress: &dyn Progress) -> Result<Sweep> {
     let start = Instant::now();
     let (spec0, law0) = paper_specimen();
