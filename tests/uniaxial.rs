@@ -581,16 +581,8 @@ fn the_iterative_path_keeps_a_symmetric_cube_symmetric_at_large_strains() {
     // corrections as loose as at 1 % (10^-2) the iterative path's tangent
     // was refreshed late, pinned edge hinges with their loads and ended
     // with nu_y and nu_z 1.6e-8 apart and nu 1.2e-8 from the direct path.
-    let r = 3e-4;
-    let side = 6.0 * Packing::Bcc.lattice_constant(r);
-    let s = Specimen::build(&SpecimenParams {
-        packing: Packing::Bcc,
-        radius_m: r,
-        length_m: side,
-        width_m: side,
-        ..SpecimenParams::default()
-    })
-    .unwrap();
+    let side = 6.0 * Packing::Bcc.lattice_constant(SpecimenParams::default().radius_m);
+    let s = cube(Packing::Bcc, side);
     assert_eq!(s.len(), 341);
     let law = law();
     let t = test(0.10, 1, GripMode::Sliding, 0.6 * side);
