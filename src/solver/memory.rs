@@ -39,13 +39,14 @@ fn direct_bytes(particles: f64, bonds: f64, star: bool) -> f64 {
     nnz * BYTES_PER_NONZERO + bonds * BYTES_PER_BOND + particles * BYTES_PER_PARTICLE
 }
 
-/// Memory of the iterative path at its peak, the first Galerkin product:
-/// the tangent in 6 × 6 blocks (double precision), the smoothed
-/// prolongation and the coarse level being built (single precision), a
-/// slab of A·P (no bond's Hessian is held): measured 1.9, 1.7 and 1.6 kB
-/// per bond in peak resident memory on BCC cubes of 27, 40 and 79 cells
-/// (BENCHMARKS.md; 2.6, 2.3 and 2.1 before the finest level's distance-two
-/// aggregates). With a star term's two-hop couplings up to 4.2× that: 6.1
+/// Memory of the iterative path at its peak: the tangent in 6 × 6 blocks
+/// (double precision), its single-precision copy on the V-cycle's finest
+/// level, the smoothed prolongation and the coarse levels (single
+/// precision; no bond's Hessian is held): measured 2.4, 2.1 and 1.9 kB per
+/// bond in peak resident memory on BCC cubes of 27, 40 and 79 cells
+/// (BENCHMARKS.md; 1.9, 1.7 and 1.6 before the copy, whose peak was the
+/// first Galerkin product; 2.6, 2.3 and 2.1 before the finest level's
+/// distance-two aggregates). With a star term's two-hop couplings up to 4.2× that: 6.1
 /// kB per bond measured at 14 cells (`bench --volumetric --linear cg`, 120
 /// MiB; 9.8 kB with neighbourhood aggregates, 11.7 kB before the coarse
 /// levels went to single precision).

@@ -1,12 +1,13 @@
 //! 6 × 6 block matrices: the storage of every multigrid level.
 //!
-//! The finest level is the tangent itself and is stored in double
-//! precision; the prolongations and the coarse levels are only the
-//! preconditioner's, and are stored in single precision (computed in double,
-//! rounded once when stored). Rounding them changes the preconditioner, not
-//! the equation CG solves, and halves what every V-cycle reads from memory
-//! on them, and what they hold: the first prolongation has about 0.6 of the
-//! finest level's blocks, the first coarse level about a quarter.
+//! The tangent, the matrix CG solves with, is stored in double precision;
+//! the levels of the V-cycle (the finest a copy of the tangent) and the
+//! prolongations are only the preconditioner's, and are stored in single
+//! precision (computed in double, rounded once when stored). Rounding them
+//! changes the preconditioner, not the equation CG solves, and halves what
+//! every V-cycle reads from memory on them: the first prolongation has
+//! about 0.6 of the finest level's blocks, the first coarse level about a
+//! quarter.
 
 use crate::solver::ordered_sums;
 use nalgebra::Matrix6;
@@ -197,6 +198,25 @@ pub struct BlockCsr<S: Stored = f64> {
     pub row_ptr: Vec<usize>,
     pub col: Vec<u32>,
     pub blocks: Vec<Matrix6<S>>,
+}
+
+impl BlockCsr {
+    /// This matrix rounded to single precision (the same pattern), each
+    /// block converted on its own.
+    pub(crate) fn narrowed(&self) -> BlockCsr<f32> {
+        BlockCsr {
+            rows: self.rows,
+            cols: self.cols,
+            row_ptr: self.row_ptr.clone(),
+            col: self.col.clone(),
+            blocks: self
+                .blocks
+                .par_iter()
+                .with_min_len(4096)
+                .map(f32::narrow)
+                .collect(),
+        }
+    }
 }
 
 impl<S: Stored> BlockCsr<S> {

@@ -5,10 +5,11 @@
 //! Every unknown belongs to a particle (u and ψ = ℓθ, six per particle), so
 //! the matrices are stored as 6 × 6 blocks, one per coupled particle pair;
 //! a prescribed degree of freedom keeps its row as an identity row, which
-//! keeps every block 6 × 6 at every level. The finest level is the tangent
-//! in double precision; the prolongations and coarse levels, which only
-//! precondition, are stored in single precision (`blocks`). The near-null space of a bonded
-//! packing is its six rigid-body motions (u = t + ω × x, θ = ω); each
+//! keeps every block 6 × 6 at every level. CG's matrix is the tangent in
+//! double precision; the V-cycle's levels (the finest a copy of the
+//! tangent) and prolongations, which only precondition, are stored in
+//! single precision (`blocks`, [`Hierarchy`]). The near-null space of a
+//! bonded packing is its six rigid-body motions (u = t + ω × x, θ = ω); each
 //! aggregate of particles carries them to the next level, so that the coarse
 //! levels represent the smooth, nearly rigid motions the block-Jacobi
 //! smoother cannot reduce, and the iteration count does not grow with the
@@ -25,7 +26,7 @@
 //! takes ~200 finest-level products (three per CG iteration, the power
 //! iterations, LOBPCG). Nor would it lower the peak memory: the setup needs
 //! the assembled matrix (block-Jacobi inverses, the smoothed prolongation,
-//! the Galerkin product), and the peak is at the first Galerkin product.
+//! the Galerkin product), which a solve then holds beside its copy.
 //! A law-specific compact form (a bond's direction and stiffnesses) would
 //! leave generic laws behind.
 
@@ -49,10 +50,11 @@ use rayon::prelude::*;
 
 type Vec6 = Vector6<f64>;
 
-/// One level of the hierarchy: its matrix (stored in `S`), block-Jacobi
+/// One level of the V-cycle: its matrix in single precision (on the
+/// finest level a copy of the tangent: see [`Hierarchy`]), block-Jacobi
 /// inverse and Chebyshev bounds, and the prolongation to it from the next.
-struct Level<S: Stored> {
-    a: BlockCsr<S>,
+struct Level {
+    a: BlockCsr<f32>,
     diag_inv: Vec<Block>,
     /// Upper bound of the spectrum of D⁻¹A (power iteration, ×1.1).
     lambda_max: f64,
@@ -160,10 +162,27 @@ impl Coarsest {
 
 /// The multigrid hierarchy: a symmetric positive (semi-)definite
 /// preconditioner M⁻¹ ≈ A⁻¹ applied by one V-cycle.
+///
+/// The V-cycle reads single-precision levels only, the finest a copy of
+/// the tangent rounded once: its two products a cycle (the smoother's
+/// residuals) read half the bytes, and CG's own product reads the tangent
+/// in double precision, so the equation solved and the answer are those
+/// of the tangent; only the preconditioner moved (by the rounding, 6e-8 of
+/// each entry). Measured alternated with the double-precision smoother on
+/// BCC cubes at 1 % in one window (BENCHMARKS.md): the same CG iterations
+/// at every size (54 on the paper's cube, 63 at 79 cells), the paper's
+/// cube 0.454–0.697 → 0.412–0.605 s (20 pairs, medians 0.50 → 0.46), 20
+/// cells 1.73 → 1.47 s (medians of three), 40 cells 11.9 and 13.6 → 11.2
+/// and 12.0 s, 79 cells 123.1 → 115.1 s. The copy is the price, half the
+/// tangent's blocks: peak memory 821 → 982 MiB at 40 cells, 5,776 → 7,069
+/// MiB at 79 (the 8 GiB target holds). Measured before with neighbourhood
+/// aggregates, it saved nothing on the paper's cube: the first coarse
+/// level, as big as the finest, set the cycle's time then.
 pub struct Hierarchy {
-    finest: Level<f64>,
-    /// The coarse levels, the last of them the coarsest.
-    coarse: Vec<Level<f32>>,
+    /// The tangent, the operator CG and the stability check apply.
+    tangent: BlockCsr,
+    /// The levels, the finest first, the coarsest last.
+    levels: Vec<Level>,
     coarsest: Coarsest,
 }
 
@@ -239,25 +258,24 @@ impl Hierarchy {
         let Some(step) = first else {
             return Hierarchy {
                 coarsest: Coarsest::new(&a),
-                finest: Level::last(a),
-                coarse: Vec::new(),
+                levels: vec![Level::last(a.narrowed())],
+                tangent: a,
             };
         };
-        let finest = Level {
-            a,
+        let mut levels = vec![Level {
+            a: a.narrowed(),
             diag_inv: step.diag_inv,
             lambda_max: step.lambda_max,
             p: Some((step.p, step.pt)),
-        };
+        }];
         let (mut current, mut near_null) = (step.coarse, step.near_null);
-        let mut coarse = Vec::new();
-        while current.rows > COARSEST_BLOCKS && coarse.len() + 2 < MAX_LEVELS {
-            let depth = coarse.len() + 1;
+        while current.rows > COARSEST_BLOCKS && levels.len() + 1 < MAX_LEVELS {
+            let depth = levels.len();
             let Some(step) = coarsen(&current, depth, NearNullOf::Aggregates(near_null), groups)
             else {
                 break;
             };
-            coarse.push(Level {
+            levels.push(Level {
                 a: current,
                 diag_inv: step.diag_inv,
                 lambda_max: step.lambda_max,
@@ -266,31 +284,29 @@ impl Hierarchy {
             (current, near_null) = (step.coarse, step.near_null);
         }
         let coarsest = Coarsest::new(&current);
-        coarse.push(Level::last(current));
+        levels.push(Level::last(current));
         Hierarchy {
-            finest,
-            coarse,
+            tangent: a,
+            levels,
             coarsest,
         }
     }
 
     /// Levels, with the block rows of each.
     pub fn sizes(&self) -> Vec<usize> {
-        std::iter::once(self.finest.a.rows)
-            .chain(self.coarse.iter().map(|l| l.a.rows))
-            .collect()
+        self.levels.iter().map(|l| l.a.rows).collect()
     }
 
     /// The finest level's matrix.
     pub fn matrix(&self) -> &BlockCsr {
-        &self.finest.a
+        &self.tangent
     }
 
     /// Whether the finest level has coarse levels under it, which a
     /// refreshed finest matrix can keep ([`Self::refresh_finest`]); a
     /// one-level hierarchy's solver factorised its matrix itself.
     pub fn can_lag(&self) -> bool {
-        self.finest.p.is_some()
+        self.levels[0].p.is_some()
     }
 
     /// A refreshed tangent `a` (the same unknowns) on the finest level,
@@ -307,19 +323,22 @@ impl Hierarchy {
             self.can_lag(),
             "a one-level hierarchy is rebuilt, not lagged"
         );
-        self.finest.a = BlockCsr::default();
-        self.finest.diag_inv = Vec::new();
+        let finest = &mut self.levels[0];
+        self.tangent = BlockCsr::default();
+        finest.a = BlockCsr::default();
+        finest.diag_inv = Vec::new();
         let a = make();
         let (diag_inv, lambda_max) = smoother(&a, LAGGED_POWER_ITERATIONS);
-        self.finest.a = a;
-        self.finest.diag_inv = diag_inv;
-        self.finest.lambda_max = self.finest.lambda_max.max(lambda_max);
+        finest.a = a.narrowed();
+        finest.diag_inv = diag_inv;
+        finest.lambda_max = finest.lambda_max.max(lambda_max);
+        self.tangent = a;
     }
 
     /// The finest level's matrix, the rest of the hierarchy dropped (to
     /// rebuild it with another shift without a copy).
     pub fn into_matrix(self) -> BlockCsr {
-        self.finest.a
+        self.tangent
     }
 
     /// z = M⁻¹ r by one V-cycle.
@@ -329,13 +348,7 @@ impl Hierarchy {
 
     /// The V-cycle from level `k` (0 the finest) on A_k x = b.
     fn cycle(&self, k: usize, b: &[f64], x: &mut [f64]) {
-        match k {
-            0 => self.cycle_at(&self.finest, k, b, x),
-            _ => self.cycle_at(&self.coarse[k - 1], k, b, x),
-        }
-    }
-
-    fn cycle_at<S: Stored>(&self, level: &Level<S>, k: usize, b: &[f64], x: &mut [f64]) {
+        let level = &self.levels[k];
         let Some((p, pt)) = &level.p else {
             self.coarsest.solve(b, x);
             return;
@@ -352,9 +365,9 @@ impl Hierarchy {
     }
 }
 
-impl<S: Stored> Level<S> {
+impl Level {
     /// The coarsest level: its matrix only (its solver is [`Coarsest`]).
-    fn last(a: BlockCsr<S>) -> Self {
+    fn last(a: BlockCsr<f32>) -> Self {
         Level {
             a,
             diag_inv: Vec::new(),
@@ -583,7 +596,7 @@ fn apply_blocks(d: &[Block], v: &mut [f64]) {
 /// one pass over the rows, and the first step's residual is one fused
 /// product (b itself from zero), so degree 1, the kept one, reads each
 /// vector once.
-fn chebyshev<S: Stored>(level: &Level<S>, b: &[f64], x: &mut [f64], from_zero: bool) {
+fn chebyshev(level: &Level, b: &[f64], x: &mut [f64], from_zero: bool) {
     let (hi, lo) = (level.lambda_max, level.lambda_max / CHEBYSHEV_RATIO);
     let (theta, delta) = (0.5 * (hi + lo), 0.5 * (hi - lo));
     let sigma = theta / delta;
