@@ -46,10 +46,11 @@ fn direct_bytes(particles: f64, bonds: f64, star: bool) -> f64 {
 /// bond in peak resident memory on BCC cubes of 27, 40 and 79 cells
 /// (BENCHMARKS.md; 1.9, 1.7 and 1.6 before the copy, whose peak was the
 /// first Galerkin product; 2.6, 2.3 and 2.1 before the finest level's
-/// distance-two aggregates). With a star term's two-hop couplings up to 4.2× that: 6.1
-/// kB per bond measured at 14 cells (`bench --volumetric --linear cg`, 120
-/// MiB; 9.8 kB with neighbourhood aggregates, 11.7 kB before the coarse
-/// levels went to single precision).
+/// distance-two aggregates). With a star term's two-hop couplings up to
+/// 4.2× that: 6.1 kB per bond measured at 14 cells (`bench --volumetric
+/// --linear cg`, 120–121 MiB with and without the copy; 9.8 kB with
+/// neighbourhood aggregates, 11.7 kB before the coarse levels went to
+/// single precision).
 fn iterative_bytes(particles: f64, bonds: f64, star: bool) -> f64 {
     ITERATIVE_BYTES_PER_BOND * bonds * if star { 4.2 } else { 1.0 } + particles * BYTES_PER_PARTICLE
 }

@@ -297,7 +297,7 @@ impl Hierarchy {
         self.levels.iter().map(|l| l.a.rows).collect()
     }
 
-    /// The finest level's matrix.
+    /// The tangent, in double precision (the finest level's operator).
     pub fn matrix(&self) -> &BlockCsr {
         &self.tangent
     }
@@ -335,7 +335,7 @@ impl Hierarchy {
         self.tangent = a;
     }
 
-    /// The finest level's matrix, the rest of the hierarchy dropped (to
+    /// The tangent, the rest of the hierarchy dropped (to
     /// rebuild it with another shift without a copy).
     pub fn into_matrix(self) -> BlockCsr {
         self.tangent
