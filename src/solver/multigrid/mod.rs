@@ -171,7 +171,7 @@ impl Coarsest {
 /// each entry). Measured alternated with the double-precision smoother on
 /// BCC cubes at 1 % in one window (BENCHMARKS.md): the same CG iterations
 /// at every size (54 on the paper's cube, 63 at 79 cells), the paper's
-/// cube 0.454–0.697 → 0.412–0.605 s (20 pairs, medians 0.50 → 0.46), 20
+/// cube 0.454–0.697 → 0.412–0.605 s (20 pairs, medians 0.51 → 0.47), 20
 /// cells 1.73 → 1.47 s (medians of three), 40 cells 11.9 and 13.6 → 11.2
 /// and 12.0 s, 79 cells 123.1 → 115.1 s. The copy is the price, half the
 /// tangent's blocks: peak memory 821 → 982 MiB at 40 cells, 5,776 → 7,069
