@@ -214,11 +214,18 @@ fn main() {
     keep_freed_memory();
     // An interrupt removes every staged output before the process ends:
     // nothing half-written, no temporary file left behind.
-    let _ = ctrlc::set_handler(|| {
-        rubberdem::io::outputs::remove_pending();
-        eprintln!("interrupted: no output written");
-        std::process::exit(130);
-    });
+    // The exit code is the shell's for a process ended by that signal,
+    // 128 + its number (SIGINT 130, SIGTERM 143, SIGHUP 129).
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    if let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) {
+        std::thread::spawn(move || {
+            if let Some(signal) = signals.forever().next() {
+                rubberdem::io::outputs::remove_pending();
+                eprintln!("interrupted: no output written");
+                std::process::exit(128 + signal);
+            }
+        });
+    }
     // The main thread joins the global pool as its worker 0, so that each
     // of the static solver's thousands of short parallel loops starts on a
     // worker that takes part in it instead of being injected into the pool

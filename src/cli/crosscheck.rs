@@ -8,7 +8,7 @@ pub struct Args {
     /// Experiment file; omitted = the embedded defaults.
     pub file: Option<PathBuf>,
     /// Relative tolerance on E and ν, 1e-9 to 1.
-    #[arg(long, default_value_t = 0.01)]
+    #[arg(long, default_value_t = 0.01, allow_hyphen_values = true)]
     pub tolerance: f64,
     /// Time limit for each peer run [s], 1 to 86400.
     #[arg(long, default_value_t = 1800)]
@@ -31,9 +31,11 @@ pub fn execute(args: Args) -> Result<()> {
         None => Experiment::default(),
     };
     let mut out = Outputs::new();
+    plan_input(&mut out, "experiment", file.as_ref())?;
     plan_file(&mut out, "--json", json.as_ref())?;
     rubberdem::error::check_range("--tolerance", tolerance, 1e-9, 1.0, "relative")?;
     check_timeout("--timeout-s", timeout_s)?;
+    rubberdem::peers::check_overrides()?;
     let table =
         rubberdem::crosscheck::run(&exp, tolerance, std::time::Duration::from_secs(timeout_s))?;
     io::check_finite(&table)?;

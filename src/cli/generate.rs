@@ -33,6 +33,7 @@ pub fn execute(args: Args) -> Result<()> {
             s.to_string_lossy().into_owned()
         });
     let mut out = Outputs::new();
+    plan_input(&mut out, "experiment", file.as_ref())?;
     out.dir("--lammps-dir", &lammps_dir)?;
     out.dir("--yade-dir", &yade_dir)?;
     let g = rubberdem::crosscheck::generate(&exp, &stem)?;

@@ -83,6 +83,15 @@ pub fn plan_file(out: &mut Outputs, field: &str, path: Option<&PathBuf>) -> Resu
     }
 }
 
+/// Declares the optional input `path` (what it is: "experiment", "data")
+/// so that no output may replace it.
+pub fn plan_input(out: &mut Outputs, what: &str, path: Option<&PathBuf>) -> Result<()> {
+    match path {
+        Some(p) => out.input(what, p),
+        None => Ok(()),
+    }
+}
+
 /// Stages `value` as JSON at `path`, if given.
 pub fn stage_json<T: serde::Serialize>(
     out: &mut Outputs,
@@ -97,6 +106,20 @@ pub fn stage_json<T: serde::Serialize>(
 
 pub fn mpa(pa: f64) -> String {
     format!("{:.4} MPa", pa / 1e6)
+}
+
+/// A `--threads` value: 0 (all cores) to `solver::max_threads()`.
+pub fn check_threads(threads: usize) -> Result<()> {
+    let most = rubberdem::solver::max_threads();
+    if threads <= most {
+        Ok(())
+    } else {
+        Err(Error::invalid(
+            "--threads",
+            threads,
+            &format!("0 (all cores) to {most} (4 per core of this machine, at least 8)"),
+        ))
+    }
 }
 
 /// A peer time limit: 1 s to one day.

@@ -50,6 +50,7 @@ pub fn execute(args: Args) -> Result<()> {
         return Ok(());
     }
     let mut out = Outputs::new();
+    plan_input(&mut out, "experiment", experiment.as_ref())?;
     plan_file(&mut out, "--json", json.as_ref())?;
     let name = name.ok_or_else(|| {
         Error::invalid(

@@ -5,6 +5,22 @@
 //! into place together at the end. A failure, a panic or an interrupt
 //! (SIGINT, SIGTERM) before the commit removes every staged file and every
 //! folder this transaction created.
+//!
+//! What a target path is decides how it is written, as a shell's `>` does:
+//! - an ordinary file (or a new name) is replaced by rename;
+//! - a symbolic link is followed: the file it names is replaced and the
+//!   link stays;
+//! - a character device or a FIFO (`/dev/null`, a named pipe) and anything
+//!   reached through `/proc` or `/dev/fd` (`/dev/stdout`) is a stream: it is
+//!   opened for appending, never created or replaced, and written at the
+//!   commit;
+//! - a block device or a socket is refused.
+//!
+//! A target that is one of the command's inputs ([`Outputs::input`]: the
+//! same canonical path or the same file) is refused, so is a file target
+//! that is a folder target or inside one. The commit holds an exclusive
+//! lock on every folder it renames into, so that two processes writing the
+//! same targets leave one process's whole set, never a mix.
 
 use crate::error::{Error, Result};
 use serde::Serialize;
@@ -60,24 +76,55 @@ fn check_text(target: &Path, bytes: &[u8]) -> Result<()> {
     }
 }
 
-/// One file a command will write.
+/// One file a command will write by rename.
 struct Staged {
     tmp: tempfile::TempPath,
     target: PathBuf,
 }
 
-/// The outputs of one command. Declare every target first ([`file`],
-/// [`dir`]), then do the work, then [`stage`] the contents and [`commit`].
+/// How a target is written (see the module doc).
+#[derive(Debug, Clone, PartialEq)]
+enum Sink {
+    /// Staged beside this path (links followed) and renamed onto it.
+    Replace(PathBuf),
+    /// Opened for appending at the commit and written through.
+    Stream(PathBuf),
+}
+
+/// A declared file target: the flag or field that named it, the path as
+/// given, how it is written and its canonical path (for comparisons).
+struct Target {
+    field: String,
+    given: PathBuf,
+    sink: Sink,
+    canonical: PathBuf,
+}
+
+/// A declared input: its field, canonical path and file identity.
+struct Input {
+    field: String,
+    canonical: PathBuf,
+    identity: Option<(u64, u64)>,
+}
+
+/// The outputs of one command. Declare the inputs ([`input`]) and every
+/// target ([`file`], [`dir`]) first, then do the work, then [`stage`] the
+/// contents and [`commit`].
 ///
+/// [`input`]: Outputs::input
 /// [`file`]: Outputs::file
 /// [`dir`]: Outputs::dir
 /// [`stage`]: Outputs::stage
 /// [`commit`]: Outputs::commit
 #[derive(Default)]
 pub struct Outputs {
-    files: Vec<(String, PathBuf)>,
-    dirs: Vec<(String, PathBuf)>,
+    inputs: Vec<Input>,
+    files: Vec<Target>,
+    /// Declared folders: field, path as given, canonical path.
+    dirs: Vec<(String, PathBuf, PathBuf)>,
     staged: Vec<Staged>,
+    /// Bytes for stream targets, written first at the commit.
+    streams: Vec<(PathBuf, Vec<u8>)>,
     /// Folders this transaction created, outermost first.
     created: Vec<PathBuf>,
 }
@@ -95,62 +142,225 @@ fn writable(dir: &Path) -> bool {
     tempfile::NamedTempFile::new_in(dir).is_ok()
 }
 
+/// The (device, inode) pair of what `path` leads to, if it exists.
+fn identity(path: &Path) -> Option<(u64, u64)> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        std::fs::metadata(path).ok().map(|m| (m.dev(), m.ino()))
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = path;
+        None
+    }
+}
+
+/// `path` made absolute with every existing part resolved (links, `..`):
+/// the canonical path of its longest existing ancestor, then the rest.
+fn canonical(path: &Path) -> PathBuf {
+    let abs = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    let mut head = abs.as_path();
+    let mut tail: Vec<&std::ffi::OsStr> = Vec::new();
+    loop {
+        if let Ok(c) = std::fs::canonicalize(head) {
+            return tail.iter().rev().fold(c, |p, t| p.join(t));
+        }
+        match (head.parent(), head.file_name()) {
+            (Some(parent), Some(name)) => {
+                tail.push(name);
+                head = parent;
+            }
+            _ => return abs,
+        }
+    }
+}
+
+/// Where writing `path` leads (see the module doc), or the refusal naming
+/// `field`. Links are followed up to 40 deep, as the kernel does.
+fn sink(field: &str, path: &Path) -> Result<Sink> {
+    let refuse = |what: &str| Err(Error::invalid(field, path.display(), what));
+    let through_proc = |p: &Path| p.starts_with("/proc") || p.starts_with("/dev/fd");
+    let mut p = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    let mut via_proc = through_proc(&p);
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&p) {
+            Ok(m) if m.file_type().is_symlink() && !via_proc => {
+                let Ok(next) = std::fs::read_link(&p) else {
+                    return refuse("a file path whose link can be read");
+                };
+                p = folder_of(&p).join(next);
+                via_proc |= through_proc(&p);
+            }
+            _ => break,
+        }
+    }
+    if via_proc {
+        // /dev/stdout and its kin: the process's own descriptors.
+        return match std::fs::metadata(path) {
+            Ok(m) if !m.is_dir() => Ok(Sink::Stream(path.to_path_buf())),
+            _ => refuse("an open descriptor of this process (e.g. /dev/stdout) or a file path"),
+        };
+    }
+    let meta = match std::fs::metadata(&p) {
+        Ok(m) => m,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return match std::fs::symlink_metadata(&p) {
+                Ok(_) => refuse("a file path (this is a link in a loop)"),
+                Err(_) => Ok(Sink::Replace(p)),
+            };
+        }
+        Err(_) => return refuse("a file path that can be inspected"),
+    };
+    let kind = meta.file_type();
+    if kind.is_dir() {
+        return refuse("a file path (this is a folder)");
+    }
+    if kind.is_file() {
+        return Ok(Sink::Replace(p));
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if kind.is_char_device() || kind.is_fifo() {
+            return Ok(Sink::Stream(p));
+        }
+        if kind.is_block_device() {
+            return refuse("a file, a character device or a FIFO (this is a block device: refused, it would overwrite a disk)");
+        }
+    }
+    refuse("a file, a character device or a FIFO (this is a socket or another special file)")
+}
+
 impl Outputs {
     pub fn new() -> Self {
         Self::default()
     }
 
+    /// Declares an input file of the command, named by `field`: no output
+    /// may be it (the same canonical path or the same file).
+    pub fn input(&mut self, field: &str, path: &Path) -> Result<()> {
+        let input = Input {
+            field: field.to_string(),
+            canonical: canonical(path),
+            identity: identity(path),
+        };
+        if let Some(t) = self.files.iter().find(|t| is_input(t, &input)) {
+            return Err(Error::invalid(
+                &t.field,
+                t.given.display(),
+                &format!("a path that is not one of the command's inputs (it is the {field} file)"),
+            ));
+        }
+        self.inputs.push(input);
+        Ok(())
+    }
+
     /// Declares the file `path`, given by `field` (a flag or an experiment
     /// field): its folder must exist and be writable (or be a declared
-    /// output folder), and it must not be a folder itself.
+    /// output folder); it must not be a folder, an input, another output or
+    /// inside a declared output folder.
     pub fn file(&mut self, field: &str, path: &Path) -> Result<()> {
-        if path.is_dir() {
+        let sink = sink(field, path)?;
+        let real = match &sink {
+            Sink::Replace(p) | Sink::Stream(p) => p.clone(),
+        };
+        let target = Target {
+            field: field.to_string(),
+            given: path.to_path_buf(),
+            canonical: canonical(&real),
+            sink,
+        };
+        if let Some(i) = self.inputs.iter().find(|i| is_input(&target, i)) {
             return Err(Error::invalid(
                 field,
                 path.display(),
-                "a file path (this is a folder)",
+                &format!(
+                    "a path that is not one of the command's inputs (it is the {} file)",
+                    i.field
+                ),
             ));
         }
-        if self.files.iter().any(|(_, p)| p == path) {
+        if let Sink::Stream(_) = target.sink {
+            // Streams may be shared (`--json /dev/null --csv /dev/null`).
+            self.files.push(target);
+            return Ok(());
+        }
+        if let Some(other) = self
+            .files
+            .iter()
+            .find(|t| matches!(t.sink, Sink::Replace(_)) && t.canonical == target.canonical)
+        {
             return Err(Error::invalid(
                 field,
                 path.display(),
-                "a path no other output of this command uses",
+                &format!(
+                    "a path no other output of this command uses ({} names it too)",
+                    other.field
+                ),
             ));
         }
-        let dir = folder_of(path);
-        let planned = self.dirs.iter().any(|(_, d)| d == dir);
-        if !planned {
-            if !dir.is_dir() {
-                return Err(Error::invalid(
-                    field,
-                    path.display(),
-                    &format!(
-                        "a file in an existing folder (`{}` does not exist)",
-                        dir.display()
-                    ),
-                ));
-            }
-            if !writable(dir) {
-                return Err(Error::invalid(
-                    field,
-                    path.display(),
-                    &format!("a file in a writable folder (`{}` is not)", dir.display()),
-                ));
-            }
+        if let Some((f, d, _)) = self
+            .dirs
+            .iter()
+            .find(|(_, _, c)| target.canonical.starts_with(c))
+        {
+            return Err(Error::invalid(
+                field,
+                path.display(),
+                &format!(
+                    "a path outside the folder `{}` that {f} writes",
+                    d.display()
+                ),
+            ));
         }
-        self.files.push((field.to_string(), path.to_path_buf()));
+        let dir = folder_of(&real);
+        if !dir.is_dir() {
+            return Err(Error::invalid(
+                field,
+                path.display(),
+                &format!(
+                    "a file in an existing folder (`{}` does not exist)",
+                    dir.display()
+                ),
+            ));
+        }
+        if !writable(dir) {
+            return Err(Error::invalid(
+                field,
+                path.display(),
+                &format!("a file in a writable folder (`{}` is not)", dir.display()),
+            ));
+        }
+        self.files.push(target);
         Ok(())
     }
 
     /// Declares the folder `path` (created if missing): it must not be a
-    /// file, and it or its nearest existing ancestor must be writable.
+    /// file or hold a declared file output, and it or its nearest existing
+    /// ancestor must be writable.
     pub fn dir(&mut self, field: &str, path: &Path) -> Result<()> {
         if path.exists() && !path.is_dir() {
             return Err(Error::invalid(
                 field,
                 path.display(),
                 "a folder (this is a file)",
+            ));
+        }
+        let canon = canonical(path);
+        if let Some(t) = self
+            .files
+            .iter()
+            .find(|t| matches!(t.sink, Sink::Replace(_)) && t.canonical.starts_with(&canon))
+        {
+            return Err(Error::invalid(
+                field,
+                path.display(),
+                &format!(
+                    "a folder that holds no other output of this command ({} writes `{}`)",
+                    t.field,
+                    t.given.display()
+                ),
             ));
         }
         let mut probe = path;
@@ -167,13 +377,35 @@ impl Outputs {
                 ),
             ));
         }
-        self.dirs.push((field.to_string(), path.to_path_buf()));
+        self.dirs
+            .push((field.to_string(), path.to_path_buf(), canon));
         Ok(())
     }
 
-    fn declared(&self, target: &Path) -> bool {
-        self.files.iter().any(|(_, p)| p == target)
-            || self.dirs.iter().any(|(_, d)| d == folder_of(target))
+    /// How `target` is written: a declared file's sink, or for a file in a
+    /// declared folder its own (which must not be an input).
+    fn sink_of(&self, target: &Path) -> Result<Sink> {
+        if let Some(t) = self.files.iter().find(|t| t.given == target) {
+            return Ok(t.sink.clone());
+        }
+        let Some((field, _, _)) = self.dirs.iter().find(|(_, d, _)| d == folder_of(target)) else {
+            panic!("undeclared output {target:?}");
+        };
+        let sink = sink(field, target)?;
+        let probe = Target {
+            field: field.clone(),
+            given: target.to_path_buf(),
+            canonical: canonical(target),
+            sink: sink.clone(),
+        };
+        if let Some(i) = self.inputs.iter().find(|i| is_input(&probe, i)) {
+            return Err(Error::invalid(
+                field,
+                target.display(),
+                &format!("a folder that does not hold the {} file", i.field),
+            ));
+        }
+        Ok(sink)
     }
 
     /// Creates `dir` and its missing ancestors, remembering each for removal.
@@ -196,15 +428,22 @@ impl Outputs {
     }
 
     /// Stages `bytes` for `target` (a declared file, or a file in a
-    /// declared folder) as a temporary file beside it.
+    /// declared folder): as a temporary file beside it, or held for a
+    /// stream.
     pub fn stage(&mut self, target: &Path, bytes: &[u8]) -> Result<()> {
-        debug_assert!(self.declared(target), "undeclared output {target:?}");
         check_text(target, bytes)?;
+        let real = match self.sink_of(target)? {
+            Sink::Stream(p) => {
+                self.streams.push((p, bytes.to_vec()));
+                return Ok(());
+            }
+            Sink::Replace(p) => p,
+        };
         let io_err = |source| Error::Io {
             path: target.display().to_string(),
             source,
         };
-        let dir = folder_of(target).to_path_buf();
+        let dir = folder_of(&real).to_path_buf();
         self.make_dir(&dir)?;
         let mut tmp = tempfile::Builder::new()
             .prefix(".rubberdem-")
@@ -223,7 +462,7 @@ impl Outputs {
         }
         self.staged.push(Staged {
             tmp: tmp.into_temp_path(),
-            target: target.to_path_buf(),
+            target: real,
         });
         Ok(())
     }
@@ -234,9 +473,43 @@ impl Outputs {
         self.stage(target, text.as_bytes())
     }
 
-    /// Renames every staged file into place. If one rename fails, the ones
-    /// already renamed that created a new file are removed again.
+    /// Writes the streams, then, holding an exclusive lock on every folder
+    /// it renames into (taken in one order, so two commits cannot
+    /// deadlock), renames every staged file into place. A stream that
+    /// fails (`/dev/full`) stops the commit before any rename; if one
+    /// rename fails, the ones already renamed that created a new file are
+    /// removed again.
     pub fn commit(mut self) -> Result<()> {
+        // What the command printed comes before what it streams.
+        let _ = std::io::stdout().flush();
+        for (path, bytes) in std::mem::take(&mut self.streams) {
+            let io_err = |source| Error::Io {
+                path: path.display().to_string(),
+                source,
+            };
+            let mut f = std::fs::OpenOptions::new()
+                .append(true)
+                .open(&path)
+                .map_err(io_err)?;
+            f.write_all(&bytes)
+                .and_then(|()| f.flush())
+                .map_err(io_err)?;
+        }
+        let mut folders: Vec<PathBuf> = self
+            .staged
+            .iter()
+            .map(|s| canonical(folder_of(&s.target)))
+            .collect();
+        folders.sort();
+        folders.dedup();
+        let mut locks = Vec::with_capacity(folders.len());
+        for d in &folders {
+            let lock = std::fs::File::open(d).and_then(|f| f.lock().map(|()| f));
+            locks.push(lock.map_err(|source| Error::Io {
+                path: d.display().to_string(),
+                source,
+            })?);
+        }
         let staged = std::mem::take(&mut self.staged);
         let mut placed: Vec<PathBuf> = Vec::new();
         let mut rest = staged.into_iter();
@@ -258,12 +531,21 @@ impl Outputs {
                 placed.push(s.target);
             }
         }
+        drop(locks);
         // Committed: the folders now hold results and stay.
         for d in std::mem::take(&mut self.created) {
             forget(&d);
         }
         Ok(())
     }
+}
+
+/// Whether writing `target` would write the input `input`.
+fn is_input(target: &Target, input: &Input) -> bool {
+    let id = match &target.sink {
+        Sink::Replace(p) | Sink::Stream(p) => identity(p),
+    };
+    target.canonical == input.canonical || (id.is_some() && id == input.identity)
 }
 
 impl Drop for Outputs {
@@ -286,6 +568,13 @@ impl Drop for Outputs {
 mod tests {
     use super::*;
 
+    /// `remove_pending` is process-wide: the tests that stage take turns.
+    static SERIAL: Mutex<()> = Mutex::new(());
+
+    fn serial() -> std::sync::MutexGuard<'static, ()> {
+        SERIAL.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
     fn names(dir: &Path) -> Vec<String> {
         let mut v: Vec<String> = std::fs::read_dir(dir)
             .unwrap()
@@ -297,6 +586,7 @@ mod tests {
 
     #[test]
     fn nothing_lands_unless_everything_is_committed() {
+        let _serial = serial();
         let d = tempfile::tempdir().unwrap();
         let (a, sub) = (d.path().join("a.json"), d.path().join("sub/deeper"));
         let mut out = Outputs::new();
@@ -337,6 +627,7 @@ mod tests {
 
     #[test]
     fn bad_targets_are_refused_before_any_work_and_non_finite_text_is_not_staged() {
+        let _serial = serial();
         let d = tempfile::tempdir().unwrap();
         let mut out = Outputs::new();
         let e = out
@@ -350,5 +641,190 @@ mod tests {
         let t = d.path().join("t.csv");
         text.file("--csv", &t).unwrap();
         assert!(text.stage(&t, b"strain\ninf\n").is_err());
+    }
+
+    /// A node made in `dir` with mknod(2) (root only): `None` elsewhere.
+    #[cfg(unix)]
+    fn node(dir: &Path, name: &str, mode: libc::mode_t, major: u32, minor: u32) -> Option<PathBuf> {
+        use std::os::unix::ffi::OsStrExt;
+        let path = dir.join(name);
+        let c = std::ffi::CString::new(path.as_os_str().as_bytes()).unwrap();
+        // SAFETY: a valid C string; mknod only creates a directory entry.
+        let r = unsafe { libc::mknod(c.as_ptr(), mode | 0o666, libc::makedev(major, minor)) };
+        (r == 0).then_some(path)
+    }
+
+    #[cfg(unix)]
+    fn kind(path: &Path) -> &'static str {
+        use std::os::unix::fs::FileTypeExt;
+        let t = std::fs::symlink_metadata(path).unwrap().file_type();
+        match () {
+            _ if t.is_symlink() => "link",
+            _ if t.is_char_device() => "char",
+            _ if t.is_fifo() => "fifo",
+            _ if t.is_file() => "file",
+            _ => "other",
+        }
+    }
+
+    /// A link is followed: the file it names gets the output, the link stays.
+    #[cfg(unix)]
+    #[test]
+    fn a_symlink_target_is_written_through_and_the_link_stays() {
+        let _serial = serial();
+        let d = tempfile::tempdir().unwrap();
+        let (real, link) = (d.path().join("real.json"), d.path().join("link.json"));
+        std::fs::write(&real, b"old").unwrap();
+        std::os::unix::fs::symlink("real.json", &link).unwrap();
+        let dangling = d.path().join("dangling.csv");
+        std::os::unix::fs::symlink("new.csv", &dangling).unwrap();
+        let mut out = Outputs::new();
+        out.file("--json", &link).unwrap();
+        out.file("--csv", &dangling).unwrap();
+        out.stage(&link, b"{}").unwrap();
+        out.stage(&dangling, b"a\n").unwrap();
+        out.commit().unwrap();
+        assert_eq!(kind(&link), "link");
+        assert_eq!(kind(&dangling), "link");
+        assert_eq!(std::fs::read(&real).unwrap(), b"{}");
+        assert_eq!(std::fs::read(d.path().join("new.csv")).unwrap(), b"a\n");
+        // Two names of one file are one target.
+        let mut out = Outputs::new();
+        out.file("--json", &real).unwrap();
+        let e = out.file("--csv", &link).unwrap_err().to_string();
+        assert!(e.contains("--csv") && e.contains("--json"), "{e}");
+    }
+
+    /// No output may be an input: by its path, through a link, as a hard
+    /// link, in either order of declaration, or as a file of an output
+    /// folder.
+    #[cfg(unix)]
+    #[test]
+    fn an_output_that_is_an_input_is_refused_however_it_is_named() {
+        let _serial = serial();
+        let d = tempfile::tempdir().unwrap();
+        let data = d.path().join("data.csv");
+        std::fs::write(&data, b"strain").unwrap();
+        let (soft, hard) = (d.path().join("soft"), d.path().join("hard"));
+        std::os::unix::fs::symlink(&data, &soft).unwrap();
+        std::fs::hard_link(&data, &hard).unwrap();
+        let dotted = d.path().join(".").join("data.csv");
+        for target in [&data, &soft, &hard, &dotted] {
+            let mut out = Outputs::new();
+            out.input("data", &data).unwrap();
+            let e = out.file("--json", target).unwrap_err().to_string();
+            assert!(
+                e.contains("--json") && e.contains("data file"),
+                "{target:?}: {e}"
+            );
+            let mut out = Outputs::new();
+            out.file("--json", target).unwrap();
+            let e = out.input("data", &data).unwrap_err().to_string();
+            assert!(
+                e.contains("--json") && e.contains("data file"),
+                "{target:?}: {e}"
+            );
+        }
+        let mut out = Outputs::new();
+        out.input("data", &data).unwrap();
+        out.dir("--report", d.path()).unwrap();
+        let e = out.stage(&data, b"x").unwrap_err().to_string();
+        assert!(e.contains("--report") && e.contains("data file"), "{e}");
+        assert_eq!(std::fs::read(&data).unwrap(), b"strain");
+    }
+
+    /// A file target and a folder target that meet are refused when the
+    /// second is declared, whichever it is.
+    #[test]
+    fn a_file_and_a_folder_target_that_meet_are_refused_before_the_work() {
+        let _serial = serial();
+        let d = tempfile::tempdir().unwrap();
+        let x = d.path().join("x");
+        let mut out = Outputs::new();
+        out.file("--json", &x).unwrap();
+        let e = out.dir("--report", &x).unwrap_err().to_string();
+        assert!(e.contains("--report") && e.contains("--json"), "{e}");
+        let mut out = Outputs::new();
+        out.dir("--report", &x).unwrap();
+        let e = out.file("--json", &x).unwrap_err().to_string();
+        assert!(e.contains("--json") && e.contains("--report"), "{e}");
+        let e = out
+            .file("--json", &x.join("in.json"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("outside the folder"), "{e}");
+    }
+
+    /// Devices and FIFOs are streams: written through, never replaced. The
+    /// devices are private nodes in a temporary folder (null 1:3, full 1:7),
+    /// never the system's.
+    #[cfg(unix)]
+    #[test]
+    fn devices_and_fifos_are_written_through_and_a_full_device_commits_nothing() {
+        let _serial = serial();
+        let d = tempfile::tempdir().unwrap();
+        let fifo =
+            node(d.path(), "fifo", libc::S_IFIFO, 0, 0).expect("mkfifo in a temporary folder");
+        let reader = {
+            let fifo = fifo.clone();
+            std::thread::spawn(move || std::fs::read(fifo).unwrap())
+        };
+        let mut out = Outputs::new();
+        out.file("--json", &fifo).unwrap();
+        out.stage(&fifo, b"{\"e\": 1}").unwrap();
+        out.commit().unwrap();
+        assert_eq!(reader.join().unwrap(), b"{\"e\": 1}");
+        assert_eq!(kind(&fifo), "fifo");
+        let (Some(null), Some(full)) = (
+            node(d.path(), "null", libc::S_IFCHR, 1, 3),
+            node(d.path(), "full", libc::S_IFCHR, 1, 7),
+        ) else {
+            eprintln!("not root: device nodes not made, the device cases are not run");
+            return;
+        };
+        let csv = d.path().join("o.csv");
+        let mut out = Outputs::new();
+        out.file("--json", &null).unwrap();
+        out.file("--csv", &null).unwrap();
+        out.stage(&null, b"{}").unwrap();
+        out.commit().unwrap();
+        assert_eq!(kind(&null), "char");
+        let mut out = Outputs::new();
+        out.file("--json", &full).unwrap();
+        out.file("--csv", &csv).unwrap();
+        out.stage(&full, b"{}").unwrap();
+        out.stage(&csv, b"a\n").unwrap();
+        let e = out.commit().unwrap_err().to_string();
+        assert!(e.contains("full"), "{e}");
+        assert_eq!(kind(&full), "char");
+        assert_eq!(names(d.path()), ["fifo", "full", "null"]);
+        let block = node(d.path(), "block", libc::S_IFBLK, 7, 0).unwrap();
+        let e = Outputs::new()
+            .file("--json", &block)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("block device"), "{e}");
+    }
+
+    /// The commit takes the folder's lock: while another holds it, nothing
+    /// is renamed; once it is released, the whole set is.
+    #[test]
+    fn the_commit_waits_for_a_concurrent_writers_lock() {
+        let _serial = serial();
+        let d = tempfile::tempdir().unwrap();
+        let (a, b) = (d.path().join("a.json"), d.path().join("b.csv"));
+        let lock = std::fs::File::open(d.path()).unwrap();
+        lock.lock().unwrap();
+        let mut out = Outputs::new();
+        out.file("--json", &a).unwrap();
+        out.file("--csv", &b).unwrap();
+        out.stage(&a, b"{}").unwrap();
+        out.stage(&b, b"x\n").unwrap();
+        let writer = std::thread::spawn(move || out.commit());
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        assert!(!a.exists() && !b.exists(), "renamed under another's lock");
+        lock.unlock().unwrap();
+        writer.join().unwrap().unwrap();
+        assert!(a.exists() && b.exists());
     }
 }
