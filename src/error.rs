@@ -28,6 +28,9 @@ pub enum Error {
     },
     #[error("experiment file `{path}`: {message}")]
     Parse { path: String, message: String },
+    /// A measured-data file (diagnose's CSV) that cannot be read as data.
+    #[error("data file `{path}`: {message}")]
+    DataFile { path: String, message: String },
     #[error("i/o error on `{path}`: {source}")]
     Io {
         path: String,
@@ -74,7 +77,8 @@ impl Error {
             Error::InvalidInput { .. }
             | Error::UnstableLattice(_)
             | Error::ReadFile { .. }
-            | Error::Parse { .. } => 2,
+            | Error::Parse { .. }
+            | Error::DataFile { .. } => 2,
             Error::Solver(_) | Error::Io { .. } => 1,
         }
     }

@@ -338,14 +338,14 @@ fn two_effects_both_top_the_ranking() {
 fn bad_data_is_refused_with_row_and_column() {
     for (csv, needle) in [
         ("strain,stress_pa\n0.1,abc\n", "row 2, column stress_pa"),
-        ("strain,stress_pa,colour\n0.1,1\n", "colour"),
+        ("strain,stress_pa,stress\n0.1,1,1\n", "two name it"),
         ("strain,stress_pa\n0.1,1\n0.2,2\n", "at least 5"),
         ("strain,stress_pa\n0.1,NaN\n", "row 2, column stress_pa"),
         (
             "strain,stress_pa,strain_rate_per_s\n0.1,1,0\n",
             "strain_rate_per_s",
         ),
-        ("stress_pa\n1\n", "strain and stress_pa"),
+        ("stress_pa\n1\n", "a strain and a stress column"),
     ] {
         let e = Dataset::parse(csv).unwrap_err().to_string();
         assert!(e.contains(needle), "{csv:?}: {e}");
@@ -593,4 +593,71 @@ fn finds_compressibility() {
         an.baseline_nu_111 < 0.2 && an.baseline_nu_110.1 < 0.0,
         "{an:?}"
     );
+}
+
+/// One data set written as different test machines write it (delimiters,
+/// decimal commas, units in the headers, capitals, extra columns) reads as
+/// the same rows, and each conversion is said.
+#[test]
+fn data_layouts_of_test_machines_read_as_the_same_rows() {
+    let rows: Vec<(f64, f64, f64)> = (0..=20)
+        .map(|k| {
+            let e = 0.0025 * k as f64;
+            (e, 3.1e6 * e + 2e7 * e * e, -0.4 * e)
+        })
+        .collect();
+    let canonical: String = std::iter::once("strain,stress_pa,lateral_strain\n".to_string())
+        .chain(rows.iter().map(|(e, s, l)| format!("{e},{s},{l}\n")))
+        .collect();
+    let semicolon_comma: String = std::iter::once(
+        "Strain [%];Stress [MPa];Lateral strain [%];Temperature [°C]\n".to_string(),
+    )
+    .chain(rows.iter().map(|(e, s, l)| {
+        format!("{};{};{};23,5\n", 100.0 * e, s / 1e6, 100.0 * l).replace('.', ",")
+    }))
+    .collect();
+    let tab_kpa: String =
+        std::iter::once("STRAIN (mm/mm)\tSTRESS (kPa)\tTRANSVERSE STRAIN\n".to_string())
+            .chain(
+                rows.iter()
+                    .map(|(e, s, l)| format!("{e}\t{}\t{l}\n", s / 1e3)),
+            )
+            .collect();
+    let nmm: String =
+        std::iter::once("time_s,strain_pct,Stress in N/mm²,lateral_strain\n".to_string())
+            .chain(
+                rows.iter()
+                    .enumerate()
+                    .map(|(k, (e, s, l))| format!("{k},{},{},{l}\n", 100.0 * e, s / 1e6)),
+            )
+            .collect();
+    let (reference, none) = Dataset::read(&canonical).unwrap();
+    assert!(none.is_empty(), "{none:?}");
+    for (text, said) in [
+        (
+            &semicolon_comma,
+            ["semicolons", "decimal commas", "× 1e6", "ignored"],
+        ),
+        (&tab_kpa, ["tabs", "× 1e3", "lateral_strain", "strain"]),
+        (&nmm, ["× 1e-2", "× 1e6", "ignored", "time_s"]),
+    ] {
+        let (d, notes) = Dataset::read(text).unwrap();
+        let all = notes.join("; ");
+        for s in said {
+            assert!(all.contains(s), "{s:?} not said: {all}");
+        }
+        for (a, b) in reference.rows().zip(d.rows()) {
+            for (x, y) in [
+                (a.strain, b.strain),
+                (a.stress_pa, b.stress_pa),
+                (a.lateral_strain.unwrap(), b.lateral_strain.unwrap()),
+            ] {
+                assert!(
+                    (x - y).abs() <= 1e-12 * x.abs().max(1e-9),
+                    "{x} vs {y}: {all}"
+                );
+            }
+        }
+        assert_eq!(reference.len(), d.len());
+    }
 }

@@ -28,6 +28,8 @@ pub fn execute(args: Args) -> Result<()> {
     } = args;
 
     let mut out = Outputs::new();
+    plan_input(&mut out, "data", Some(&data))?;
+    plan_input(&mut out, "experiment", experiment.as_ref())?;
     plan_file(&mut out, "--json", json.as_ref())?;
     if let Some(dir) = &report {
         out.dir("--report", dir)?;
@@ -36,7 +38,10 @@ pub fn execute(args: Args) -> Result<()> {
         Some(f) => Experiment::load(f)?,
         None => Experiment::default(),
     };
-    let dataset = rubberdem::diagnose::data::Dataset::load(&data)?;
+    let (dataset, notes) = rubberdem::diagnose::data::Dataset::load(&data)?;
+    for n in &notes {
+        println!("data: {n}");
+    }
     let d = rubberdem::diagnose::diagnose(&dataset, &exp.specimen, &exp.law)?;
     io::check_finite(&d)?;
     println!("cause: {} (gain {:.3})", d.cause.name(), d.gain);

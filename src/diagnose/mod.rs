@@ -152,6 +152,31 @@ pub struct RankEntry {
     pub delta_aic: f64,
 }
 
+/// A stress for the summary, in the SI multiple that suits it, to four
+/// significant digits (a soft gel's kPa are not printed as "0.00 MPa").
+pub fn stress(pa: f64) -> String {
+    let (scale, unit) = match pa.abs() {
+        x if x >= 1e9 => (1e9, "GPa"),
+        x if x >= 1e6 => (1e6, "MPa"),
+        x if x >= 1e3 => (1e3, "kPa"),
+        _ => (1.0, "Pa"),
+    };
+    let v = pa / scale;
+    let decimals = if v.abs() >= 100.0 {
+        1
+    } else if v.abs() >= 10.0 {
+        2
+    } else {
+        3
+    };
+    format!("{v:.decimals$} {unit}")
+}
+
+/// The least noise a channel is credited with, as a fraction of its range:
+/// a test machine's channel resolves about 1e-5 of its full scale, and
+/// data written without noise have none to read.
+pub const NOISE_FLOOR: f64 = 1e-6;
+
 /// Minimum held-out gain for a cause to be named.
 pub const GAIN_THRESHOLD: f64 = 1.25;
 /// The baseline must miss by this many noise levels for any cause.
@@ -160,6 +185,17 @@ pub const NOISE_THRESHOLD: f64 = 1.5;
 /// Diagnoses `data` against the packing and law of `specimen` / `law`
 /// (kn/ks the starting value, fitted when the data has lateral strain).
 pub fn diagnose(data: &Dataset, specimen: &SpecimenParams, law: &LawParams) -> Result<Diagnosis> {
+    // The start must be a lattice the fits can move from: kn/ks is fitted
+    // on a log scale, so ks = 0 is no start, and an unstable lattice has
+    // no E or ν to fit.
+    if !law.kn_over_ks.is_finite() {
+        return Err(Error::invalid(
+            "law.kn_over_ks",
+            law.kn_over_ks,
+            "a finite starting value for the diagnosis, 1e-2 to 1e6 (ks = 0 cannot be fitted from)",
+        ));
+    }
+    crate::experiment::periodic::check_lattice_stable(specimen, law::build(law)?.as_ref())?;
     let rows_read = data.len();
     let (thinned, thinning) = data.thinned(data::MAX_STATIONS);
     let data = &thinned;
@@ -198,6 +234,25 @@ pub fn diagnose(data: &Dataset, specimen: &SpecimenParams, law: &LawParams) -> R
             provisional
         }
     };
+    // A noise estimate below the data's resolution (noise-free or
+    // quantised data) would make every feature "significant" by factors of
+    // 1e15: each channel is credited at least NOISE_FLOOR of its range.
+    let lateral_range = data
+        .rows()
+        .filter_map(|r| r.lateral_strain)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(x), b.max(x))
+        });
+    let floors = (
+        NOISE_FLOOR * data.stress_range(),
+        if data.has_lateral() {
+            NOISE_FLOOR * (lateral_range.1 - lateral_range.0)
+        } else {
+            0.0
+        },
+    );
+    let floored = ns < floors.0 || (data.has_lateral() && nl < floors.1);
+    let (ns, nl) = (ns.max(floors.0), nl.max(floors.1));
     let features = features::measure(data, ns, nl);
     let mut not_identifiable: Vec<Unidentifiable> = CANDIDATES
         .iter()
@@ -348,6 +403,11 @@ pub fn diagnose(data: &Dataset, specimen: &SpecimenParams, law: &LawParams) -> R
     };
     let finite_confirmation = confirm_finite(data, specimen, &base).unwrap_or_default();
     let mut summary = summary_text(&chosen, &base, &stats, significant, ns);
+    if floored {
+        summary += &format!(
+            " The noise read from the data is below {NOISE_FLOOR:e} of a channel's range (their resolution): that channel's significances are counted against this floor."
+        );
+    }
     summary += &format!(" Model-free features: {}.", features.describe());
     if unexplained_misfit && !compressible {
         summary += &format!(
@@ -369,7 +429,7 @@ pub fn diagnose(data: &Dataset, specimen: &SpecimenParams, law: &LawParams) -> R
         if compressible && !significant {
             let v = volumetric.expect("volumetric fit");
             summary += &format!(
-                " Cause: compressibility. Extended law `{}`: {}; parameters {}. It matches the stress (held-out RMSE {:.3} vs {:.3} MPa) and the lateral strain ({:.2} noise levels) with an isotropic lattice.",
+                " Cause: compressibility. Extended law `{}`: {}; parameters {}. It matches the stress (held-out RMSE {} vs {}) and the lateral strain ({:.2} noise levels) with an isotropic lattice.",
                 v.law,
                 v.extension,
                 v.parameters
@@ -377,8 +437,8 @@ pub fn diagnose(data: &Dataset, specimen: &SpecimenParams, law: &LawParams) -> R
                     .map(|(k, x)| format!("{k} = {x:.4e}"))
                     .collect::<Vec<_>>()
                     .join(", "),
-                1e-6 * v.heldout_rmse_pa,
-                1e-6 * base.heldout_rmse_pa,
+                stress(v.heldout_rmse_pa),
+                stress(base.heldout_rmse_pa),
                 v.heldout_rmse_lateral.unwrap_or(0.0) / nl
             );
         }
@@ -424,12 +484,12 @@ fn summary_text(
     noise: f64,
 ) -> String {
     let mut out = format!(
-        "The paper's model (linear contact bond, E* {:.2} MPa, kn/ks {:.3}) misses the data by {:.3} MPa RMSE on held-out points, {:.1} times the measurement noise ({:.2e} MPa). ",
-        1e-6 * base.parameters["estar_pa"],
+        "The paper's model (linear contact bond, E* {}, kn/ks {:.3}) misses the data by {} RMSE on held-out points, {:.1} times the measurement noise ({}). ",
+        stress(base.parameters["estar_pa"]),
         base.parameters["kn_over_ks"],
-        1e-6 * base.heldout_rmse_pa,
+        stress(base.heldout_rmse_pa),
         base.heldout_rmse_pa / noise,
-        1e-6 * noise
+        stress(noise)
     );
     out += &format!(
         "Residual structure: runs-test z = {:.1}, correlation with strain^2 {:+.2}",
@@ -447,7 +507,7 @@ fn summary_text(
     out += ". ";
     if significant {
         out += &format!(
-            "Cause: {}. Extended law `{}`: {}; parameters {}. Held-out RMSE falls from {:.3} to {:.3} MPa (gain {:.2}).",
+            "Cause: {}. Extended law `{}`: {}; parameters {}. Held-out RMSE falls from {} to {} (gain {:.2}).",
             chosen.cause.name(),
             chosen.law,
             chosen.extension,
@@ -457,8 +517,8 @@ fn summary_text(
                 .map(|(k, v)| format!("{k} = {v:.4e}"))
                 .collect::<Vec<_>>()
                 .join(", "),
-            1e-6 * base.heldout_rmse_pa,
-            1e-6 * chosen.heldout_rmse_pa,
+            stress(base.heldout_rmse_pa),
+            stress(chosen.heldout_rmse_pa),
             base.heldout_rmse_pa / chosen.heldout_rmse_pa
         );
     } else if chosen.cause == Cause::None {
