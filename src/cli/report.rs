@@ -36,7 +36,9 @@ pub fn execute(args: Args) -> Result<()> {
     let mut outputs = Outputs::new();
     outputs.dir("--out", &out)?;
     check_timeout("--timeout-s", timeout_s)?;
+    check_threads(threads)?;
     if !no_peers {
+        rubberdem::peers::check_overrides()?;
         // The main job sets up what it needs on a fresh machine.
         if let Err(e) = rubberdem::peers::provision::provision(&mut |m| eprintln!("{m}")) {
             eprintln!("the peers are not installed ({e}); the report runs without them");

@@ -35,6 +35,10 @@ pub struct Args {
     /// mpiexec beside the BPM wheel's lmp.
     #[arg(long)]
     pub launcher: Option<String>,
+    /// Time limit of the LAMMPS engine's run [s], 1 to 86400 (default
+    /// 3600); a run past it is stopped and nothing is written.
+    #[arg(long)]
+    pub timeout_s: Option<u64>,
 }
 
 pub fn execute(args: Args) -> Result<()> {
@@ -48,6 +52,7 @@ pub fn execute(args: Args) -> Result<()> {
         engine,
         ranks,
         launcher,
+        timeout_s,
     } = args;
 
     let mut exp = match &file {
@@ -55,6 +60,7 @@ pub fn execute(args: Args) -> Result<()> {
         None => Experiment::default(),
     };
     if let Some(t) = threads {
+        check_threads(t)?;
         exp.solver.threads = t;
     }
     let spinner = std::sync::Arc::new(Spinner::new("{spinner} {elapsed} {msg}", false));
@@ -68,10 +74,10 @@ pub fn execute(args: Args) -> Result<()> {
     }
     let lammps = match engine.as_str() {
         "rubberdem" => {
-            if ranks != 1 || launcher.is_some() {
+            if ranks != 1 || launcher.is_some() || timeout_s.is_some() {
                 return Err(Error::invalid(
-                    "--ranks/--launcher",
-                    ranks,
+                    "--ranks/--launcher/--timeout-s",
+                    "given",
                     "only with --engine lammps (rubberdem runs on threads: --threads)",
                 ));
             }
@@ -112,15 +118,19 @@ pub fn execute(args: Args) -> Result<()> {
                 }
                 None => None,
             };
+            let timeout_s = timeout_s.unwrap_or(3600);
+            check_timeout("--timeout-s", timeout_s)?;
             Some(rubberdem::peers::engine::LammpsEngine {
                 ranks,
                 launcher,
+                timeout: std::time::Duration::from_secs(timeout_s),
                 ..Default::default()
             })
         }
         other => return Err(Error::invalid("--engine", other, "rubberdem or lammps")),
     };
     let mut out = Outputs::new();
+    plan_input(&mut out, "experiment", file.as_ref())?;
     let json_field = if json.is_some() {
         "--json"
     } else {

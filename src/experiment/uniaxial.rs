@@ -286,16 +286,9 @@ pub fn run_observed<'a>(
     } else {
         None
     };
-    let mut solver = if explicit {
-        None
-    } else {
-        Some(StaticSolver::new(
-            &system,
-            fixed,
-            options,
-            test.largest_strain(),
-        )?)
-    };
+    // The static solver also gives the explicit path its stability
+    // verdict: both refuse the same unstable equilibria.
+    let mut solver = StaticSolver::new(&system, fixed, options, test.largest_strain())?;
     let mut state = State::reference(n);
     let peak_step = test.loading_strains().len();
     let strains = test.load_path();
@@ -314,6 +307,7 @@ pub fn run_observed<'a>(
                 &probes,
                 strain - last_strain,
             )?;
+            solver.check_stable(&system, &state)?;
             (steps, dynamic.ratio, 0.0)
         } else {
             // Predictor: the previous solution scaled to the new strain (the
@@ -348,10 +342,7 @@ pub fn run_observed<'a>(
             if test.strain_rate_per_s > 0.0 {
                 system.step_duration_s = (strain - last_strain).abs() / test.strain_rate_per_s;
             }
-            let stats = solver
-                .as_mut()
-                .expect("static solver")
-                .solve(&system, &mut state)?;
+            let stats = solver.solve(&system, &mut state)?;
             totals.iterations += stats.iterations;
             totals.factorizations += stats.factorizations;
             totals.tangents += stats.tangents;
@@ -381,6 +372,8 @@ pub fn run_observed<'a>(
             fixed: &fixed_mask,
         });
     }
+    // The solver's own statistics, of a static run only.
+    let statics = (!explicit).then_some(&solver);
     let result = UniaxialResult {
         summary: peak.expect("at least one loading step"),
         path,
@@ -389,16 +382,16 @@ pub fn run_observed<'a>(
         coordination: specimen.coordination(),
         particles_in_sphere: probes.sphere.len(),
         grip_particles: probes.left_grip.len() + probes.right_grip.len(),
-        free_dofs: solver.as_ref().map_or(6 * n, |s| s.free_dofs()),
-        factor_nonzeros: solver.as_ref().map_or(0, |s| s.factor_nnz()),
+        free_dofs: statics.map_or(6 * n, |s| s.free_dofs()),
+        factor_nonzeros: statics.map_or(0, |s| s.factor_nnz()),
         factorizations: totals.factorizations,
         tangents: totals.tangents,
         newton_iterations: totals.iterations,
-        cg_iterations: solver.as_ref().map_or(0, |s| s.cg_iterations),
-        linear: solver.as_ref().map(|s| s.linear_path()),
-        linear_reason: solver.as_ref().map(|s| s.linear_reason().to_string()),
-        multigrid_levels: solver.as_ref().map_or(0, |s| s.multigrid_levels),
-        setup_s: solver.as_ref().map_or(0.0, |s| s.setup_s),
+        cg_iterations: statics.map_or(0, |s| s.cg_iterations),
+        linear: statics.map(|s| s.linear_path()),
+        linear_reason: statics.map(|s| s.linear_reason().to_string()),
+        multigrid_levels: statics.map_or(0, |s| s.multigrid_levels),
+        setup_s: statics.map_or(0.0, |s| s.setup_s),
         method: options.method,
         engine: None,
         time_step_s: dynamic.as_ref().map(|d| d.dt),

@@ -23,7 +23,7 @@ use std::time::Duration;
 /// How LAMMPS runs the test.
 #[derive(Debug, Clone)]
 pub struct LammpsEngine {
-    /// MPI ranks; 1 = serial LAMMPS, without a launcher.
+    /// MPI ranks; 1 = serial LAMMPS, without a launcher unless one is given.
     pub ranks: usize,
     /// The MPI launcher and its own arguments (e.g. `["srun"]`); `-n
     /// ranks` and the LAMMPS binary follow. None = `RUBBERDEM_MPIEXEC` or

@@ -33,6 +33,52 @@ fn which(name: &str) -> Option<PathBuf> {
         .find(|p| p.is_file())
 }
 
+/// The environment variables that name a peer's binary in place of the
+/// installed one.
+pub const OVERRIDES: [&str; 5] = [
+    "RUBBERDEM_LMP_BPM",
+    "RUBBERDEM_LMP",
+    "RUBBERDEM_YADE",
+    "RUBBERDEM_MPIEXEC",
+    "RUBBERDEM_CHROMIUM",
+];
+
+/// Refuses an override in [`OVERRIDES`] that names no executable file,
+/// naming the variable (an input of the run, exit 2), rather than letting
+/// the run fail later with the operating system's "Permission denied".
+pub fn check_overrides() -> Result<()> {
+    for name in OVERRIDES {
+        let Some(value) = std::env::var_os(name) else {
+            continue;
+        };
+        let path = PathBuf::from(&value);
+        let problem = match std::fs::metadata(&path) {
+            Err(_) => Some("it does not exist"),
+            Ok(m) if m.is_dir() => Some("it is a folder"),
+            Ok(m) => {
+                #[cfg(unix)]
+                {
+                    use std::os::unix::fs::PermissionsExt;
+                    (m.permissions().mode() & 0o111 == 0).then_some("it is not executable")
+                }
+                #[cfg(not(unix))]
+                {
+                    let _ = m;
+                    None
+                }
+            }
+        };
+        if let Some(problem) = problem {
+            return Err(Error::invalid(
+                &format!("environment variable {name}"),
+                path.display(),
+                &format!("the path of an executable file ({problem}), or unset to use the installed code"),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// LAMMPS with the BPM package: `RUBBERDEM_LMP_BPM`, else the `lmp` of the
 /// virtual environment `.ci/run` makes (`RUBBERDEM_VENV` or
 /// ~/.cache/rubberdem-venv), which needs `LD_LIBRARY_PATH=<venv>/lib`.
@@ -71,6 +117,7 @@ pub fn lammps_launched(
     ranks: usize,
     launcher: Option<&[String]>,
 ) -> Result<Peer> {
+    check_overrides()?;
     let serial = installed(model).ok_or_else(|| {
         Error::Solver(format!(
             "{} is not installed: {}",
@@ -78,7 +125,9 @@ pub fn lammps_launched(
             install_hint(model)
         ))
     })?;
-    if ranks <= 1 {
+    // One rank runs lmp itself, unless a launcher is asked for (`srun -n 1`
+    // on a cluster's compute node).
+    if ranks <= 1 && launcher.is_none() {
         return Ok(serial);
     }
     let (program, mut prefix) = match launcher {

@@ -111,11 +111,26 @@ impl Default for SolverOptions {
     }
 }
 
+/// The most worker threads a run takes: 4 per core of this machine, at
+/// least 8 (so that tests of thread-count independence run anywhere).
+pub fn max_threads() -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    (4 * cores).max(8)
+}
+
 impl SolverOptions {
     pub fn validate(&self) -> crate::Result<()> {
         // Every section is checked whichever solver runs: a bad field is a
         // bad field even where this run would not read it.
         self.dynamics.validate()?;
+        let most = max_threads();
+        if self.threads > most {
+            return Err(crate::Error::invalid(
+                "solver.threads (--threads)",
+                self.threads,
+                &format!("0 (all cores) to {most} (more threads than 4 per core only add their start-up)"),
+            ));
+        }
         if !(self.tolerance.is_finite() && self.tolerance > 0.0 && self.tolerance < 1.0) {
             return Err(crate::Error::invalid(
                 "solver.tolerance",

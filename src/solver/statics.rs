@@ -260,6 +260,21 @@ impl StaticSolver {
     /// already set in it): modified Newton, the tangent reused while it
     /// contracts fast and refreshed when it does not, local floppy modes
     /// pinned. Keeps the last factor for the next call.
+    /// The stability verdict of `state`, an equilibrium reached by another
+    /// solver (the explicit one): the criterion every converged static
+    /// step meets ([`verdict`](self::verdict)), so that both solvers refuse
+    /// the same unstable equilibria.
+    pub fn check_stable(&mut self, system: &System, state: &State) -> Result<()> {
+        match &mut self.linear {
+            Linear::Iterative(it) => {
+                it.indefinite_met = false;
+                self.check_stability_iteratively(system, state)?;
+            }
+            Linear::Direct(_) => self.check_stability_directly(system, state)?,
+        }
+        Ok(())
+    }
+
     pub fn solve(&mut self, system: &System, state: &mut State) -> Result<SolveStats> {
         let mut stats = SolveStats::default();
         let mut prev_ratio = f64::INFINITY;
