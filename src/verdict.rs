@@ -6,7 +6,12 @@ use serde::Serialize;
 
 /// One verification check: a measured value, what it is compared with,
 /// the deviation that decides, and the tolerance.
-#[derive(Debug, Clone, Serialize)]
+///
+/// Serialised as its fields, but a failed check's non-finite numbers (a law
+/// that diverged) are written `null` with `not_finite` saying which and
+/// why: the verdict file is written exactly when it matters. A passed check
+/// keeps its numbers, so a non-finite one still meets the finite gate.
+#[derive(Debug, Clone)]
 pub struct Check {
     pub name: String,
     /// What was measured.
@@ -25,6 +30,45 @@ pub struct Check {
     pub skipped: bool,
     /// What was measured, how, or why the check was skipped.
     pub note: String,
+}
+
+impl Serialize for Check {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let failed = !self.passed;
+        let written = |v: f64| (v.is_finite() || !failed).then_some(v);
+        let bad: Vec<String> = [
+            ("value", self.value),
+            ("reference", self.reference.unwrap_or(0.0)),
+            ("deviation", self.deviation),
+            ("tolerance", self.tolerance),
+        ]
+        .iter()
+        .filter(|(_, v)| failed && !v.is_finite())
+        .map(|(k, v)| format!("{k} = {v}"))
+        .collect();
+        let mut st = serializer.serialize_struct("Check", 9)?;
+        st.serialize_field("name", &self.name)?;
+        st.serialize_field("value", &written(self.value))?;
+        st.serialize_field("reference", &self.reference.and_then(written))?;
+        st.serialize_field("deviation", &written(self.deviation))?;
+        st.serialize_field("tolerance", &written(self.tolerance))?;
+        st.serialize_field("passed", &self.passed)?;
+        st.serialize_field("skipped", &self.skipped)?;
+        st.serialize_field("note", &self.note)?;
+        if bad.is_empty() {
+            st.skip_field("not_finite")?;
+        } else {
+            st.serialize_field(
+                "not_finite",
+                &format!(
+                    "{} (the check failed: the measured quantity diverged)",
+                    bad.join(", ")
+                ),
+            )?;
+        }
+        st.end()
+    }
 }
 
 impl Check {

@@ -13,13 +13,13 @@ pub struct Args {
     #[arg(long, default_value = "energy")]
     pub form: String,
     /// Target Young's modulus [Pa], 1e3 to 1e12.
-    #[arg(long, default_value_t = 20e6)]
+    #[arg(long, default_value_t = 20e6, allow_hyphen_values = true)]
     pub young_modulus_pa: f64,
     /// Target Poisson's ratio, in [0, 0.5).
-    #[arg(long, default_value_t = 0.49)]
+    #[arg(long, default_value_t = 0.49, allow_hyphen_values = true)]
     pub poisson_ratio: f64,
     /// Particle radius [m], 1e-6 to 1 (the volume-factor form's a_v scales with R²).
-    #[arg(long, default_value_t = 3e-4)]
+    #[arg(long, default_value_t = 3e-4, allow_hyphen_values = true)]
     pub radius_m: f64,
     /// Write the calibration as JSON here (all outputs or none).
     #[arg(long)]
@@ -53,10 +53,21 @@ pub fn execute(args: Args) -> Result<()> {
         radius_m,
         ..SpecimenParams::default()
     };
-    spec.validate_lattice()
-        .and_then(|()| spec.check_si())
+    spec.check_si()
+        .and_then(|()| spec.validate_lattice())
         .map_err(|e| e.with_field_alias(&[("specimen.radius_m", "--radius-m")]))?;
     rubberdem::error::check_range("--young-modulus-pa", young_modulus_pa, 1e3, 1e12, "Pa")?;
+    // The law's bulk modulus E / (3 (1 − 2ν)) stays within its 1e12 Pa range.
+    let most = 0.5 - young_modulus_pa / (6.0 * 1e12);
+    if poisson_ratio.is_finite() && poisson_ratio > most && poisson_ratio < 0.5 {
+        return Err(Error::invalid(
+            "--poisson-ratio",
+            poisson_ratio,
+            &format!(
+                "below {most:.9} for --young-modulus-pa {young_modulus_pa:e}: the bulk modulus E / (3 (1 - 2 nu)) must stay at most 1e12 Pa"
+            ),
+        ));
+    }
     let c = calibrate_specimen(&spec, form, young_modulus_pa, poisson_ratio)?;
     io::check_finite(&c)?;
     let d = &c.directional;

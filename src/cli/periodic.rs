@@ -10,16 +10,16 @@ pub struct Args {
     #[arg(long, default_value = "bcc")]
     pub packing: String,
     /// Normal-to-shear stiffness ratio kn/ks [-], 0.01 to 1e6 (`inf`: ks = 0).
-    #[arg(long, default_value_t = 4.5)]
+    #[arg(long, default_value_t = 4.5, allow_hyphen_values = true)]
     pub kn_over_ks: f64,
     /// Particle effective modulus E* [Pa], 1e3 to 1e12.
-    #[arg(long, default_value_t = 20e6)]
+    #[arg(long, default_value_t = 20e6, allow_hyphen_values = true)]
     pub estar_pa: f64,
     /// Particle radius before growth [m], 1e-6 to 1.
-    #[arg(long, default_value_t = 3e-4)]
+    #[arg(long, default_value_t = 3e-4, allow_hyphen_values = true)]
     pub radius_m: f64,
     /// Overlap by eq. 3, as a fraction in [0, 0.3).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub overlap: f64,
     /// Conventional cells per edge of the periodic box, 1 to 8. The
     /// infinite lattice's stiffness under a homogeneous strain does not
@@ -64,8 +64,9 @@ pub fn execute(args: Args) -> Result<()> {
             ("law.kn_over_ks", "--kn-over-ks"),
         ])
     })?;
-    sp.validate_lattice()
-        .and_then(|()| sp.check_si())
+    // The SI ranges first: they are the ranges --help states.
+    sp.check_si()
+        .and_then(|()| sp.validate_lattice())
         .map_err(|e| {
             e.with_field_alias(&[
                 ("specimen.radius_m", "--radius-m"),

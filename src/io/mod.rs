@@ -66,6 +66,19 @@ impl Experiment {
         self.law.check_si()?;
         self.law.validate()?;
         self.test.validate()?;
+        // The measurement sphere lies inside the specimen: one wider than
+        // the specimen's smaller side would hold the grips' particles too.
+        let side = self.specimen.length_m.min(self.specimen.width_m);
+        if self.test.measurement_sphere_diameter_m > side {
+            return Err(Error::invalid(
+                "test.measurement_sphere_diameter_m",
+                crate::error::num(self.test.measurement_sphere_diameter_m),
+                &format!(
+                    "at most the specimen's smaller side, {} m (specimen.length_m and specimen.width_m) [m]",
+                    crate::error::num(side)
+                ),
+            ));
+        }
         self.solver.validate()
     }
 }

@@ -136,8 +136,21 @@ impl SpecimenParams {
         // At most 10^5 radii per edge: beyond that the particle count alone
         // overflows any machine (the memory estimate refuses far sooner).
         let max = 1e5 * self.radius_m;
-        check_range("specimen.length_m", self.length_m, 0.0, max, "m")?;
-        check_range("specimen.width_m", self.width_m, 0.0, max, "m")?;
+        for (field, v) in [
+            ("specimen.length_m", self.length_m),
+            ("specimen.width_m", self.width_m),
+        ] {
+            if !(v.is_finite() && v > 0.0 && v <= max * (1.0 + 1e-12)) {
+                return Err(Error::invalid(
+                    field,
+                    crate::error::num(v),
+                    &format!(
+                        "more than 0 and at most 1e5 radii: {max:.4e} m for radius_m = {:e} [m]",
+                        self.radius_m
+                    ),
+                ));
+            }
+        }
         let min_len = 2.0 * cell.x + 2.0 * self.radius_m;
         if self.length_m < min_len {
             return Err(Error::invalid(
