@@ -178,6 +178,11 @@ pub struct Sweep {
     pub series: Vec<Series>,
     /// The paper's stated x positions (thresholds), drawn as vertical lines.
     pub markers_x: Vec<(f64, String)>,
+    /// Names of the x values 1, 2, … when x is a category (a case), not a
+    /// quantity: the axis then shows these at the integers and nothing
+    /// between them.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub x_categories: Vec<String>,
     pub checks: Vec<Check>,
     /// Findings in words, each computed from the series.
     pub findings: Vec<String>,
@@ -195,6 +200,7 @@ impl Sweep {
             setup,
             series: Vec::new(),
             markers_x: Vec::new(),
+            x_categories: Vec::new(),
             checks: Vec::new(),
             findings: Vec::new(),
             wall_time_s: 0.0,

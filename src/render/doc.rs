@@ -46,7 +46,7 @@ h1{border-bottom:2px solid #444}h2{margin-top:2em;border-bottom:1px solid #bbb}\
 table{border-collapse:collapse;margin:0.6em 0 1.2em;font-size:0.9em}\
 th,td{border:1px solid #ccc;padding:3px 7px;text-align:right}th{background:#eee}\
 td:first-child,th:first-child{text-align:left}caption{caption-side:top;text-align:left;font-weight:bold;padding:4px 0}\
-figure{margin:1em 0}.panels{display:flex;flex-wrap:wrap;gap:8px}figcaption{font-style:italic;margin-top:4px}\
+figure{margin:1em 0}.panels{display:flex;flex-wrap:wrap;gap:8px}.panels>svg{flex:1 1 520px;max-width:100%;height:auto}figcaption{font-style:italic;margin-top:4px}\
 .fail{color:#b00;font-weight:bold}td.t{text-align:left}.pass{color:#070}\
 details{margin:0.4em 0;border:1px solid #ddd;padding:0.2em 0.6em}details.failed{border-color:#b00;background:#fff4f4}\
 summary{cursor:pointer;font-weight:bold}tr.failed td{background:#fde0e0}";

@@ -124,9 +124,27 @@ where
     Ok(())
 }
 
-const WIDTH: u32 = 400;
-const LEGEND: u32 = 200;
-const HEIGHT: u32 = 320;
+const WIDTH: u32 = 460;
+const LEGEND: u32 = 280;
+const HEIGHT: u32 = 340;
+/// Characters of a legend line (11 px sans-serif in the legend's width).
+const LEGEND_CHARS: usize = 40;
+
+/// A legend label broken at spaces into lines of at most `LEGEND_CHARS`
+/// (a word longer than that is a line of its own): the label is never cut.
+fn legend_lines(label: &str) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    for word in label.split(' ') {
+        match lines.last_mut() {
+            Some(line) if line.chars().count() + 1 + word.chars().count() <= LEGEND_CHARS => {
+                line.push(' ');
+                line.push_str(word);
+            }
+            _ => lines.push(word.to_string()),
+        }
+    }
+    lines
+}
 
 /// Number formatting for ticks: short, no trailing zeros.
 /// A tick label with as many decimals as the axis span needs to tell
@@ -224,7 +242,11 @@ pub fn panel(sweep: &Sweep, q: Quantity) -> Option<String> {
     {
         return None;
     }
-    let xr = range(data.iter().flat_map(|(_, v)| v.iter().map(|p| p.0)))?;
+    let xr = if sweep.x_categories.is_empty() {
+        range(data.iter().flat_map(|(_, v)| v.iter().map(|p| p.0)))?
+    } else {
+        (0.5, sweep.x_categories.len() as f64 + 0.5)
+    };
     let yr = range(data.iter().flat_map(|(_, v)| v.iter().map(|p| p.1)))?;
     let mut svg = String::new();
     {
@@ -259,8 +281,12 @@ fn draw_panel(
             short(*v)
         }
     };
-    // Log axes: one tick per decade.
-    let x_ticks = if log_x {
+    // Log axes: one tick per decade; categories (cases) are labelled by
+    // hand below, one per integer x, with no ticks between them.
+    let categorical = !sweep.x_categories.is_empty();
+    let x_ticks = if categorical {
+        0
+    } else if log_x {
         ((xr.1 - xr.0).ceil() as usize + 1).max(2)
     } else {
         10
@@ -274,6 +300,17 @@ fn draw_panel(
         .y_label_formatter(&|v| tick(*v, yr.1 - yr.0))
         .light_line_style(RGBColor(240, 240, 240))
         .draw()?;
+    if categorical {
+        let style = ("sans-serif", 12)
+            .into_font()
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Center, VPos::Top));
+        for (k, name) in sweep.x_categories.iter().enumerate() {
+            let (px, py) = chart.backend_coord(&((k + 1) as f64, yr.0));
+            root.draw(&PathElement::new(vec![(px, py), (px, py + 4)], BLACK))?;
+            root.draw(&Text::new(name.clone(), (px, py + 6), style.clone()))?;
+        }
+    }
     for (x, label) in &sweep.markers_x {
         let v = x * sweep.x_display;
         let v = if log_x { v.log10() } else { v };
@@ -367,9 +404,11 @@ fn draw_panel(
                 root.draw(&Circle::new((x0 + 11, y), 2, look.colour.filled()))?;
             }
         }
-        let text: String = label.chars().take(34).collect();
-        root.draw(&Text::new(text, (x0 + 30, y - 6), ("sans-serif", 11)))?;
-        y += 18;
+        for line in legend_lines(&label) {
+            root.draw(&Text::new(line, (x0 + 30, y - 6), ("sans-serif", 11)))?;
+            y += 13;
+        }
+        y += 5;
     }
     Ok(())
 }

@@ -90,6 +90,7 @@ fn crosscheck_figure(r: &Report, panels: &mut Vec<(String, String)>) -> Option<B
             }
         }
     }
+    s.x_categories = (1..=r.peer_cases.len()).map(|k| k.to_string()).collect();
     let mut fig = Vec::new();
     for q in [Quantity::DifferenceE, Quantity::DifferenceNu] {
         if s.series.iter().any(|x| x.kind != SeriesKind::Theory) {
