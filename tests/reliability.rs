@@ -34,6 +34,19 @@ const fn case(
 
 const GOOD_CSV: &[u8] = b"strain,stress_pa\n0.001,8000\n0.002,16100\n0.003,24000\n0.004,32200\n0.005,40000\n0.006,48100\n";
 
+/// Rows of a ramp to 5 % strain in a fixed shuffled order (a permutation
+/// by a multiplier coprime to the row count): no load path.
+fn shuffled() -> &'static [u8] {
+    let n = 61;
+    let mut text = String::from("strain,stress_pa\n");
+    for k in 0..n {
+        let i = (k * 23) % n;
+        let e = 0.05 * i as f64 / (n - 1) as f64;
+        text += &format!("{e},{}\n", 3e6 * e);
+    }
+    Box::leak(text.into_bytes().into_boxed_slice())
+}
+
 fn toml(body: &'static str) -> &'static [(&'static str, &'static [u8])] {
     // Leaked once per case: the table is built once per test run.
     Box::leak(Box::new([("e.toml", body.as_bytes())]))
@@ -149,6 +162,43 @@ fn cases() -> Vec<Case> {
         case(&[("d.csv", b"strain,stress_pa\n1.5,1e4\n0.002,2e4\n")], &["diagnose", "{d}/d.csv"], 2, &["row 2", "strain"]),
         case(&[("d.csv", b"strain,stress_pa,strain_rate_per_s\n0.001,1e4,-1\n")], &["diagnose", "{d}/d.csv"], 2, &["strain_rate_per_s"]),
     ];
+    // Outputs that would destroy what is there (issue 43): an output that
+    // is an input, a file and a folder target that meet.
+    v.extend([
+        case(toml(""), &["run", "{d}/e.toml", "--json", "{d}/e.toml"], 2, &["--json", "experiment file"]),
+        case(toml(""), &["run", "{d}/e.toml", "--csv", "{d}/./e.toml"], 2, &["--csv", "experiment file"]),
+        case(&[("data.csv", GOOD_CSV)], &["diagnose", "{d}/data.csv", "--json", "{d}/data.csv"], 2, &["--json", "data file"]),
+        case(&[("index.html", GOOD_CSV)], &["diagnose", "{d}/index.html", "--report", "{d}"], 2, &["--report", "data file"]),
+        case(&[("data.csv", GOOD_CSV)], &["diagnose", "{d}/data.csv", "--json", "{d}/x", "--report", "{d}/x"], 2, &["--report", "--json"]),
+        // Bounded work and the flags that set it.
+        case(toml(""), &["run", "{d}/e.toml", "--threads", "100000000"], 2, &["--threads", "all cores"]),
+        case(&[], &["report", "--no-peers", "--out", "{d}/r", "--threads", "100000"], 2, &["--threads"]),
+        case(toml(""), &["run", "{d}/e.toml", "--timeout-s", "10"], 2, &["--timeout-s", "--engine lammps"]),
+        case(toml(""), &["run", "{d}/e.toml", "--engine", "lammps", "--timeout-s", "0"], 2, &["--timeout-s", "86400"]),
+        // Messages: negative numbers parse, the ranges are --help's.
+        case(&[], &["periodic", "--radius-m", "-3e-4"], 2, &["--radius-m", "1e-6 to 1e0"]),
+        case(&[], &["periodic", "--radius-m=-3e-4"], 2, &["--radius-m", "1e-6 to 1e0"]),
+        case(&[], &["calibrate", "--radius-m", "-3e-4"], 2, &["--radius-m", "1e-6"]),
+        case(toml(""), &["crosscheck", "{d}/e.toml", "--tolerance", "-1e-2"], 2, &["--tolerance"]),
+        case(toml("[specimen]\nradius_m = 1e-6\nlength_m = 0.2\n"), run, 2, &["specimen.length_m", "1e5 radii"]),
+        case(&[], &["calibrate", "--poisson-ratio", "0.4999999"], 2, &["--poisson-ratio", "0.49999"]),
+        case(toml("[specimen]\nlength_m = 3e-3\nwidth_m = 3e-3\n[test]\nmeasurement_sphere_diameter_m = 10e-3\n"), run, 2, &["test.measurement_sphere_diameter_m", "smaller side"]),
+        case(&[("d.csv", GOOD_CSV), ("e.toml", b"[law]\nkn_over_ks = inf\n")], &["diagnose", "{d}/d.csv", "--experiment", "{d}/e.toml"], 2, &["law.kn_over_ks", "finite"]),
+        case(&[], &["diagnose", "{d}/missing.csv"], 2, &["data file"]),
+        // Unstable lattices: the same verdict from both solvers.
+        case(toml("[specimen]\nlength_m = 3e-3\nwidth_m = 3e-3\n[test]\nstrain = 0.1\nsteps = 1\nmeasurement_sphere_diameter_m = 2e-3\n"), run, 2, &["unstable lattice"]),
+        case(toml("[specimen]\nlength_m = 3e-3\nwidth_m = 3e-3\n[test]\nstrain = 0.1\nsteps = 1\nmeasurement_sphere_diameter_m = 2e-3\n[solver]\nmethod = \"explicit\"\n"), run, 2, &["unstable lattice"]),
+        case(toml("[specimen]\nlength_m = 3e-3\nwidth_m = 3e-3\n[test]\nstrain = 0.5\nsteps = 1\nmeasurement_sphere_diameter_m = 2e-3\n[solver]\nmethod = \"explicit\"\n"), run, 2, &["unstable lattice"]),
+        // Measured data as test machines write them: refused where the
+        // numbers cannot be what the header says, or the rows no load path.
+        case(&[("d.csv", b"strain,stress_pa\n0.001,0.003\n0.002,0.006\n0.003,0.009\n0.004,0.012\n0.005,0.015\n")], &["diagnose", "{d}/d.csv"], 2, &["stress_pa", "MPa", "1e3"]),
+        case(&[("d.csv", b"strain,stress_pa,Stress [MPa]\n0.001,3000\n")], &["diagnose", "{d}/d.csv"], 2, &["two name it", "Stress [MPa]"]),
+        case(&[("d.csv", b"strain,stress [bar]\n0.001,3000\n")], &["diagnose", "{d}/d.csv"], 2, &["unit", "bar", "MPa"]),
+        case(&[("d.csv", b"strain,stress_pa\n0.005,15000\n0.004,12000\n0.003,9000\n0.002,6000\n0.001,3000\n0,0\n")], &["diagnose", "{d}/d.csv"], 2, &["row 2", "reverse"]),
+        case(&[("d.csv", b"strain,stress_pa\n0,0\n0.001,3000\n0.002,6000\n0.003,9000\n0.004,12000\n0.005,15000\n0.006,18000\n0.007,21000\n0.008,24000\n0,0\n0.001,3000\n0.002,6000\n0.003,9000\n0.004,12000\n0.005,15000\n0.006,18000\n0.007,21000\n0.008,24000\n")], &["diagnose", "{d}/d.csv"], 2, &["row 11", "pasted"]),
+        case(Box::leak(Box::new([("d.csv", shuffled())])), &["diagnose", "{d}/d.csv"], 2, &["reverses", "shuffled"]),
+        case(&[("d.csv", b"strain [%],stress [MPa]\n0,0\n50,1\n150,3\n")], &["diagnose", "{d}/d.csv"], 2, &["row 4", "strain"]),
+    ]);
     // The bad-unit classes of every experiment-taking command.
     for cmd in ["generate", "crosscheck"] {
         v.push(case(
@@ -329,4 +379,250 @@ fn json_is_bit_identical_across_thread_counts_but_for_metadata() {
         b.as_object_mut().unwrap().remove("metadata");
         assert_eq!(a.to_string(), b.to_string(), "{solver}");
     }
+}
+
+const SMALL: &str = "[specimen]\nlength_m = 3e-3\nwidth_m = 3e-3\n[test]\nsteps = 1\nstrain = 0.002\nmeasurement_sphere_diameter_m = 2e-3\n";
+
+fn rubberdem(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_rubberdem"))
+        .args(args)
+        .env("RUBBERDEM_VENV", "/nonexistent")
+        .output()
+        .expect("binary runs")
+}
+
+/// A private node made with mknod(1) in the test's own folder (root only).
+fn mknod(dir: &Path, name: &str, major: u32, minor: u32) -> Option<PathBuf> {
+    let p = dir.join(name);
+    let ok = Command::new("mknod")
+        .arg(&p)
+        .args(["c", &major.to_string(), &minor.to_string()])
+        .status()
+        .is_ok_and(|s| s.success());
+    ok.then_some(p)
+}
+
+fn is_char_device(p: &Path) -> bool {
+    use std::os::unix::fs::FileTypeExt;
+    std::fs::symlink_metadata(p).is_ok_and(|m| m.file_type().is_char_device())
+}
+
+/// Outputs to a device are written through, never replace it (issue 43:
+/// `--json /dev/null` replaced /dev/null for the whole machine). The
+/// devices are private nodes in a temporary folder; a full device (1:7)
+/// fails the run with nothing else written.
+#[test]
+fn outputs_to_devices_write_through_and_a_full_one_writes_nothing() {
+    let d = tempfile::tempdir().unwrap();
+    let exp = d.path().join("e.toml");
+    std::fs::write(&exp, SMALL).unwrap();
+    let (Some(null), Some(full)) = (mknod(d.path(), "null", 1, 3), mknod(d.path(), "full", 1, 7))
+    else {
+        eprintln!("not root: no device nodes made; the device cases are not run");
+        return;
+    };
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    let out = rubberdem(&["run", &s(&exp), "--json", &s(&null), "--csv", &s(&null)]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(is_char_device(&null), "the device was replaced");
+    let csv = d.path().join("o.csv");
+    let out = rubberdem(&["run", &s(&exp), "--json", &s(&full), "--csv", &s(&csv)]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("full"), "{err}");
+    assert!(is_char_device(&full) && !csv.exists(), "{err}");
+    let names: Vec<_> = std::fs::read_dir(d.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 3, "{names:?}");
+}
+
+/// `--json /dev/stdout` streams the JSON after the summary, and a FIFO
+/// with a reader gets the whole JSON.
+#[test]
+fn stdout_and_fifos_are_streams() {
+    let d = tempfile::tempdir().unwrap();
+    let exp = d.path().join("e.toml");
+    std::fs::write(&exp, SMALL).unwrap();
+    let out = rubberdem(&["run", exp.to_str().unwrap(), "--json", "/dev/stdout"]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let json_at = text.find("{\n").expect("JSON on stdout");
+    assert!(text[..json_at].contains("finite specimen"), "{text}");
+    let v: serde_json::Value = serde_json::from_str(&text[json_at..]).expect("whole JSON");
+    assert!(v["young_modulus_pa"].as_f64().unwrap() > 0.0);
+    let fifo = d.path().join("fifo");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
+    };
+    let out = rubberdem(&[
+        "run",
+        exp.to_str().unwrap(),
+        "--json",
+        fifo.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0));
+    let got: serde_json::Value = serde_json::from_str(&reader.join().unwrap()).unwrap();
+    assert_eq!(got["young_modulus_pa"], v["young_modulus_pa"]);
+    use std::os::unix::fs::FileTypeExt;
+    assert!(std::fs::symlink_metadata(&fifo)
+        .unwrap()
+        .file_type()
+        .is_fifo());
+}
+
+/// An output through a symbolic link writes the file it names; the link
+/// stays. An output that is the input, by any name, is refused and the
+/// input keeps every byte.
+#[test]
+fn links_are_followed_and_inputs_are_never_overwritten() {
+    let d = tempfile::tempdir().unwrap();
+    let exp = d.path().join("e.toml");
+    std::fs::write(&exp, SMALL).unwrap();
+    let (real, link) = (d.path().join("real.json"), d.path().join("link.json"));
+    std::os::unix::fs::symlink(&real, &link).unwrap();
+    let out = rubberdem(&[
+        "run",
+        exp.to_str().unwrap(),
+        "--json",
+        link.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0));
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert!(std::fs::read_to_string(&real)
+        .unwrap()
+        .contains("young_modulus_pa"));
+    let alias = d.path().join("alias.toml");
+    std::os::unix::fs::symlink(&exp, &alias).unwrap();
+    let hard = d.path().join("hard.toml");
+    std::fs::hard_link(&exp, &hard).unwrap();
+    for target in [&exp, &alias, &hard] {
+        let out = rubberdem(&[
+            "run",
+            exp.to_str().unwrap(),
+            "--json",
+            target.to_str().unwrap(),
+        ]);
+        assert_eq!(out.status.code(), Some(2), "{target:?}");
+        assert_eq!(std::fs::read_to_string(&exp).unwrap(), SMALL);
+    }
+}
+
+/// Two runs writing the same `--json` and `--csv` at once leave one run's
+/// pair, never one's JSON beside the other's CSV (each run's strain tells
+/// them apart).
+#[test]
+fn concurrent_runs_leave_one_runs_whole_set_of_outputs() {
+    let d = tempfile::tempdir().unwrap();
+    let (json, csv) = (d.path().join("o.json"), d.path().join("o.csv"));
+    let mut inputs = Vec::new();
+    for (k, strain) in ["0.002", "0.003"].iter().enumerate() {
+        let p = d.path().join(format!("e{k}.toml"));
+        std::fs::write(&p, SMALL.replace("0.002", strain)).unwrap();
+        inputs.push(p);
+    }
+    for _ in 0..12 {
+        let children: Vec<_> = inputs
+            .iter()
+            .map(|p| {
+                Command::new(env!("CARGO_BIN_EXE_rubberdem"))
+                    .args([
+                        "run",
+                        p.to_str().unwrap(),
+                        "--json",
+                        json.to_str().unwrap(),
+                        "--csv",
+                        csv.to_str().unwrap(),
+                    ])
+                    .stdout(std::process::Stdio::null())
+                    .spawn()
+                    .unwrap()
+            })
+            .collect();
+        for mut c in children {
+            assert!(c.wait().unwrap().success());
+        }
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        let from_json = v["inputs"]["test"]["strain"].as_f64().unwrap();
+        let row = std::fs::read_to_string(&csv).unwrap();
+        let from_csv: f64 = row
+            .lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .nth(2)
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(
+            (from_csv - from_json).abs() < 1e-9,
+            "JSON of strain {from_json} beside CSV of {from_csv}"
+        );
+    }
+}
+
+/// An override naming no executable file is refused naming the variable.
+#[test]
+fn a_bad_peer_override_is_named() {
+    let d = tempfile::tempdir().unwrap();
+    let exp = d.path().join("e.toml");
+    std::fs::write(&exp, SMALL).unwrap();
+    for value in [d.path().to_path_buf(), d.path().join("missing")] {
+        let out = Command::new(env!("CARGO_BIN_EXE_rubberdem"))
+            .args(["run", exp.to_str().unwrap(), "--engine", "lammps"])
+            .env("RUBBERDEM_LMP_BPM", &value)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains("RUBBERDEM_LMP_BPM"), "{err}");
+    }
+}
+
+/// SIGTERM ends a run with the shell's code for it, 128 + 15, and leaves
+/// nothing behind.
+#[test]
+fn sigterm_exits_143_and_leaves_nothing() {
+    let d = tempfile::tempdir().unwrap();
+    let exp = d.path().join("e.toml");
+    // Long enough to be interrupted: the paper's cube, 40 load steps.
+    std::fs::write(&exp, "[test]\nsteps = 40\n").unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rubberdem"))
+        .args([
+            "run",
+            exp.to_str().unwrap(),
+            "--json",
+            d.path().join("o.json").to_str().unwrap(),
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(400));
+    // SAFETY: kill(2) on our own child's pid.
+    unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(143), "{status:?}");
+    assert_eq!(files_in(d.path()), vec![exp]);
 }
