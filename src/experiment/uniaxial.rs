@@ -186,6 +186,15 @@ fn move_grips(
     let mut remaining = 0.5 * dstrain.abs() * probes.grip_length0;
     let sign = dstrain.signum();
     let max_steps = dynamic.options().max_steps;
+    // The loading's own steps are known before it starts (the grips at
+    // full speed; pauses for the ratio add to them), the relaxation's only
+    // as it goes (`report_progress` extrapolates its rate).
+    let loading_steps = (remaining / (speed * dt)).ceil();
+    dynamic.announce(&format!(
+        "explicit: load step to strain change {dstrain:+.3e}: at least {loading_steps:.0} steps of loading (grips at {speed:e} m/s, dt {dt:.3e} s), then relaxation to the ratio {:.1e}",
+        dynamic.tolerance()
+    ));
+    let total = remaining;
     while remaining > 0.0 {
         let v = if dynamic.ratio > pause && dynamic.steps > start {
             0.0
@@ -205,7 +214,7 @@ fn move_grips(
             dynamic.prescribed_v[p].x = s * sign * v;
         }
         dynamic.advance(system, state)?;
-        dynamic.report_progress("loading");
+        dynamic.report_loading(1.0 - remaining / total, start);
         if dynamic.steps - start > max_steps {
             return Err(Error::Solver(format!(
                 "explicit loading did not finish in {max_steps} steps"

@@ -558,3 +558,80 @@ pub fn midplane(field: &MidPlane, magnify: f64) -> Option<String> {
     }
     Some(svg)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::{FigureId, Series};
+
+    fn sweep(label: &str, xs: &[f64]) -> Sweep {
+        let mut s = Sweep::new(FigureId::Crosscheck, "t", "case", 1.0, String::new());
+        let points = xs
+            .iter()
+            .map(|&x| Point {
+                x,
+                difference_e: Some(1e-4 * x),
+                ..Point::default()
+            })
+            .collect();
+        s.series
+            .push(Series::new(label, SeriesKind::Finite, points));
+        s
+    }
+
+    /// A long legend label is wrapped onto lines, every word drawn.
+    #[test]
+    fn legend_labels_are_wrapped_never_cut() {
+        let label = "LAMMPS bpm/spring volume/factor (pair style bpm/spring with the volume factor, 22Jul2025)";
+        let svg = panel(&sweep(label, &[1.0, 2.0]), Quantity::DifferenceE).unwrap();
+        for word in label.split(' ') {
+            assert!(svg.contains(&word.replace('&', "&amp;")), "{word} missing");
+        }
+        assert!(legend_lines(label)
+            .iter()
+            .all(|l| l.chars().count() <= LEGEND_CHARS));
+        assert_eq!(legend_lines(label).join(" "), label);
+    }
+
+    /// The texts an SVG draws, trimmed.
+    fn texts(svg: &str) -> Vec<String> {
+        svg.split("<text")
+            .skip(1)
+            .filter_map(|t| {
+                Some(
+                    t.split_once('>')?
+                        .1
+                        .split_once("</text>")?
+                        .0
+                        .trim()
+                        .to_string(),
+                )
+            })
+            .collect()
+    }
+
+    /// Cases on the x axis are labelled 1, 2, 3 and nothing between them.
+    #[test]
+    fn a_categorical_axis_labels_only_its_categories() {
+        let mut s = sweep("LAMMPS", &[1.0, 2.0, 3.0]);
+        let between = |t: &[String]| {
+            t.iter()
+                .filter(|x| {
+                    x.parse::<f64>()
+                        .is_ok_and(|v| (1.0..=3.0).contains(&v) && v.fract() != 0.0)
+                })
+                .count()
+        };
+        let plain = texts(&panel(&s, Quantity::DifferenceE).unwrap());
+        assert!(
+            between(&plain) > 0,
+            "a continuous axis has ticks between cases: {plain:?}"
+        );
+        s.x_categories = vec!["1".into(), "2".into(), "3".into()];
+        let t = texts(&panel(&s, Quantity::DifferenceE).unwrap());
+        assert_eq!(between(&t), 0, "{t:?}");
+        for case in ["1", "2", "3"] {
+            assert!(t.iter().any(|x| x == case), "{case} not drawn: {t:?}");
+        }
+    }
+}

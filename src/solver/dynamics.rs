@@ -220,6 +220,8 @@ pub struct Explicit {
     pub phases: PhaseTimes,
     /// Steps, ratio and time of the last progress report.
     last_report: Option<(usize, f64, Instant)>,
+    /// The step a load step's loading started at, and when.
+    loading_started: Option<(usize, Instant)>,
     pub ratio: f64,
     /// The ratio round-off alone leaves (`System::round_off_ratio`).
     round_off: f64,
@@ -309,6 +311,7 @@ impl Explicit {
             fire_mix: Mix::NONE,
             phases: PhaseTimes::default(),
             last_report: None,
+            loading_started: None,
             ratio: f64::INFINITY,
             round_off: 0.0,
             lambda_max,
@@ -721,6 +724,40 @@ impl Explicit {
         self.options.progress.get().status(&format!(
             "explicit: {} steps, {phase}, unbalanced-force ratio {:.2e}{eta}",
             self.steps, self.ratio
+        ));
+    }
+
+    /// Tells the options' observer `line` at once (what a phase will take,
+    /// before it starts).
+    pub fn announce(&self, line: &str) {
+        self.options.progress.get().status(line);
+    }
+
+    /// The loading's progress every 512 steps: the fraction of the grips'
+    /// travel done since step `start` and the time left at the rate so far.
+    pub fn report_loading(&mut self, done: f64, start: usize) {
+        if !self.steps.is_multiple_of(512) {
+            return;
+        }
+        let now = Instant::now();
+        let eta = match self.loading_started {
+            Some((steps, at)) if steps == start && done > 0.0 => {
+                let elapsed = (now - at).as_secs_f64();
+                format!(
+                    ", about {:.0} s of loading left",
+                    elapsed * (1.0 - done) / done
+                )
+            }
+            _ => {
+                self.loading_started = Some((start, now));
+                String::new()
+            }
+        };
+        self.options.progress.get().status(&format!(
+            "explicit: {} steps, loading {:.0} % done, unbalanced-force ratio {:.2e}{eta}",
+            self.steps,
+            100.0 * done,
+            self.ratio
         ));
     }
 

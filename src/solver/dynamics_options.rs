@@ -24,7 +24,16 @@ pub enum DampingKind {
     Viscous,
     /// Per-bond dashpots on the relative velocity at the contact point,
     /// normal and tangential, each with c = 2 ζ √(m/2 · k) (k = kn or ks):
-    /// ζ is the fraction of critical damping of the bonded pair.
+    /// ζ is the fraction of critical damping of the bonded pair. A physical
+    /// damping, slow as a quasi-static solver: it is stiffness-proportional
+    /// (a mode of frequency ω has the ratio ζ ω / ω_pair), so the soft
+    /// modes (long waves, edge particles' hinges) are barely damped and
+    /// relax in a time that grows as 1/ω²; and the time step must respect
+    /// the dashpots' own bound (`stability::dashpot_bound`, Gershgorin on
+    /// M⁻¹C, largest on the rotational rows: a sphere's inertia 2/5 m R²
+    /// is small against the tangential dashpots' lever arm R), which takes
+    /// it to about a quarter of local damping's. For an equilibrium use
+    /// FIRE (`auto`) or local.
     Bond,
     /// No damping (energy-conserving).
     None,
