@@ -275,8 +275,14 @@ impl std::fmt::Display for RunSummary {
         match (s.specimen.time_step_s, s.specimen.critical_time_step_s, s.specimen.explicit_steps) {
             (Some(dt), Some(dc), Some(n)) => writeln!(
                 f,
-                "solver: explicit, dt = {dt:.4e} s (critical {dc:.4e} s), {n} steps, final unbalanced-force ratio {:.2e}; {:.3} s",
-                last.unbalanced_ratio, s.metadata.wall_time_s
+                "solver: explicit, dt = {dt:.4e} s (critical {dc:.4e} s), {n} steps, final unbalanced-force ratio {:.2e}, {}; {:.3} s",
+                last.unbalanced_ratio,
+                if s.specimen.stability_checked {
+                    "every converged step checked stable"
+                } else {
+                    "stability not checked (the static check would not fit in memory beside the run)"
+                },
+                s.metadata.wall_time_s
             ),
             _ => {
                 // A tangent refreshed under a kept multigrid hierarchy is

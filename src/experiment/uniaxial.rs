@@ -92,6 +92,10 @@ pub struct UniaxialResult {
     pub time_step_s: Option<f64>,
     pub critical_time_step_s: Option<f64>,
     pub explicit_steps: Option<usize>,
+    /// Whether every converged load step passed the static solver's
+    /// stability check (always on the static path; on the explicit path
+    /// where that check fits in memory beside it).
+    pub stability_checked: bool,
 }
 
 /// Final state of the specimen after the test, for checks and exports.
@@ -297,7 +301,22 @@ pub fn run_observed<'a>(
     };
     // The static solver also gives the explicit path its stability
     // verdict: both refuse the same unstable equilibria.
-    let mut solver = StaticSolver::new(&system, fixed, options, test.largest_strain())?;
+    let stability_checked = !explicit
+        || crate::solver::memory::stability_check_fits(
+            &specimen.params,
+            options,
+            system.law.star_term().is_some(),
+        );
+    let mut solver = if stability_checked {
+        Some(StaticSolver::new(
+            &system,
+            fixed,
+            options,
+            test.largest_strain(),
+        )?)
+    } else {
+        None
+    };
     let mut state = State::reference(n);
     let peak_step = test.loading_strains().len();
     let strains = test.load_path();
@@ -316,7 +335,9 @@ pub fn run_observed<'a>(
                 &probes,
                 strain - last_strain,
             )?;
-            solver.check_stable(&system, &state)?;
+            if let Some(solver) = solver.as_mut() {
+                solver.check_stable(&system, &state)?;
+            }
             (steps, dynamic.ratio, 0.0)
         } else {
             // Predictor: the previous solution scaled to the new strain (the
@@ -351,7 +372,10 @@ pub fn run_observed<'a>(
             if test.strain_rate_per_s > 0.0 {
                 system.step_duration_s = (strain - last_strain).abs() / test.strain_rate_per_s;
             }
-            let stats = solver.solve(&system, &mut state)?;
+            let stats = solver
+                .as_mut()
+                .expect("the static path's solver")
+                .solve(&system, &mut state)?;
             totals.iterations += stats.iterations;
             totals.factorizations += stats.factorizations;
             totals.tangents += stats.tangents;
@@ -382,7 +406,7 @@ pub fn run_observed<'a>(
         });
     }
     // The solver's own statistics, of a static run only.
-    let statics = (!explicit).then_some(&solver);
+    let statics = solver.as_ref().filter(|_| !explicit);
     let result = UniaxialResult {
         summary: peak.expect("at least one loading step"),
         path,
@@ -406,6 +430,7 @@ pub fn run_observed<'a>(
         time_step_s: dynamic.as_ref().map(|d| d.dt),
         critical_time_step_s: dynamic.as_ref().map(|d| d.dt_critical),
         explicit_steps: dynamic.as_ref().map(|d| d.steps),
+        stability_checked,
     };
     Ok(UniaxialRun {
         result,

@@ -235,6 +235,8 @@ pub fn run(
         time_step_s: Some(input.time_step_s),
         critical_time_step_s: None,
         explicit_steps: Some(last_step as usize),
+        // LAMMPS's equilibria are measured, not checked for stability.
+        stability_checked: false,
     };
     Ok(LammpsRun {
         result,

@@ -202,6 +202,18 @@ pub fn estimate(
 
 use crate::machine::{available_memory_bytes, gib};
 
+/// Whether the static solver's stability check of a run of `params` fits
+/// beside the explicit run's own arrays (its iterative path, within half
+/// the available memory): the explicit solver's equilibria get the static
+/// verdict where it does.
+pub fn stability_check_fits(params: &SpecimenParams, options: &SolverOptions, star: bool) -> bool {
+    let (n, b) = params.estimated_counts();
+    let bytes = iterative_bytes(n as f64, b as f64, star);
+    bytes <= crate::machine::CHECK_ABOVE_BYTES
+        || available_memory_bytes().is_none_or(|avail| bytes <= 0.5 * avail)
+        || options.method == SolverMethod::Static
+}
+
 /// Refuses a run whose estimate exceeds 90 % of the available memory,
 /// naming the particle count, the estimate and the memory, and the way
 /// out: the iterative solver where it would fit, else LAMMPS under MPI
