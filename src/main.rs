@@ -78,13 +78,12 @@ fn execute(cli: Cli) -> rubberdem::Result<()> {
 /// handing it back to the kernel at once, and maps only blocks larger than
 /// that by themselves (its defaults: 128 KiB, rising with what is freed,
 /// to 32 MiB at most). A static solve builds and drops block matrices of
-/// megabytes many times over (tangents, A·P, prolongations), and each
-/// block handed back was mapped and zeroed by the kernel again page by
-/// page when the next one was made: on the paper's cube 31,000 page
-/// faults → 19,000, and nine alternating runs 0.421 → 0.395 s (medians);
-/// at 1 M spheres the peak memory is unchanged (7,459 against 7,477 MiB),
-/// its arrays being far larger than the threshold. Best effort: another C
-/// library keeps its own defaults.
+/// megabytes many times over (tangents, A·P, prolongations); without this
+/// each block handed back is mapped and zeroed by the kernel again, page
+/// by page, when the next one is made. The peak memory of big runs does
+/// not change: their arrays are far larger than the threshold
+/// (BENCHMARKS.md, "Process settings"). Best effort: another C library
+/// keeps its own defaults.
 fn keep_freed_memory() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     {
@@ -103,16 +102,12 @@ fn keep_freed_memory() {
 /// to 2 MiB and advised for transparent huge pages (`MADV_HUGEPAGE`; this
 /// machine's kernel backs only advised memory with them). A static solve
 /// writes most of its memory for the first time once, and at 4 KiB a page
-/// the kernel's faults were a tenth of the paper's cube's run: with the
-/// advice its page faults went 15,200 → 11,250 and its solve 0.686 → 0.648
-/// and 0.577 → 0.554 s (medians of 15 runs alternated with the binary
-/// without it, slow windows); 40 cells and 1 M spheres within this VM's
-/// noise, at the same peak memory. glibc's own `glibc.malloc.hugetlb=1`
+/// the kernel's page faults are a measurable part of a small run; a 2 MiB
+/// page faults in 512 of them at once. glibc's own `glibc.malloc.hugetlb=1`
 /// does as much, but glibc reads it only from the environment. The range
-/// stops at 16 MiB because advising blocks up to 64 MiB too made 1 M
-/// spheres slower in the one pair measured (127.4 against 103.8 s) and a
-/// 40-cell cube no faster with a 3 % higher peak. The bits of every result
-/// are the same: only the pages change.
+/// stops at 16 MiB because advising larger blocks made the biggest runs
+/// slower and raised their peak (BENCHMARKS.md, "Process settings"). The
+/// bits of every result are the same: only the pages change.
 #[cfg(target_os = "linux")]
 struct HugePageAdvice;
 
@@ -230,11 +225,10 @@ fn main() {
     // of the static solver's thousands of short parallel loops starts on a
     // worker that takes part in it instead of being injected into the pool
     // and waited for. Running the whole command on a pool worker
-    // (`rayon::scope`) did the same (the paper's cube 0.42-0.47 -> 0.38-0.41
-    // s) and this way is as fast, but that moved the command's allocations
-    // into a worker's malloc arena: 1 M spheres peaked at 8.3 GiB in five
-    // runs of eight, against 7.42-7.50 GiB in three of three this way
-    // (BENCHMARKS.md). An error here means a pool already exists.
+    // (`rayon::scope`) is as fast but moves the command's allocations into
+    // a worker's malloc arena, which raised the peak memory of the biggest
+    // runs (BENCHMARKS.md, "Process settings"). An error here means a pool
+    // already exists.
     let _ = rayon::ThreadPoolBuilder::new()
         .use_current_thread()
         .build_global();

@@ -168,11 +168,9 @@ fn write_atoms(
 /// (BCC, 5,488 to 153,595 spheres, LAMMPS 22Jul2025 serial; BENCHMARKS.md)
 /// and stated in every input, so that a cluster job can be sized from it:
 /// peak resident memory per sphere and per rank, data-file bytes per
-/// sphere, one step's time per bond on one core (the paper's cube in the
-/// gripped protocol: 10.4 ms per step), and the relaxation steps of one
-/// load state (2,300 on the paper's cube at 1 % strain; they grow as the
-/// specimen's size, N^(1/3), with damping near critical for its lowest
-/// modes).
+/// sphere, one step's time per bond on one core, and the relaxation steps
+/// of one load state (they grow as the specimen's size, N^(1/3), with
+/// damping near critical for its lowest modes).
 pub const LAMMPS_BYTES_PER_ATOM: f64 = 1.4e3;
 pub const LAMMPS_BYTES_PER_RANK: f64 = 3.0e7;
 pub const DATA_BYTES_PER_ATOM: f64 = 85.0;

@@ -76,9 +76,7 @@ impl BlockTangent {
         let n = self.row_ptr.len() - 1;
         let s: [f64; 12] = std::array::from_fn(|k| if k % 6 < 3 { 1.0 } else { 1.0 / ell });
         // Zeroed in parallel: a fresh array's first touch (its page faults)
-        // in one thread was 0.21–0.29 s of a 40-cell cube's 0.46–0.68 s
-        // assembly; on both threads 0.12–0.18 s (the assembly 0.33–0.59 s,
-        // alternated runs; the same bits).
+        // is a large part of an assembly, shared between the threads so.
         let mut blocks = filled_in_parallel(self.col.len(), Block::zeros());
         let mut rows = row_parts(&mut blocks, &self.row_ptr, 1);
         rows.par_iter_mut()

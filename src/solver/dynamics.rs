@@ -274,7 +274,7 @@ impl Explicit {
         let dt_critical = if gamma_max > 0.0 {
             ((4.0 * lambda_max + gamma_max * gamma_max).sqrt() - gamma_max) / lambda_max
         } else {
-            // The undamped limit 2/ω, written so (same bits as before).
+            // The undamped limit 2/ω, the closed form's γ → 0 limit.
             2.0 / lambda_max.sqrt()
         };
         if !(dt_critical.is_finite() && dt_critical > 0.0) {

@@ -68,12 +68,10 @@ pub struct LinearChoice {
 /// Predicted seconds of a direct static solve of one load step (symbolic
 /// and numeric factorisation, a few back-substitutions, and the converged
 /// state's stability check, a second factorisation) of a BCC-like
-/// specimen, fitted to `bench --cells 6,10,14,20 --linear direct` on 2
-/// cores (2026-12-18, before the check: 0.016, 0.131, 0.604 and 3.22 s for
-/// 432, 2,000, 5,488 and 16,000 spheres, ~N^1.55; the check, measured in
-/// alternation with the version before it, 1.5–1.8× that at 14 and 20
-/// cells), and 5× with a star term (3.0 s at 14 cells before the check,
-/// `bench --volumetric`: more fill from the two-hop couplings).
+/// specimen: N^1.55, fitted to `bench --cells 6,10,14,20 --linear direct`
+/// on 2 cores, and 5× with a star term (`bench --volumetric`: more fill
+/// from the two-hop couplings). The fit and its data: BENCHMARKS.md,
+/// "Where `auto` switches".
 fn direct_seconds(particles: f64, bonds: f64, star: bool) -> f64 {
     let per = bonds / particles.max(1.0) / 3.6;
     DIRECT_S_AT_PAPER_CUBE * per * (particles / 5488.0).powf(1.55) * if star { 5.0 } else { 1.0 }
@@ -82,14 +80,10 @@ fn direct_seconds(particles: f64, bonds: f64, star: bool) -> f64 {
 /// Predicted seconds of an iterative static solve of one load step: about
 /// linear in the bonds (multigrid keeps the iterations flat), and 15× with
 /// a star term (5.5 s at 14 cells: more blocks, and 6× the CG iterations).
-/// Fitted to the direct path's time, which [`direct_seconds`] predicts:
-/// on 2026-12-21, alternated in one window, the iterative path took 0.33
-/// of the direct path's time on the paper's cube (0.51–0.55 against
-/// 1.52–1.73 s, check included) and 0.56 at 10 cells (0.15–0.22 against
-/// 0.27–0.37 s), 1.6–1.7e-5 s per bond at the direct prediction's scale;
-/// that day's iterative table, in a faster window, 1.2–2.4e-5 from 6 to
-/// 79 cells. (It was 2.5e-5 before the forcing term and the two-pass
-/// products of the multigrid setup.)
+/// Its seconds per bond are fitted at the scale of the direct path's
+/// prediction ([`direct_seconds`]), from the two paths run alternately on
+/// the same cubes (BENCHMARKS.md, "Where `auto` switches"), so that the
+/// comparison `auto` makes is between two predictions of one scale.
 fn iterative_seconds(bonds: f64, star: bool) -> f64 {
     ITERATIVE_S_PER_BOND * bonds * if star { 15.0 } else { 1.0 }
 }
@@ -109,8 +103,8 @@ const ITERATIVE_S_PER_BOND: f64 = 1.6e-5;
 /// its tolerance, and redoing the step by factorisation from its start
 /// diverged too, so a fallback would not have saved it). There the margin
 /// is `LARGE_STRAIN_ADVANTAGE`: a robustness margin, not a speed one, set
-/// so that the crossover stays at ~11,000 BCC spheres as the iterative
-/// path gets faster (3.0 with 2.5e-5 s per bond, 4.7 with 1.6e-5).
+/// so that the crossover stays at ~11,000 BCC spheres whatever the
+/// iterative path's speed (it scales with `ITERATIVE_S_PER_BOND`).
 const LARGE_STRAIN: f64 = 0.02;
 const LARGE_STRAIN_ADVANTAGE: f64 = 4.7;
 
@@ -120,13 +114,9 @@ const LARGE_STRAIN_ADVANTAGE: f64 = 4.7;
 /// beyond `LARGE_STRAIN`), or the factor would not fit in half the
 /// available memory, or the free unknowns exceed `direct_limit_dofs`. With
 /// these fits the iterative path is taken from ~1,000 BCC spheres at small
-/// strain (measured with the checks, 2026-12-21, one window: 8 cells, 1,024
-/// spheres, 0.068–0.084 s against 0.10–0.14 s; 10 cells 0.15–0.22 against
-/// 0.27–0.37 s; the paper's cube 0.51–0.55 against 1.52–1.73 s), and from
-/// smaller sizes for FCC and HCP, whose factors fill more; at large strain
-/// from ~11,000 BCC spheres. The small margin keeps the exact
-/// factorisation where the two are close (6 cells, the same window:
-/// 0.036–0.040 s iterative, 0.034–0.039 s direct).
+/// strain, and from smaller sizes for FCC and HCP, whose factors fill
+/// more; at large strain from ~11,000 BCC spheres. The small margin keeps
+/// the exact factorisation where the two are close (6 cells).
 pub fn choose_linear(
     particles: usize,
     bonds: usize,

@@ -1,10 +1,9 @@
 //! An explicit step's passes run by one team of tasks: one fork-join per
 //! step instead of one per pass.
 //!
-//! Why: a step is three short passes (~0.1 ms each on the paper's cube),
-//! and each rayon fork-join costs a wake-up and a join of its own; three of
-//! them cost about 0.1× of the 2-thread speed-up (BENCHMARKS.md, "Two
-//! threads"). Here every thread of the pool runs the same sequence of
+//! Why: a step is three short passes, and each rayon fork-join costs a
+//! wake-up and a join of its own, a visible part of the 2-thread speed-up
+//! (BENCHMARKS.md, "Explicit dynamics"). Here every thread of the pool runs the same sequence of
 //! passes. A pass is cut into pieces; a member claims pieces (its own
 //! range first, then what the others left) until none is left, then waits
 //! until the pieces the others claimed are done, and goes on to the next

@@ -225,10 +225,8 @@ pub(super) fn tentative(
     // P_tent straight into its arrays: a row per particle, with one block
     // per group (none for a row left out), its columns known from the
     // aggregates alone, and its blocks written in parallel into an array
-    // of their final size, a part per task of `ROWS_PER_TASK` rows. (As
-    // one parallel `flat_map` collected, the blocks were gathered through
-    // growing vectors and copied: 6.0–6.2 ms on the paper's cube, most of
-    // it first writes of fresh pages, for 11,000 blocks.)
+    // of their final size, a part per task of `ROWS_PER_TASK` rows, never
+    // gathered through growing vectors and copied.
     let width = |g: u32| if g == ISOLATED { 0 } else { groups };
     let mut row_ptr = Vec::with_capacity(aggregates.len() + 1);
     row_ptr.push(0);

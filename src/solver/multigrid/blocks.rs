@@ -101,14 +101,11 @@ fn product_task_rows(rows: usize) -> usize {
 /// boundary) are few.
 const RESTRICTION_PART_ROWS: usize = 8192;
 /// A smaller P is cut into this many parts, of `MIN_RESTRICTION_PART_ROWS`
-/// rows at least: in one part, a small level's restriction ran on one
-/// thread (the paper's cube, 5,488 rows: 0.66 ms a restriction, 0.29 ms in
-/// eight parts, two threads; the same bits for one or two). At least 32
-/// rows a part (256 before), so that the second level's P (300 rows on the
-/// paper's cube) is eight parts too, not two of 256 and 44 rows: with the
-/// products' even split of small levels (`product_task_rows`), the paper's
-/// cube 3.4 % and 1.8 % faster (medians of the ratios of 20 alternated
-/// pairs each).
+/// rows at least, so that a small level's restriction still runs on every
+/// thread (in one part it would run on one), and a level of a few hundred
+/// rows splits evenly too, as the products split small levels
+/// (`product_task_rows`). The parts are added in order: the same bits for
+/// any thread count.
 const RESTRICTION_PARTS: usize = 8;
 const MIN_RESTRICTION_PART_ROWS: usize = 32;
 /// Coarse rows per parallel task when a restriction's parts are added.
@@ -344,8 +341,7 @@ impl BlockCsr {
 /// range of coarse rows it touches, and the parts are added in order. Read
 /// by its columns instead ([`super::products::Transpose`]), P's blocks were gathered out of
 /// their stored order and the restriction took about twice the time of the
-/// prolongation P x (33 ms against 8 ms of a bandwidth-bound read of the
-/// same blocks on a 40-cell cube).
+/// prolongation P x, a bandwidth-bound read of the same blocks.
 #[derive(Debug, Clone, Default)]
 pub struct Restriction {
     /// Rows of P per part.

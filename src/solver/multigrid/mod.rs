@@ -20,9 +20,8 @@
 //! The finest level is assembled, not applied matrix-free from the bond
 //! loop: a matrix-free product evaluates every bond's Hessian through the
 //! law (the one representation every law provides), and one such pass costs
-//! half a tangent assembly, which evaluates each bond from both ends. On
-//! the paper's cube that is 11–14 ms against 0.2 ms for a product from the
-//! assembled blocks in a loop (0.4–0.8 ms inside a V-cycle), and a solve
+//! half a tangent assembly, which evaluates each bond from both ends: tens
+//! of times the cost of a product from the assembled blocks, and a solve
 //! takes ~200 finest-level products (three per CG iteration, the power
 //! iterations, LOBPCG). Nor would it lower the peak memory: the setup needs
 //! the assembled matrix (block-Jacobi inverses, the smoothed prolongation,
@@ -168,16 +167,9 @@ impl Coarsest {
 /// residuals) read half the bytes, and CG's own product reads the tangent
 /// in double precision, so the equation solved and the answer are those
 /// of the tangent; only the preconditioner moved (by the rounding, 6e-8 of
-/// each entry). Measured alternated with the double-precision smoother on
-/// BCC cubes at 1 % in one window (BENCHMARKS.md): the same CG iterations
-/// at every size (54 on the paper's cube, 63 at 79 cells), the paper's
-/// cube 0.454–0.697 → 0.412–0.605 s (20 pairs, medians 0.51 → 0.47), 20
-/// cells 1.73 → 1.47 s (medians of three), 40 cells 11.9 and 13.6 → 11.2
-/// and 12.0 s, 79 cells 123.1 → 115.1 s. The copy is the price, half the
-/// tangent's blocks: peak memory 821 → 982 MiB at 40 cells, 5,776 → 7,069
-/// MiB at 79 (the 8 GiB target holds). Measured before with neighbourhood
-/// aggregates, it saved nothing on the paper's cube: the first coarse
-/// level, as big as the finest, set the cycle's time then.
+/// each entry), and CG takes the same iterations. The copy is the price:
+/// half the tangent's blocks more memory (BENCHMARKS.md, "The iterative
+/// path").
 pub struct Hierarchy {
     /// The tangent, the operator CG and the stability check apply.
     tangent: BlockCsr,
@@ -189,21 +181,18 @@ pub struct Hierarchy {
 /// Degree of the Chebyshev smoother (pre and post). Degree 1 (block
 /// Jacobi damped by the Chebyshev scaling) costs the finest level three
 /// products per CG iteration instead of five, and those products run at the
-/// memory's bandwidth; measured on BCC cubes (1 % tension): CG iterations
-/// 34 → 36, 39 → 42 and 42 → 44 on 6, 20 and 40 cells against degree 2, a
-/// 40-cell solve 14.4–15.7 → 11.5–12.0 s, 20 cells 1.8 → 1.5 s. Degree 3:
-/// 31 iterations on 40 cells, no faster than degree 2 (14.3 s).
+/// memory's bandwidth: a few more CG iterations than degree 2, each
+/// cheaper, and the solve faster; degree 3 saves iterations but no time
+/// (BENCHMARKS.md, "The iterative path").
 const CHEBYSHEV_DEGREE: usize = 1;
 /// Chebyshev targets [λmax / 30, λmax]: the upper part of the spectrum that
 /// the coarse levels do not represent (the usual choice in ML and MueLu).
 const CHEBYSHEV_RATIO: f64 = 30.0;
 /// Levels stop coarsening at this many block rows: solved densely, by a
-/// factorisation whose cost grows as the cube of its rows, on one thread.
-/// At 240 an 8-cell cube's second level (~200 rows, 1,200 unknowns) was
-/// the coarsest, and its factorisation most of the solve: 0.172 s (median
-/// of five), 0.093 s at 60 with one level more and the same 30 CG
-/// iterations; the paper's cube 0.477 → 0.454 s (seven, within noise; the
-/// same 36 iterations).
+/// factorisation whose cost grows as the cube of its rows, on one thread:
+/// a few hundred rows made that factorisation most of a small cube's
+/// solve, while one level more costs nearly nothing and leaves the CG
+/// iterations the same.
 const COARSEST_BLOCKS: usize = 60;
 const MAX_LEVELS: usize = 10;
 
@@ -395,18 +384,12 @@ fn coarsen<S: Stored>(
     // first coarse level, which had as many blocks as the finest, shrinks
     // to a quarter of them (the first prolongation from 0.8 of them to
     // 0.6), and with it the first Galerkin products, the second level's
-    // and every V-cycle's work below the finest. CG takes more iterations,
-    // flat in the size (6, 20, 40 and 79 cells: 33, 36, 38, 44 → 48, 56,
-    // 57, 63; the paper's cube's block rows 5,488 / 1,036 / 90 / 8 →
-    // 5,488 / 300 / 46), each cheaper. Measured alternated with the
-    // version before: the paper's cube 0.480 → 0.418 s (means of five,
-    // setup 0.272 → 0.213 s), 40 cells 11.6 and 12.0 → 10.3 and 10.6 s,
-    // 79 cells 95.5 → 99.4 s (one each: the same within this VM's noise);
-    // peak memory 1,020 → 823 MiB at 40 cells, 7,402 → 5,904 MiB at 79.
-    // (Aggregating the first level's aggregates instead, tried before, made
-    // the iterations grow with the size: 42 → 64 → 75 from 6 to 20 to 40
-    // cells.) The coarse levels keep neighbourhood aggregates: theirs are
-    // already 3-D blocks of aggregates.
+    // and every V-cycle's work below the finest, and the peak memory. CG
+    // takes more iterations, still flat in the size, each cheaper
+    // (BENCHMARKS.md, "The iterative path"). Aggregating the first level's
+    // aggregates instead makes the iterations grow with the size. The
+    // coarse levels keep neighbourhood aggregates: theirs are already 3-D
+    // blocks of aggregates.
     let aggregates = aggregate(a, theta, per_node, depth == 0);
     let count = aggregates
         .iter()
@@ -495,8 +478,8 @@ fn particle_modes(
             centre[g as usize].1 += 1.0;
         }
     }
-    // Each particle's blocks on its own (in parallel, as the blocks of
-    // P_tent made from them: 2.2–3.6 ms on one thread on the paper's cube).
+    // Each particle's blocks on its own, in parallel, as the blocks of
+    // P_tent made from them.
     (0..aggregates.len())
         .into_par_iter()
         .with_min_len(256)
@@ -533,20 +516,17 @@ fn dense<S: Stored>(a: &BlockCsr<S>) -> DMatrix<f64> {
     m
 }
 
-/// Power iterations of a level's spectral bound, from a fixed start. (Five
-/// on the finest level were tried: on the paper's cube 1.98418 against
-/// 1.99107 after 15, the same CG iterations and 2 ms less; but on the
-/// chain of `multigrid_cg_solves_a_chain_to_the_closed_form`, whose top
-/// eigenvalues are few, the bound came out below λmax and degree-1
-/// Chebyshev diverged.)
+/// Power iterations of a level's spectral bound, from a fixed start: fewer
+/// leave the bound below λmax where the top eigenvalues are few (the chain
+/// of `multigrid_cg_solves_a_chain_to_the_closed_form`), and degree-1
+/// Chebyshev then diverges.
 const POWER_ITERATIONS: usize = 15;
 /// Power iterations of a refreshed finest level's bound, which also keeps
 /// the bound it had: a lagged refresh moves the tangent by the strain of a
-/// load step, and its estimate with the full count moved in the fifth digit
-/// (1.99100 → 1.99101 on the paper's cube, 1.99705 → 1.99705 on 40 cells),
-/// while 15 products took 2.3 s of a 1 M-sphere refresh. (More iterations
-/// are not better on the coarse levels, whose estimates are still rising
-/// at 15: 40 took the 40-cell cube from 47 to 51 CG iterations.)
+/// load step, which moves the estimate only in its fifth digit, while the
+/// full count's products are a noticeable part of a big refresh. (More
+/// iterations are not better on the coarse levels, whose estimates are
+/// still rising at 15: more CG iterations follow.)
 const LAGGED_POWER_ITERATIONS: usize = 5;
 
 /// Block-Jacobi inverses and an upper bound of the spectrum of D⁻¹A

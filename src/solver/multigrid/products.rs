@@ -37,11 +37,9 @@ const GALERKIN_SLABS: usize = 8;
 /// row's columns, to `finish(i, columns, blocks)` before they are stored.
 /// Each block sums its terms in the order they appear (L's row in order,
 /// each of its blocks times `other`'s row in order), so the bits do not
-/// depend on the thread count. Against rows built as vectors of (column,
-/// block), sorted and appended (the version before), no 288-byte block is
-/// moved by a sort or a vector's growth and the rows are not copied once
-/// more into the matrix: the first Galerkin product's A·P on the paper's
-/// cube (88,920 blocks) went from 34–36 to 17–20 ms, the same bits.
+/// depend on the thread count. Two passes (the pattern, then the blocks
+/// into their final place) mean that no 288-byte block is moved by a sort
+/// or a vector's growth and no row is copied again into the matrix.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn product<T, O, F, C, IC, L, IL, E>(
     rows: usize,
