@@ -626,3 +626,41 @@ fn sigterm_exits_143_and_leaves_nothing() {
     assert_eq!(status.code(), Some(143), "{status:?}");
     assert_eq!(files_in(d.path()), vec![exp]);
 }
+
+/// A LAMMPS that hangs is stopped at `run --timeout-s` (it had no limit):
+/// exit 1 naming the time-out, nothing written. The hung LAMMPS is a
+/// script that sleeps, named by the override.
+#[test]
+fn a_hung_lammps_engine_is_stopped_at_the_time_limit() {
+    let d = tempfile::tempdir().unwrap();
+    let exp = d.path().join("e.toml");
+    std::fs::write(&exp, SMALL).unwrap();
+    let lmp = d.path().join("lmp");
+    std::fs::write(&lmp, "#!/bin/sh\nsleep 60\n").unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&lmp, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let json = d.path().join("o.json");
+    let start = std::time::Instant::now();
+    let out = Command::new(env!("CARGO_BIN_EXE_rubberdem"))
+        .args([
+            "run",
+            exp.to_str().unwrap(),
+            "--engine",
+            "lammps",
+            "--timeout-s",
+            "2",
+            "--json",
+            json.to_str().unwrap(),
+        ])
+        .env("RUBBERDEM_LMP_BPM", &lmp)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("timed out"), "{err}");
+    assert!(
+        start.elapsed().as_secs_f64() < 30.0,
+        "not stopped at the limit"
+    );
+    assert!(!json.exists());
+}
