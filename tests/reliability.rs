@@ -383,6 +383,14 @@ fn json_is_bit_identical_across_thread_counts_but_for_metadata() {
 
 const SMALL: &str = "[specimen]\nlength_m = 3e-3\nwidth_m = 3e-3\n[test]\nsteps = 1\nstrain = 0.002\nmeasurement_sphere_diameter_m = 2e-3\n";
 
+/// A temporary folder holding `e.toml`, the small experiment.
+fn small_experiment() -> (tempfile::TempDir, PathBuf) {
+    let d = tempfile::tempdir().unwrap();
+    let exp = d.path().join("e.toml");
+    std::fs::write(&exp, SMALL).unwrap();
+    (d, exp)
+}
+
 fn rubberdem(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_rubberdem"))
         .args(args)
@@ -413,9 +421,7 @@ fn is_char_device(p: &Path) -> bool {
 /// fails the run with nothing else written.
 #[test]
 fn outputs_to_devices_write_through_and_a_full_one_writes_nothing() {
-    let d = tempfile::tempdir().unwrap();
-    let exp = d.path().join("e.toml");
-    std::fs::write(&exp, SMALL).unwrap();
+    let (d, exp) = small_experiment();
     let (Some(null), Some(full)) = (mknod(d.path(), "null", 1, 3), mknod(d.path(), "full", 1, 7))
     else {
         eprintln!("not root: no device nodes made; the device cases are not run");
@@ -447,9 +453,7 @@ fn outputs_to_devices_write_through_and_a_full_one_writes_nothing() {
 /// with a reader gets the whole JSON.
 #[test]
 fn stdout_and_fifos_are_streams() {
-    let d = tempfile::tempdir().unwrap();
-    let exp = d.path().join("e.toml");
-    std::fs::write(&exp, SMALL).unwrap();
+    let (d, exp) = small_experiment();
     let out = rubberdem(&["run", exp.to_str().unwrap(), "--json", "/dev/stdout"]);
     assert_eq!(
         out.status.code(),
@@ -493,9 +497,7 @@ fn stdout_and_fifos_are_streams() {
 /// input keeps every byte.
 #[test]
 fn links_are_followed_and_inputs_are_never_overwritten() {
-    let d = tempfile::tempdir().unwrap();
-    let exp = d.path().join("e.toml");
-    std::fs::write(&exp, SMALL).unwrap();
+    let (d, exp) = small_experiment();
     let (real, link) = (d.path().join("real.json"), d.path().join("link.json"));
     std::os::unix::fs::symlink(&real, &link).unwrap();
     let out = rubberdem(&[
@@ -585,9 +587,7 @@ fn concurrent_runs_leave_one_runs_whole_set_of_outputs() {
 /// An override naming no executable file is refused naming the variable.
 #[test]
 fn a_bad_peer_override_is_named() {
-    let d = tempfile::tempdir().unwrap();
-    let exp = d.path().join("e.toml");
-    std::fs::write(&exp, SMALL).unwrap();
+    let (d, exp) = small_experiment();
     for value in [d.path().to_path_buf(), d.path().join("missing")] {
         let out = Command::new(env!("CARGO_BIN_EXE_rubberdem"))
             .args(["run", exp.to_str().unwrap(), "--engine", "lammps"])
@@ -632,9 +632,7 @@ fn sigterm_exits_143_and_leaves_nothing() {
 /// script that sleeps, named by the override.
 #[test]
 fn a_hung_lammps_engine_is_stopped_at_the_time_limit() {
-    let d = tempfile::tempdir().unwrap();
-    let exp = d.path().join("e.toml");
-    std::fs::write(&exp, SMALL).unwrap();
+    let (d, exp) = small_experiment();
     let lmp = d.path().join("lmp");
     std::fs::write(&lmp, "#!/bin/sh\nsleep 60\n").unwrap();
     use std::os::unix::fs::PermissionsExt;
