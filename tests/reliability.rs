@@ -183,7 +183,8 @@ fn cases() -> Vec<Case> {
         case(toml("[specimen]\nradius_m = 1e-6\nlength_m = 0.2\n"), run, 2, &["specimen.length_m", "1e5 radii"]),
         case(&[], &["calibrate", "--poisson-ratio", "0.4999999"], 2, &["--poisson-ratio", "0.49999"]),
         case(toml("[specimen]\nlength_m = 3e-3\nwidth_m = 3e-3\n[test]\nmeasurement_sphere_diameter_m = 10e-3\n"), run, 2, &["test.measurement_sphere_diameter_m", "smaller side"]),
-        case(&[("d.csv", GOOD_CSV), ("e.toml", b"[law]\nkn_over_ks = inf\n")], &["diagnose", "{d}/d.csv", "--experiment", "{d}/e.toml"], 2, &["law.kn_over_ks", "finite"]),
+        case(&[("d.csv", GOOD_CSV), ("e.toml", b"[law]\nkn_over_ks = inf\n")], &["diagnose", "{d}/d.csv", "--experiment", "{d}/e.toml"], 2, &["unstable lattice"]),
+        case(&[("d.csv", GOOD_CSV), ("e.toml", b"[specimen]\npacking = \"fcc\"\n[law]\nkn_over_ks = inf\n")], &["diagnose", "{d}/d.csv", "--experiment", "{d}/e.toml"], 2, &["law.kn_over_ks", "finite"]),
         case(&[], &["diagnose", "{d}/missing.csv"], 2, &["data file"]),
         // Unstable lattices: the same verdict from both solvers.
         case(toml("[specimen]\nlength_m = 3e-3\nwidth_m = 3e-3\n[test]\nstrain = 0.1\nsteps = 1\nmeasurement_sphere_diameter_m = 2e-3\n"), run, 2, &["unstable lattice"]),

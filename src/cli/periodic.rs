@@ -24,7 +24,7 @@ pub struct Args {
     /// Conventional cells per edge of the periodic box, 1 to 8. The
     /// infinite lattice's stiffness under a homogeneous strain does not
     /// depend on it (translation symmetry); more cells only cost time
-    /// (8 HCP cells: 2,048 particles, 3 s).
+    /// (8 HCP cells: 2,048 particles, seconds).
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u16).range(1..=8))]
     pub cells: u16,
     /// Write the JSON result here (all outputs or none).

@@ -26,7 +26,7 @@ pub struct Dataset {
 /// The most stations a diagnosis drives through the engine. Each costs a
 /// periodic-cell solve per candidate and optimiser step, so beyond this the
 /// data are thinned (see [`Dataset::thinned`]) and the cost no longer grows
-/// with the row count (200 stations take about 20 s on 2 cores).
+/// with the row count (BENCHMARKS.md, "The report and the diagnosis").
 pub const MAX_STATIONS: usize = 400;
 
 /// The largest |stress| accepted \[Pa\] (10 GPa: stiffer than any rubber by

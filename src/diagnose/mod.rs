@@ -188,6 +188,7 @@ pub fn diagnose(data: &Dataset, specimen: &SpecimenParams, law: &LawParams) -> R
     // The start must be a lattice the fits can move from: kn/ks is fitted
     // on a log scale, so ks = 0 is no start, and an unstable lattice has
     // no E or ν to fit.
+    crate::experiment::periodic::check_lattice_stable(specimen, law::build(law)?.as_ref())?;
     if !law.kn_over_ks.is_finite() {
         return Err(Error::invalid(
             "law.kn_over_ks",
@@ -195,7 +196,6 @@ pub fn diagnose(data: &Dataset, specimen: &SpecimenParams, law: &LawParams) -> R
             "a finite starting value for the diagnosis, 1e-2 to 1e6 (ks = 0 cannot be fitted from)",
         ));
     }
-    crate::experiment::periodic::check_lattice_stable(specimen, law::build(law)?.as_ref())?;
     let rows_read = data.len();
     let (thinned, thinning) = data.thinned(data::MAX_STATIONS);
     let data = &thinned;

@@ -42,15 +42,10 @@ fn direct_bytes(particles: f64, bonds: f64, star: bool) -> f64 {
 /// Memory of the iterative path at its peak: the tangent in 6 × 6 blocks
 /// (double precision), its single-precision copy on the V-cycle's finest
 /// level, the smoothed prolongation and the coarse levels (single
-/// precision; no bond's Hessian is held): measured 2.4, 2.1 and 1.9 kB per
-/// bond in peak resident memory on BCC cubes of 27, 40 and 79 cells
-/// (BENCHMARKS.md; 1.9, 1.7 and 1.6 before the copy, whose peak was the
-/// first Galerkin product; 2.6, 2.3 and 2.1 before the finest level's
-/// distance-two aggregates). With a star term's two-hop couplings up to
-/// 4.2× that: 6.1 kB per bond measured at 14 cells (`bench --volumetric
-/// --linear cg`, 120–121 MiB with and without the copy; 9.8 kB with
-/// neighbourhood aggregates, 11.7 kB before the coarse levels went to
-/// single precision).
+/// precision; no bond's Hessian is held), per bond as measured in peak
+/// resident memory on BCC cubes of 27 to 79 cells, and up to 4.2× that
+/// with a star term's two-hop couplings (`bench --volumetric --linear cg`;
+/// both in BENCHMARKS.md).
 fn iterative_bytes(particles: f64, bonds: f64, star: bool) -> f64 {
     ITERATIVE_BYTES_PER_BOND * bonds * if star { 4.2 } else { 1.0 } + particles * BYTES_PER_PARTICLE
 }
@@ -79,7 +74,7 @@ fn direct_seconds(particles: f64, bonds: f64, star: bool) -> f64 {
 
 /// Predicted seconds of an iterative static solve of one load step: about
 /// linear in the bonds (multigrid keeps the iterations flat), and 15× with
-/// a star term (5.5 s at 14 cells: more blocks, and 6× the CG iterations).
+/// a star term (more blocks, and several times the CG iterations).
 /// Its seconds per bond are fitted at the scale of the direct path's
 /// prediction ([`direct_seconds`]), from the two paths run alternately on
 /// the same cubes (BENCHMARKS.md, "Where `auto` switches"), so that the

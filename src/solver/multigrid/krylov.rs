@@ -250,16 +250,14 @@ pub fn lowest_eigenvalue(
         scale_by(&mut w, s);
         // The one product of an iteration: the images of x and of the
         // direction are carried as the same combinations as the vectors
-        // (as Knyazev's implementation does). Against recomputing them
-        // (three products), the 40-cell cube's check went from 1.97–2.16
-        // to 1.29–1.54 s with the same 14 iterations and estimate.
+        // (as Knyazev's implementation does), instead of recomputing them
+        // with three products.
         let mut aw = vec![0.0; n];
         a.apply(&w, &mut aw);
         // Rayleigh-Ritz on span{x, w, previous}: its Gram and stiffness
         // matrices in one pass over the basis and its images (each entry
         // summed in the order `dot` sums it: the same bits as one `dot`
-        // each, where 18 passes over the vectors took a fifth of an
-        // iteration on the paper's cube).
+        // each, without 18 passes over the vectors).
         let zero = vec![0.0; if previous.is_some() { 0 } else { n }];
         let (p_prev, ap_prev) = previous
             .as_ref()

@@ -242,15 +242,13 @@ impl Transpose {
     /// The Galerkin product Pᵀ A P of a symmetric `a` with `p` (self its
     /// transpose), its upper triangle formed and mirrored, a slab of coarse
     /// rows at a time: the rows of A·P a slab needs are
-    /// formed for it and dropped after it, so A·P is never whole. It was
-    /// the largest item of the peak memory (204 MiB of 654 on a 27-cell
-    /// cube). The rows two slabs share are formed twice, which the
+    /// formed for it and dropped after it, so A·P, whole the largest item of
+    /// the peak memory, never is. The rows two slabs share are formed twice, which the
     /// aggregates' numbering in particle order keeps to a slab's faces on a
     /// big level but not on a small one, so a level is cut into slabs only
     /// as far as its A·P needs (`GALERKIN_SLAB_BYTES` each, at most
-    /// `GALERKIN_SLABS`). Measured: in eight slabs, the second level of the
-    /// paper's cube formed 3.1× its rows of A·P, and its Galerkin product
-    /// took 0.075 s, 0.030 s whole; the slabs do not change a bit of the
+    /// `GALERKIN_SLABS`): a small level cut into many slabs forms its rows
+    /// of A·P several times over. The slabs do not change a bit of the
     /// product (each coarse block sums the same terms in the same order).
     pub(crate) fn galerkin<A: Stored, P: Stored, O: Stored>(
         &self,

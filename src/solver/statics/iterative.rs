@@ -125,15 +125,11 @@ const FIRST_CG_TOLERANCE: f64 = 1e-6;
 
 /// The Krylov iterations one Newton correction may take before the
 /// iterative path gives up with an error naming the remedy. Multigrid
-/// keeps a correction at 4–71 iterations on every specimen measured (at
-/// most 30 in the large-strain sweep of BENCHMARKS.md; 71 on the slender
-/// 100 × 10 × 10 mm strip at 15 %; measured with neighbourhood
-/// aggregates: the distance-two ones take 1.2–1.5× as many, the strip at
-/// 15 % in five sliding steps 1,010 → 1,215, 37 → 43 a correction), so
-/// hundreds mean a preconditioner
-/// that does not work on this tangent (e.g. a smoother whose spectral
-/// bound came out low); the cap before this one, 20 × the unknowns, let
-/// such a solve run for hours at a million spheres (1.3 s an iteration)
+/// keeps a correction under a hundred iterations on every specimen
+/// measured (BENCHMARKS.md, large-strain sweep and the slender strip), so
+/// hundreds mean a preconditioner that does not work on this tangent (e.g.
+/// a smoother whose spectral bound came out low); a cap that grows with
+/// the unknowns would let such a solve run for hours at a million spheres
 /// instead of failing.
 const MAX_KRYLOV_ITERATIONS: usize = 500;
 
@@ -229,13 +225,9 @@ impl StaticSolver {
     /// hierarchy is rebuilt instead when the lagged one has lost more than
     /// `LAG_ITERATION_GROWTH` in iterations, when it is one level, or on the
     /// indefinite path (MINRES, whose hierarchy is of a shifted copy).
-    /// Returns whether the hierarchy was rebuilt.
-    ///
-    /// Measured on the 79-cell cube (1 M spheres): the fifth correction
-    /// contracted the ratio only 2.8×, and the refresh that followed
-    /// rebuilt the hierarchy, 38 of the run's 160 s; refreshed under the
-    /// kept hierarchy, the run took 107–109 s with the same 47 CG
-    /// iterations, E and ν (11.3668 MPa, 0.3425).
+    /// Returns whether the hierarchy was rebuilt. (A rebuild is a large part
+    /// of a big run, and a refresh under the kept hierarchy gives the same
+    /// CG iterations, E and ν: BENCHMARKS.md.)
     pub(super) fn refresh_iterative(&mut self, system: &System, state: &State) -> bool {
         let Linear::Iterative(path) = &self.linear else {
             unreachable!("iterative path")

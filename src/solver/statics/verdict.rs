@@ -65,11 +65,9 @@ impl StaticSolver {
     /// the next load step starts from the tangent of its start (shifted by
     /// the stability shift instead of the floppy one: a constant change of
     /// the iteration matrix, whose effect Newton removes as it removes the
-    /// floppy shift's; the paper's cube takes the same 5 iterations in its
-    /// second step). (LOBPCG
-    /// preconditioned by the kept factor was tried instead: on the paper's
-    /// cube it took 23 iterations, 0.56 s, against 0.45 s for the
-    /// factorisation; the lowest modes are a cluster of long waves.)
+    /// floppy shift's). A factorisation rather than LOBPCG preconditioned by
+    /// the kept factor: the lowest modes are a cluster of long waves, which
+    /// LOBPCG resolves slowly, so it is the slower check.
     pub(super) fn check_stability_directly(
         &mut self,
         system: &System,
