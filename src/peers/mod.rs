@@ -51,7 +51,12 @@ pub fn check_overrides() -> Result<()> {
         let Some(value) = std::env::var_os(name) else {
             continue;
         };
-        let path = PathBuf::from(&value);
+        // A bare name is looked up on PATH, as the run would.
+        let given = PathBuf::from(&value);
+        let path = match value.to_str() {
+            Some(name) if !name.contains('/') => which(name).unwrap_or(given),
+            _ => given,
+        };
         let problem = match std::fs::metadata(&path) {
             Err(_) => Some("it does not exist"),
             Ok(m) if m.is_dir() => Some("it is a folder"),
