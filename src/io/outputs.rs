@@ -257,9 +257,9 @@ impl Outputs {
     }
 
     /// Declares the file `path`, given by `field` (a flag or an experiment
-    /// field): its folder must exist and be writable (or be a declared
-    /// output folder); it must not be a folder, an input, another output or
-    /// inside a declared output folder.
+    /// field): its folder must exist and be writable; it must not be a
+    /// folder, an input, another output or a declared output folder (a name
+    /// that one of a folder's own files takes is refused when staged).
     pub fn file(&mut self, field: &str, path: &Path) -> Result<()> {
         let sink = sink(field, path)?;
         let real = match &sink {
@@ -300,22 +300,21 @@ impl Outputs {
                 ),
             ));
         }
-        if let Some((f, d, _)) = self
-            .dirs
-            .iter()
-            .find(|(_, _, c)| target.canonical.starts_with(c))
-        {
+        if let Some((f, d, _)) = self.dirs.iter().find(|(_, _, c)| target.canonical == *c) {
             return Err(Error::invalid(
                 field,
                 path.display(),
                 &format!(
-                    "a path outside the folder `{}` that {f} writes",
+                    "a file path, not the folder `{}` that {f} writes",
                     d.display()
                 ),
             ));
         }
         let dir = folder_of(&real);
-        if !dir.is_dir() {
+        // A file in a declared output folder: that folder is made at the
+        // commit and was checked when declared.
+        let planned = self.dirs.iter().any(|(_, _, c)| canonical(dir) == *c);
+        if !planned && !dir.is_dir() {
             return Err(Error::invalid(
                 field,
                 path.display(),
@@ -325,7 +324,7 @@ impl Outputs {
                 ),
             ));
         }
-        if !writable(dir) {
+        if !planned && !writable(dir) {
             return Err(Error::invalid(
                 field,
                 path.display(),
@@ -351,13 +350,13 @@ impl Outputs {
         if let Some(t) = self
             .files
             .iter()
-            .find(|t| matches!(t.sink, Sink::Replace(_)) && t.canonical.starts_with(&canon))
+            .find(|t| matches!(t.sink, Sink::Replace(_)) && t.canonical == canon)
         {
             return Err(Error::invalid(
                 field,
                 path.display(),
                 &format!(
-                    "a folder that holds no other output of this command ({} writes `{}`)",
+                    "a folder path, not the file {} writes (`{}`)",
                     t.field,
                     t.given.display()
                 ),
@@ -439,6 +438,26 @@ impl Outputs {
             }
             Sink::Replace(p) => p,
         };
+        // A file another flag names inside a declared folder, with a name
+        // that folder's output takes: one of the two would be lost.
+        if self.staged.iter().any(|st| st.target == real) {
+            let file = self.files.iter().find(|t| t.canonical == canonical(&real));
+            let dir = self
+                .dirs
+                .iter()
+                .find(|(_, _, c)| real.starts_with(c) || canonical(&real).starts_with(c));
+            return Err(match (file, dir) {
+                (Some(t), Some((f, d, _))) => Error::invalid(
+                    &t.field,
+                    t.given.display(),
+                    &format!(
+                        "a name the folder `{}` of {f} does not write (it writes this one)",
+                        d.display()
+                    ),
+                ),
+                _ => Error::invalid("output", target.display(), "a file staged once"),
+            });
+        }
         let io_err = |source| Error::Io {
             path: target.display().to_string(),
             source,
@@ -748,11 +767,15 @@ mod tests {
         out.dir("--report", &x).unwrap();
         let e = out.file("--json", &x).unwrap_err().to_string();
         assert!(e.contains("--json") && e.contains("--report"), "{e}");
-        let e = out
-            .file("--json", &x.join("in.json"))
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("outside the folder"), "{e}");
+        // Inside the folder is fine, unless the folder writes that name.
+        out.file("--json", &x.join("in.json")).unwrap();
+        let clash = x.join("index.html");
+        out.file("--csv", &clash).unwrap();
+        out.stage(&x.join("f.svg"), b"<svg/>").unwrap();
+        // --csv's own file, then the folder's index.html: the same file.
+        out.stage(&clash, b"a,b\n").unwrap();
+        let e = out.stage(&clash, b"<html/>").unwrap_err().to_string();
+        assert!(e.contains("--csv") && e.contains("--report"), "{e}");
     }
 
     /// Devices and FIFOs are streams: written through, never replaced. The
