@@ -4,6 +4,7 @@
 
 pub mod finite;
 pub mod outputs;
+mod targets;
 pub mod vtk;
 
 pub use outputs::Outputs;
