@@ -12,26 +12,11 @@ use rubberdem::law::{self, BondKinematics, BondLaw, BondPhysics, BondResponse, L
 use rubberdem::specimen::SpecimenParams;
 use std::process::Command;
 
+mod common;
+use common::cycle;
+
 /// A test: label, strain stations, strain rate.
 type Protocol = Vec<(&'static str, Vec<f64>, Option<f64>)>;
-
-fn ramp(from: f64, to: f64, n: usize) -> Vec<f64> {
-    (1..=n)
-        .map(|k| from + (to - from) * k as f64 / n as f64)
-        .collect()
-}
-
-fn cycle(peaks: &[f64], n: usize) -> Vec<f64> {
-    let mut out = Vec::new();
-    let mut at = 0.0;
-    for &p in peaks {
-        out.extend(ramp(at, p, n));
-        at = p;
-        out.extend(ramp(at, 0.0, n));
-        at = 0.0;
-    }
-    out
-}
 
 /// Runs `law` along `protocol` and writes the CSV a lab would send.
 fn generate(law: &dyn BondLaw, protocol: &Protocol, seed: u64, lateral: bool) -> String {
@@ -83,15 +68,11 @@ fn generate(law: &dyn BondLaw, protocol: &Protocol, seed: u64, lateral: bool) ->
 }
 
 fn law_with(name: &str, estar: f64, params: &[(&str, f64)]) -> Box<dyn BondLaw> {
-    let mut p = LawParams {
-        name: name.into(),
+    law::build(&LawParams {
         estar_pa: estar,
-        ..LawParams::default()
-    };
-    for (k, v) in params {
-        p.parameters.insert((*k).into(), *v);
-    }
-    law::build(&p).unwrap()
+        ..common::law_params(name, params)
+    })
+    .unwrap()
 }
 
 fn run(csv: &str) -> diagnose::Diagnosis {

@@ -13,6 +13,8 @@ use rubberdem::diagnose::{self, data::Dataset, Cause};
 use rubberdem::law::LawParams;
 use rubberdem::specimen::SpecimenParams;
 
+mod common;
+
 /// Young's modulus of the generated material [Pa] (a soft rubber).
 const E: f64 = 11e6;
 
@@ -20,7 +22,7 @@ const E: f64 = 11e6;
 type Test = (&'static str, Vec<(f64, f64)>, Option<f64>);
 
 fn ramp(from: f64, to: f64, n: usize) -> impl Iterator<Item = f64> {
-    (1..=n).map(move |k| from + (to - from) * k as f64 / n as f64)
+    common::ramp(from, to, n).into_iter()
 }
 
 /// The CSV a lab would send: `noise` × the stress range on each stress.

@@ -9,25 +9,11 @@
 use rubberdem::diagnose::data::{Dataset, Row};
 use rubberdem::diagnose::features::{self, Features};
 use rubberdem::experiment::periodic::uniaxial_path;
-use rubberdem::law::{self, LawParams};
+use rubberdem::law;
 use rubberdem::specimen::SpecimenParams;
 
-fn law_with(name: &str, params: &[(&str, f64)]) -> Box<dyn law::BondLaw> {
-    let mut p = LawParams {
-        name: name.into(),
-        ..LawParams::default()
-    };
-    for (k, v) in params {
-        p.parameters.insert((*k).into(), *v);
-    }
-    law::build(&p).unwrap()
-}
-
-fn ramp(from: f64, to: f64, n: usize) -> Vec<f64> {
-    (1..=n)
-        .map(|k| from + (to - from) * k as f64 / n as f64)
-        .collect()
-}
+mod common;
+use common::{law_with, ramp};
 
 /// The features of `law`'s response along the tests (name, strains, rate).
 fn features_of(law: &dyn law::BondLaw, tests: &[(&str, Vec<f64>, Option<f64>)]) -> Features {

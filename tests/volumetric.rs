@@ -12,14 +12,13 @@ use rubberdem::specimen::{Packing, Specimen, SpecimenParams};
 use rubberdem::study::incompressible::{calibrate, VolumetricForm};
 use rubberdem::validate::{validate_law, ValidateOptions};
 
+mod common;
+
 fn law_with(name: &str, kn_over_ks: f64, key: &str, value: f64) -> LawParams {
-    let mut p = LawParams {
-        name: name.into(),
+    LawParams {
         kn_over_ks,
-        ..LawParams::default()
-    };
-    p.parameters.insert(key.into(), value);
-    p
+        ..common::law_params(name, &[(key, value)])
+    }
 }
 
 /// Isotropic elasticity from λ and μ (the independent value).
