@@ -11,14 +11,11 @@ use rubberdem::specimen::{Packing, SpecimenParams};
 use rubberdem::validate::{validate_law, ValidateOptions};
 use std::time::Duration;
 
+mod common;
+
 fn experiment(packing: Packing, kn_over_ks: f64, strain: f64) -> Experiment {
     let mut e = Experiment {
-        specimen: SpecimenParams {
-            packing,
-            length_m: 3e-3,
-            width_m: 3e-3,
-            ..SpecimenParams::default()
-        },
+        specimen: common::cube_params(packing, 3e-3),
         ..Experiment::default()
     };
     e.law.kn_over_ks = kn_over_ks;

@@ -10,6 +10,8 @@ use rubberdem::solver::dynamics::{DampingKind, DynamicsOptions, Explicit};
 use rubberdem::solver::{with_threads, SolverMethod, SolverOptions, State, System};
 use rubberdem::specimen::{Bond, Packing, ParticleId, Specimen, SpecimenParams};
 
+mod common;
+
 fn pair() -> Specimen {
     let r = 3e-4;
     let r0 = Vector3::new(2.0 * r, 0.0, 0.0);
@@ -23,12 +25,7 @@ fn pair() -> Specimen {
 
 /// A BCC cube of side `side_m` (the paper's spheres and packing).
 fn cube(side_m: f64) -> Specimen {
-    Specimen::build(&SpecimenParams {
-        length_m: side_m,
-        width_m: side_m,
-        ..SpecimenParams::default()
-    })
-    .unwrap()
+    common::cube(Packing::Bcc, side_m)
 }
 
 fn law() -> Box<dyn BondLaw> {
@@ -249,13 +246,7 @@ fn fast() -> DynamicsOptions {
 #[test]
 fn explicit_and_static_agree() {
     for packing in [Packing::Bcc, Packing::Fcc] {
-        let s = Specimen::build(&SpecimenParams {
-            packing,
-            length_m: 3e-3,
-            width_m: 3e-3,
-            ..SpecimenParams::default()
-        })
-        .unwrap();
+        let s = common::cube(packing, 3e-3);
         for ratio in [2.0, 4.5] {
             let law = law::build(&LawParams {
                 kn_over_ks: ratio,

@@ -6,6 +6,8 @@ use rubberdem::law::{self, LawParams};
 use rubberdem::solver::{State, System};
 use rubberdem::specimen::{bonds, Packing, Specimen, SpecimenParams};
 
+mod common;
+
 #[test]
 fn paper_specimen_has_5488_spheres() {
     let s = Specimen::build(&SpecimenParams::default()).unwrap();
@@ -63,13 +65,7 @@ fn bcc_second_neighbours_bond_at_13_4_percent_overlap() {
 
 /// Number of zero eigenvalues of the free specimen's stiffness.
 fn zero_modes(packing: Packing, size: f64) -> (usize, Specimen) {
-    let sp = SpecimenParams {
-        packing,
-        length_m: size,
-        width_m: size,
-        ..SpecimenParams::default()
-    };
-    let s = Specimen::build(&sp).unwrap();
+    let s = common::cube(packing, size);
     let law = law::build(&LawParams::default()).unwrap();
     let sys = System::new(&s, law.as_ref());
     let resp = sys.responses(&State::reference(s.len()), true);

@@ -10,15 +10,8 @@ use rubberdem::solver::{with_threads, SolverOptions};
 use rubberdem::specimen::{Packing, Specimen, SpecimenParams};
 use rubberdem::theory;
 
-fn cube(packing: Packing, size: f64) -> Specimen {
-    Specimen::build(&SpecimenParams {
-        packing,
-        length_m: size,
-        width_m: size,
-        ..SpecimenParams::default()
-    })
-    .unwrap()
-}
+mod common;
+use common::cube;
 
 fn law() -> Box<dyn BondLaw> {
     law::build(&LawParams::default()).unwrap()

@@ -41,3 +41,22 @@ pub fn law_params(name: &str, params: &[(&str, f64)]) -> LawParams {
 pub fn law_with(name: &str, params: &[(&str, f64)]) -> Box<dyn BondLaw> {
     law::build(&law_params(name, params)).unwrap()
 }
+
+/// A cube of side `side_m` of `packing` with the paper's spheres (R =
+/// 0.3 mm, Table 1), as a specimen's parameters.
+pub fn cube_params(
+    packing: rubberdem::specimen::Packing,
+    side_m: f64,
+) -> rubberdem::specimen::SpecimenParams {
+    rubberdem::specimen::SpecimenParams {
+        packing,
+        length_m: side_m,
+        width_m: side_m,
+        ..Default::default()
+    }
+}
+
+/// [`cube_params`] built.
+pub fn cube(packing: rubberdem::specimen::Packing, side_m: f64) -> rubberdem::specimen::Specimen {
+    rubberdem::specimen::Specimen::build(&cube_params(packing, side_m)).unwrap()
+}
