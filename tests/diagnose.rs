@@ -642,3 +642,40 @@ fn data_layouts_of_test_machines_read_as_the_same_rows() {
         assert_eq!(reference.len(), d.len());
     }
 }
+
+/// The summary never says the paper's model explains data it misses by
+/// more than the noise threshold: the words come from the ratio printed
+/// in its first sentence. A linear material to 10 % (the lattice's own
+/// geometric nonlinearity misses it by many noise levels, no material
+/// cause) and the same to 0.5 % (explained).
+#[test]
+fn the_summary_says_explained_only_within_the_noise_threshold() {
+    let mut g = rand::rngs::StdRng::seed_from_u64(7);
+    for (peak, noise) in [(0.10, 0.001), (0.005, 0.01)] {
+        let n = 60;
+        let normal = Normal::new(0.0, noise * 3e6 * peak).unwrap();
+        let mut csv = String::from("strain,stress_pa\n");
+        for k in 0..=n {
+            let e = peak * k as f64 / n as f64;
+            csv += &format!("{e},{}\n", 3e6 * e + normal.sample(&mut g));
+        }
+        let d = run(&csv);
+        let ratio: f64 = d
+            .summary
+            .split(" times the measurement noise")
+            .next()
+            .and_then(|head| head.rsplit(", ").next())
+            .and_then(|x| x.parse().ok())
+            .expect("the misfit ratio in the summary");
+        let explained = d.summary.contains("explains the data");
+        assert_eq!(
+            explained,
+            ratio <= diagnose::NOISE_THRESHOLD,
+            "peak {peak}: ratio {ratio}, {}",
+            d.summary
+        );
+        if d.cause == Cause::None && !explained {
+            assert!(d.summary.contains("unexplained"), "{}", d.summary);
+        }
+    }
+}

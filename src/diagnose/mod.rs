@@ -522,7 +522,17 @@ fn summary_text(
             base.heldout_rmse_pa / chosen.heldout_rmse_pa
         );
     } else if chosen.cause == Cause::None {
-        out += "Cause: none: no extension improves the held-out fit beyond the noise; the paper's model explains the data.";
+        // Said from the same ratio the summary's first sentence prints: the
+        // model explains the data only where it misses by no more than the
+        // noise threshold.
+        let misfit = base.heldout_rmse_pa / noise;
+        if misfit <= NOISE_THRESHOLD {
+            out += "Cause: none: no extension improves the held-out fit beyond the noise; the paper's model explains the data.";
+        } else {
+            out += &format!(
+                "Cause: none named, and the misfit is unexplained: the paper's model misses the data by {misfit:.1} noise levels (above {NOISE_THRESHOLD}), and no extension passes the gate that names a cause."
+            );
+        }
     }
     out
 }
