@@ -663,3 +663,49 @@ fn a_hung_lammps_engine_is_stopped_at_the_time_limit() {
     );
     assert!(!json.exists());
 }
+
+/// `--launcher` with one rank is used (`srun -n 1 lmp` on a cluster's
+/// node), not silently dropped: a launcher that records its arguments.
+#[test]
+fn a_launcher_is_used_with_one_rank() {
+    let (d, exp) = small_experiment();
+    use std::os::unix::fs::PermissionsExt;
+    let script = |name: &str, body: &str| {
+        let p = d.path().join(name);
+        std::fs::write(&p, body).unwrap();
+        std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755)).unwrap();
+        p
+    };
+    let args = d.path().join("args");
+    let lmp = script("lmp", "#!/bin/sh\nexit 0\n");
+    let launcher = script(
+        "launcher",
+        &format!(
+            "#!/bin/sh\nprintf '%s ' \"$@\" > {}\nexit 3\n",
+            args.display()
+        ),
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_rubberdem"))
+        .args([
+            "run",
+            exp.to_str().unwrap(),
+            "--engine",
+            "lammps",
+            "--launcher",
+            launcher.to_str().unwrap(),
+        ])
+        .env("RUBBERDEM_LMP_BPM", &lmp)
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let called = std::fs::read_to_string(&args).expect("the launcher ran");
+    assert!(
+        called.starts_with(&format!("-n 1 {}", lmp.display())),
+        "{called}"
+    );
+}
