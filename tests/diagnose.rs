@@ -612,7 +612,32 @@ fn data_layouts_of_test_machines_read_as_the_same_rows() {
                     .map(|(k, (e, s, l))| format!("{k},{},{},{l}\n", 100.0 * e, s / 1e6)),
             )
             .collect();
+    let german: String =
+        std::iter::once("Zeit [s];Dehnung [%];Spannung [MPa];Querdehnung [%]\n".to_string())
+            .chain(rows.iter().enumerate().map(|(k, (e, s, l))| {
+                format!("{k};{};{};{}\n", 100.0 * e, s / 1e6, 100.0 * l).replace('.', ",")
+            }))
+            .collect();
     let (reference, none) = Dataset::read(&canonical).unwrap();
+    // Headers diagnose does not know: refused, then read with --columns.
+    let e = Dataset::read(&german).unwrap_err().to_string();
+    assert!(e.contains("--columns"), "{e}");
+    let map = rubberdem::diagnose::data::Columns::parse(
+        "--columns",
+        "strain [%]=dehnung [%],stress [MPa]=SPANNUNG [MPa],lateral strain [%]=Querdehnung [%]",
+    )
+    .unwrap();
+    let (d, _) = Dataset::read_with(&german, &map).unwrap();
+    for (a, b) in reference.rows().zip(d.rows()) {
+        assert!((a.stress_pa - b.stress_pa).abs() <= 1e-9 * a.stress_pa.abs().max(1.0));
+        assert!((a.lateral_strain.unwrap() - b.lateral_strain.unwrap()).abs() <= 1e-15);
+    }
+    for bad in ["strain", "colour=Farbe", "strain [furlong]=x"] {
+        assert!(
+            rubberdem::diagnose::data::Columns::parse("--columns", bad).is_err(),
+            "{bad}"
+        );
+    }
     assert!(none.is_empty(), "{none:?}");
     for (text, said) in [
         (

@@ -186,6 +186,8 @@ fn cases() -> Vec<Case> {
         case(&[("d.csv", GOOD_CSV), ("e.toml", b"[law]\nkn_over_ks = inf\n")], &["diagnose", "{d}/d.csv", "--experiment", "{d}/e.toml"], 2, &["unstable lattice"]),
         case(&[("d.csv", GOOD_CSV), ("e.toml", b"[specimen]\npacking = \"fcc\"\n[law]\nkn_over_ks = inf\n")], &["diagnose", "{d}/d.csv", "--experiment", "{d}/e.toml"], 2, &["law.kn_over_ks", "finite"]),
         case(&[], &["diagnose", "{d}/missing.csv"], 2, &["data file"]),
+        case(&[("d.csv", GOOD_CSV)], &["diagnose", "{d}/d.csv", "--columns", "colour=Farbe"], 2, &["--columns", "colour"]),
+        case(&[("d.csv", b"Dehnung,Spannung\n0.001,3000\n")], &["diagnose", "{d}/d.csv"], 2, &["--columns", "Dehnung"]),
         // Unstable lattices: the same verdict from both solvers.
         case(toml("[specimen]\nlength_m = 3e-3\nwidth_m = 3e-3\n[test]\nstrain = 0.1\nsteps = 1\nmeasurement_sphere_diameter_m = 2e-3\n"), run, 2, &["unstable lattice"]),
         case(toml("[specimen]\nlength_m = 3e-3\nwidth_m = 3e-3\n[test]\nstrain = 0.1\nsteps = 1\nmeasurement_sphere_diameter_m = 2e-3\n[solver]\nmethod = \"explicit\"\n"), run, 2, &["unstable lattice"]),

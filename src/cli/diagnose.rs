@@ -17,6 +17,11 @@ pub struct Args {
     /// Write a readable summary with plots into this folder.
     #[arg(long)]
     pub report: Option<PathBuf>,
+    /// The file's own headers mapped to the columns diagnose reads, with
+    /// their units: `known=header,…`, e.g. "strain [%]=Dehnung,stress
+    /// [MPa]=Spannung" (headers matched without regard to case).
+    #[arg(long)]
+    pub columns: Option<String>,
 }
 
 pub fn execute(args: Args) -> Result<()> {
@@ -25,6 +30,7 @@ pub fn execute(args: Args) -> Result<()> {
         experiment,
         json,
         report,
+        columns,
     } = args;
 
     let mut out = Outputs::new();
@@ -38,7 +44,12 @@ pub fn execute(args: Args) -> Result<()> {
         Some(f) => Experiment::load(f)?,
         None => Experiment::default(),
     };
-    let (dataset, notes) = rubberdem::diagnose::data::Dataset::load(&data)?;
+    use rubberdem::diagnose::data::{Columns, Dataset};
+    let columns = match &columns {
+        Some(text) => Columns::parse("--columns", text)?,
+        None => Columns::default(),
+    };
+    let (dataset, notes) = Dataset::load(&data, &columns)?;
     for n in &notes {
         println!("data: {n}");
     }

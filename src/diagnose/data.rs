@@ -265,6 +265,47 @@ fn header_cell(cell: &str) -> Result<Option<HeaderCell>> {
     }
 }
 
+/// A user's mapping of a file's header cells to the columns diagnose reads
+/// (`--columns`): each entry is a spelling diagnose knows, with its unit
+/// (`stress [MPa]`), and the file's header cell it stands for
+/// (`Spannung`), matched without regard to case.
+#[derive(Debug, Clone, Default)]
+pub struct Columns(Vec<(HeaderCell, String)>);
+
+impl Columns {
+    /// Parses `known=header,known=header`, e.g.
+    /// `strain [%]=Dehnung,stress [MPa]=Spannung`; `field` names the flag.
+    pub fn parse(field: &str, text: &str) -> Result<Columns> {
+        let mut out = Vec::new();
+        for entry in text.split(',').filter(|e| !e.trim().is_empty()) {
+            let Some((known, header)) = entry.split_once('=') else {
+                return Err(Error::invalid(
+                    field,
+                    entry,
+                    "entries `known=header`, e.g. `strain [%]=Dehnung,stress [MPa]=Spannung`",
+                ));
+            };
+            let Some(cell) = header_cell(known)? else {
+                return Err(Error::invalid(
+                    field,
+                    known.trim(),
+                    "a column diagnose reads on the left of `=`: strain, stress, lateral strain, strain rate or test, with a unit if it has one",
+                ));
+            };
+            out.push((cell, header.trim().to_lowercase()));
+        }
+        Ok(Columns(out))
+    }
+
+    fn get(&self, cell: &str) -> Option<HeaderCell> {
+        let cell = cell.trim().to_lowercase();
+        self.0
+            .iter()
+            .find(|(_, h)| *h == cell)
+            .map(|(c, _)| c.clone())
+    }
+}
+
 /// The delimiter of a CSV whose first line (after comments) is `header`:
 /// a tab or a semicolon where one is there (as test machines in locales
 /// with a decimal comma write), else a comma.
@@ -286,7 +327,7 @@ impl Dataset {
     /// Reads and checks a data file. Every fault of the file is an input
     /// fault (exit 2) naming it: missing, a folder, not UTF-8 (with the
     /// row), or a bad row.
-    pub fn load(path: &std::path::Path) -> Result<(Dataset, Vec<String>)> {
+    pub fn load(path: &std::path::Path, columns: &Columns) -> Result<(Dataset, Vec<String>)> {
         let name = path.display().to_string();
         if path.is_dir() {
             return Err(Error::DataFile {
@@ -309,7 +350,7 @@ impl Dataset {
                 ),
             }
         })?;
-        Self::read(&text).map_err(|e| match e {
+        Self::read_with(&text, columns).map_err(|e| match e {
             Error::InvalidInput {
                 field,
                 value,
@@ -331,6 +372,11 @@ impl Dataset {
     /// delimiter and decimal mark found, each header's column and unit
     /// conversion, the columns ignored, where the load path starts.
     pub fn read(text: &str) -> Result<(Dataset, Vec<String>)> {
+        Self::read_with(text, &Columns::default())
+    }
+
+    /// [`read`](Self::read) with the user's mapping of header cells.
+    pub fn read_with(text: &str, columns: &Columns) -> Result<(Dataset, Vec<String>)> {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let first = text
             .lines()
@@ -358,9 +404,14 @@ impl Dataset {
         // Column → (position, factor to SI).
         let mut map: Vec<(&'static str, usize, f64)> = Vec::new();
         for (i, cell) in header.iter().enumerate() {
-            let Some(h) = header_cell(cell)? else {
+            let mapped = columns.get(cell);
+            let h = match mapped {
+                Some(h) => Some(h),
+                None => header_cell(cell)?,
+            };
+            let Some(h) = h else {
                 notes.push(format!(
-                    "column {} `{cell}` ignored (not one diagnose reads: strain, stress, lateral strain, strain rate, test)",
+                    "column {} `{cell}` ignored (not one diagnose reads: strain, stress, lateral strain, strain rate, test; --columns maps a header to one)",
                     i + 1
                 ));
                 continue;
@@ -403,7 +454,7 @@ impl Dataset {
             return Err(Error::invalid(
                 "header row",
                 header.join(","),
-                "must name a strain and a stress column, e.g. `strain,stress_pa` or `strain [%];stress [MPa]`",
+                "must name a strain and a stress column, e.g. `strain,stress_pa` or `strain [%];stress [MPa]` (or map the file's own headers with --columns \"strain [%]=Dehnung,stress [MPa]=Spannung\")",
             ));
         };
         let (li, ri, ti) = (
