@@ -365,12 +365,12 @@ pub fn run_peers(cells: usize, steps: usize) -> Result<Vec<PeerRow>> {
             .map(|(out, _)| out)
             {
                 Ok(out) => match peers::yade::parse_timing(&out) {
-                    Some((b, _, _, t)) => rows.push(PeerRow {
+                    Some(t) => rows.push(PeerRow {
                         code: PeerModel::YadeCohFrictMat.label().into(),
                         threads: 1,
-                        bonds: b,
-                        ms_per_step: 1e3 * t,
-                        rubberdem_speedup: 1e3 * t / base,
+                        bonds: t.bonds,
+                        ms_per_step: 1e3 * t.cpu_s_per_step,
+                        rubberdem_speedup: 1e3 * t.cpu_s_per_step / base,
                         note: "CPU time".into(),
                     }),
                     None => rows.push(missing(

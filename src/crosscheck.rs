@@ -442,44 +442,42 @@ pub struct PeriodicPeer {
     pub fmax_n: f64,
 }
 
-/// The periodic rows of a peer's result file as (state, strain, stress,
-/// largest force).
-fn periodic_states(dir: &std::path::Path) -> Vec<(String, f64, [f64; 4], f64)> {
+/// The periodic rows of a peer's result file.
+fn periodic_states(dir: &std::path::Path) -> Vec<peers::ResultRow> {
     peers::read_result(dir)
         .into_iter()
         .filter(|r| r.kind == "periodic")
-        .map(|r| (r.state, r.strain, r.stress_pa, r.max_free_force_n))
         .collect()
 }
 
 /// E, ν along x from the four states of the periodic protocol: the 3×3
 /// normal block C (column k = σ/ε_k, symmetrised) and C66, inverted for
 /// uniaxial stress (E = 1/S11, ν = −(S12 + S13)/(2 S11)).
-pub fn periodic_from_states(states: &[(String, f64, [f64; 4], f64)]) -> Result<PeriodicPeer> {
+pub fn periodic_from_states(states: &[peers::ResultRow]) -> Result<PeriodicPeer> {
     let get = |name: &str| {
         states
             .iter()
-            .find(|s| s.0 == name)
+            .find(|s| s.state == name)
             .ok_or_else(|| Error::Solver(format!("the peer printed no '{name}' state")))
     };
     let mut c = nalgebra::Matrix3::zeros();
     let mut fmax = 0.0f64;
     for (k, axis) in ["x", "y", "z"].iter().enumerate() {
-        let (_, e, sig, f) = get(axis)?;
-        fmax = fmax.max(*f);
+        let s = get(axis)?;
+        fmax = fmax.max(s.max_free_force_n);
         for r in 0..3 {
-            c[(r, k)] = sig[r] / e;
+            c[(r, k)] = s.stress_pa[r] / s.strain;
         }
     }
     let c = 0.5 * (c + c.transpose());
-    let (_, g, sig, f) = get("xy")?;
-    fmax = fmax.max(*f);
-    let c66 = sig[3] / g;
+    let shear = get("xy")?;
+    fmax = fmax.max(shear.max_free_force_n);
+    let c66 = shear.stress_pa[3] / shear.strain;
     let eig = c.symmetric_eigen().eigenvalues;
     let (lo, hi) = (eig.min(), eig.max().max(c66));
     // A zero mode measured at finite strain keeps an O(strain) stiffness
     // (the prestressed geometry): the threshold scales with it.
-    let emax = states.iter().map(|s| s.1.abs()).fold(0.0, f64::max);
+    let emax = states.iter().map(|s| s.strain.abs()).fold(0.0, f64::max);
     let tiny = (10.0 * emax).max(1e-6) * hi;
     let zero_mode = if lo < tiny {
         Some(format!(
@@ -719,4 +717,56 @@ pub fn generate(exp: &Experiment, stem: &str) -> Result<Generated> {
             ),
         ],
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The four periodic states of an isotropic solid (σ = λ tr ε I + 2 μ ε,
+    /// written as a peer's result rows) give back its E and ν, the closed
+    /// form μ(3λ + 2μ)/(λ + μ) and λ/(2(λ + μ)); C66 = 0 is the shear zero mode.
+    #[test]
+    fn periodic_states_of_an_isotropic_solid_give_its_e_and_nu() {
+        let (lambda, mu, strain) = (3.0e6, 2.0e6, 1e-4);
+        let row = |state: &str, stress_pa: [f64; 4]| peers::ResultRow {
+            kind: "periodic".into(),
+            step: 0.0,
+            state: state.into(),
+            strain,
+            stress_pa,
+            grip_n: (0.0, 0.0),
+            max_free_force_n: 1e-12,
+        };
+        let normal = |k: usize| {
+            let mut s = [lambda * strain; 4];
+            s[k] += 2.0 * mu * strain;
+            s[3] = 0.0;
+            s
+        };
+        let states = |c66: f64| {
+            vec![
+                row("x", normal(0)),
+                row("y", normal(1)),
+                row("z", normal(2)),
+                row("xy", [0.0, 0.0, 0.0, c66 * strain]),
+            ]
+        };
+        let p = periodic_from_states(&states(mu)).unwrap();
+        let e = mu * (3.0 * lambda + 2.0 * mu) / (lambda + mu);
+        let nu = lambda / (2.0 * (lambda + mu));
+        assert!(
+            (p.young_modulus_pa - e).abs() < 1e-9 * e,
+            "{} vs {e}",
+            p.young_modulus_pa
+        );
+        assert!(
+            (p.poisson_ratio - nu).abs() < 1e-12,
+            "{} vs {nu}",
+            p.poisson_ratio
+        );
+        assert!(p.zero_mode.is_none());
+        let p = periodic_from_states(&states(0.0)).unwrap();
+        assert!(p.zero_mode.unwrap().contains("shear"));
+    }
 }

@@ -315,8 +315,8 @@ pub fn check_equivalent(
             let peer = yade()?;
             let script = yade::timing_script(specimen, law, 10, 1e-7);
             Some(run_files(&peer, &[("check.py", script.as_str())], &["-n", "-x", "-j1", "check.py"], timeout).and_then(|(out, _)| {
-                let (b, ykn, yks, _) = yade::parse_timing(&out).ok_or_else(|| Error::Solver("YADE output has no bond line".into()))?;
-                let b = b as f64;
+                let t = yade::parse_timing(&out).ok_or_else(|| Error::Solver("YADE output has no bond line".into()))?;
+                let (b, ykn, yks) = (t.bonds as f64, t.kn_n_per_m, t.ks_n_per_m);
                 let d = ((b - bonds).abs() / bonds).max((ykn - kn).abs() / kn).max((yks - ks).abs() / ks);
                 Ok((d, format!("YADE CohFrictMat built {b} bonds (rubberdem {bonds}), kn {ykn:.12e} (ours {kn:.12e}), ks {yks:.12e} (ours {ks:.12e})")))
             }))

@@ -53,19 +53,29 @@ pub fn timing_script(specimen: &Specimen, law: &dyn BondLaw, steps: usize, dt: f
     s
 }
 
-/// (bonds, kn, ks, CPU seconds per step) from the script's output.
-pub fn parse_timing(out: &str) -> Option<(usize, f64, f64, f64)> {
+/// What the timing script prints: the bonds YADE built, its kn and ks of
+/// the first one, and the CPU time of a step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Timing {
+    pub bonds: usize,
+    pub kn_n_per_m: f64,
+    pub ks_n_per_m: f64,
+    pub cpu_s_per_step: f64,
+}
+
+/// The [`Timing`] in the script's output.
+pub fn parse_timing(out: &str) -> Option<Timing> {
     let b = out.lines().find(|l| l.starts_with("RUBBERDEM_BONDS"))?;
     let w: Vec<&str> = b.split_whitespace().collect();
     let t = out
         .lines()
         .find(|l| l.starts_with("RUBBERDEM_CPU_PER_STEP"))?;
-    Some((
-        w.get(1)?.parse().ok()?,
-        w.get(3)?.parse().ok()?,
-        w.get(5)?.parse().ok()?,
-        t.split_whitespace().nth(1)?.parse().ok()?,
-    ))
+    Some(Timing {
+        bonds: w.get(1)?.parse().ok()?,
+        kn_n_per_m: w.get(3)?.parse().ok()?,
+        ks_n_per_m: w.get(5)?.parse().ok()?,
+        cpu_s_per_step: t.split_whitespace().nth(1)?.parse().ok()?,
+    })
 }
 
 /// The gripped uniaxial test in YADE: bond on the first step, hold the end
