@@ -394,6 +394,15 @@ fn small_experiment() -> (tempfile::TempDir, PathBuf) {
     (d, exp)
 }
 
+/// An executable shell script `name` in `dir` (a stand-in for a peer).
+fn script(dir: &Path, name: &str, body: &str) -> PathBuf {
+    use std::os::unix::fs::PermissionsExt;
+    let p = dir.join(name);
+    std::fs::write(&p, body).unwrap();
+    std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755)).unwrap();
+    p
+}
+
 fn rubberdem(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_rubberdem"))
         .args(args)
@@ -636,10 +645,7 @@ fn sigterm_exits_143_and_leaves_nothing() {
 #[test]
 fn a_hung_lammps_engine_is_stopped_at_the_time_limit() {
     let (d, exp) = small_experiment();
-    let lmp = d.path().join("lmp");
-    std::fs::write(&lmp, "#!/bin/sh\nsleep 60\n").unwrap();
-    use std::os::unix::fs::PermissionsExt;
-    std::fs::set_permissions(&lmp, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let lmp = script(d.path(), "lmp", "#!/bin/sh\nsleep 60\n");
     let json = d.path().join("o.json");
     let start = std::time::Instant::now();
     let out = Command::new(env!("CARGO_BIN_EXE_rubberdem"))
@@ -671,16 +677,10 @@ fn a_hung_lammps_engine_is_stopped_at_the_time_limit() {
 #[test]
 fn a_launcher_is_used_with_one_rank() {
     let (d, exp) = small_experiment();
-    use std::os::unix::fs::PermissionsExt;
-    let script = |name: &str, body: &str| {
-        let p = d.path().join(name);
-        std::fs::write(&p, body).unwrap();
-        std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755)).unwrap();
-        p
-    };
     let args = d.path().join("args");
-    let lmp = script("lmp", "#!/bin/sh\nexit 0\n");
+    let lmp = script(d.path(), "lmp", "#!/bin/sh\nexit 0\n");
     let launcher = script(
+        d.path(),
         "launcher",
         &format!(
             "#!/bin/sh\nprintf '%s ' \"$@\" > {}\nexit 3\n",
