@@ -101,12 +101,11 @@ fn keep_freed_memory() {
 /// of thousands of spheres, the coarse levels' of bigger ones) are aligned
 /// to 2 MiB and advised for transparent huge pages (`MADV_HUGEPAGE`; this
 /// machine's kernel backs only advised memory with them). A static solve
-/// writes most of its memory for the first time once, and at 4 KiB a page
-/// the kernel's page faults are a measurable part of a small run; a 2 MiB
-/// page faults in 512 of them at once. glibc's own `glibc.malloc.hugetlb=1`
+/// writes most of its memory for the first time once, page by page; a
+/// huge page is faulted in at once instead of as 512 small ones. glibc's own `glibc.malloc.hugetlb=1`
 /// does as much, but glibc reads it only from the environment. The range
-/// stops at 16 MiB because advising larger blocks made the biggest runs
-/// slower and raised their peak (BENCHMARKS.md, "Process settings"). The
+/// has an upper end because advising larger blocks too made the biggest
+/// runs slower and raised their peak (BENCHMARKS.md, "Process settings"). The
 /// bits of every result are the same: only the pages change.
 #[cfg(target_os = "linux")]
 struct HugePageAdvice;

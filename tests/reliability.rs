@@ -394,6 +394,16 @@ fn small_experiment() -> (tempfile::TempDir, PathBuf) {
     (d, exp)
 }
 
+/// `run EXP --engine lammps ARGS…` with `lmp` as the LAMMPS binary.
+fn run_with_lammps(exp: &Path, lmp: &Path, args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_rubberdem"))
+        .args(["run", exp.to_str().unwrap(), "--engine", "lammps"])
+        .args(args)
+        .env("RUBBERDEM_LMP_BPM", lmp)
+        .output()
+        .unwrap()
+}
+
 /// An executable shell script `name` in `dir` (a stand-in for a peer).
 fn script(dir: &Path, name: &str, body: &str) -> PathBuf {
     use std::os::unix::fs::PermissionsExt;
@@ -601,11 +611,7 @@ fn concurrent_runs_leave_one_runs_whole_set_of_outputs() {
 fn a_bad_peer_override_is_named() {
     let (d, exp) = small_experiment();
     for value in [d.path().to_path_buf(), d.path().join("missing")] {
-        let out = Command::new(env!("CARGO_BIN_EXE_rubberdem"))
-            .args(["run", exp.to_str().unwrap(), "--engine", "lammps"])
-            .env("RUBBERDEM_LMP_BPM", &value)
-            .output()
-            .unwrap();
+        let out = run_with_lammps(&exp, &value, &[]);
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{err}");
         assert!(err.contains("RUBBERDEM_LMP_BPM"), "{err}");
@@ -648,20 +654,11 @@ fn a_hung_lammps_engine_is_stopped_at_the_time_limit() {
     let lmp = script(d.path(), "lmp", "#!/bin/sh\nsleep 60\n");
     let json = d.path().join("o.json");
     let start = std::time::Instant::now();
-    let out = Command::new(env!("CARGO_BIN_EXE_rubberdem"))
-        .args([
-            "run",
-            exp.to_str().unwrap(),
-            "--engine",
-            "lammps",
-            "--timeout-s",
-            "2",
-            "--json",
-            json.to_str().unwrap(),
-        ])
-        .env("RUBBERDEM_LMP_BPM", &lmp)
-        .output()
-        .unwrap();
+    let out = run_with_lammps(
+        &exp,
+        &lmp,
+        &["--timeout-s", "2", "--json", json.to_str().unwrap()],
+    );
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("timed out"), "{err}");
@@ -687,18 +684,7 @@ fn a_launcher_is_used_with_one_rank() {
             args.display()
         ),
     );
-    let out = Command::new(env!("CARGO_BIN_EXE_rubberdem"))
-        .args([
-            "run",
-            exp.to_str().unwrap(),
-            "--engine",
-            "lammps",
-            "--launcher",
-            launcher.to_str().unwrap(),
-        ])
-        .env("RUBBERDEM_LMP_BPM", &lmp)
-        .output()
-        .unwrap();
+    let out = run_with_lammps(&exp, &lmp, &["--launcher", launcher.to_str().unwrap()]);
     assert_eq!(
         out.status.code(),
         Some(1),
